@@ -1,0 +1,50 @@
+# Set-up and entry points. `make demo` and `make test` work on a fresh machine with Python 3.11.
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip
+STAMP := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
+# torch's CPU build lies on these machines' disk; a bare `torch` would download a CUDA build.
+TORCH := torch==2.13.0
+
+.PHONY: demo test lint typecheck system-deps bench clean
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+
+system-deps:
+	@if $(PYTHON) -c "import ctypes.util,sys; sys.exit(0 if ctypes.util.find_library('usb-1.0') else 1)"; then :; \
+	elif [ "$$(id -u)" = "0" ]; then \
+		echo "installing libusb-1.0-0 (open3d needs it)"; \
+		(apt-get update -qq && apt-get install -y -qq libusb-1.0-0) >/dev/null; \
+	else \
+		echo "open3d needs libusb-1.0: run 'sudo apt-get install -y libusb-1.0-0' and retry"; exit 1; \
+	fi
+
+$(STAMP): pyproject.toml | $(PY) system-deps
+	$(PIP) install --quiet -e .
+	@touch $@
+
+$(TEST_STAMP): pyproject.toml | $(PY) system-deps
+	$(PIP) install --quiet $(TORCH)
+	$(PIP) install --quiet -e '.[test,dev,vlm]'
+	@touch $@ $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/binomap doctor
+	$(VENV)/bin/binomap plugins
+
+test: $(TEST_STAMP)
+	$(VENV)/bin/python -m pytest -n 2 -q --durations=15
+
+lint: $(TEST_STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+typecheck: $(TEST_STAMP)
+	$(VENV)/bin/mypy
+
+clean:
+	rm -rf $(VENV) build *.egg-info

@@ -1,0 +1,1 @@
+"""Robot adapters (dual Panda, dual xArm6), the PyBullet backend and the conformance suite."""

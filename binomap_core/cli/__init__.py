@@ -1,0 +1,1 @@
+"""The ``binomap`` command line."""

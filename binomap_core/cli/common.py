@@ -1,0 +1,70 @@
+"""What every subcommand shares: the result type, --json / --out handling and progress."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from binomap_core.io import write_json
+
+T = TypeVar("T")
+
+
+@dataclass
+class CommandResult:
+    """What a subcommand returns.
+
+    Fields:
+        data: the machine-readable result (printed by ``--json``, written by ``--out``).
+        text: the human-readable summary printed otherwise.
+        write_out: writes the result file for ``--out`` (default: ``data`` as JSON).
+        exit_code: 0 on success; 1 when the command ran but its check failed.
+    """
+
+    data: dict[str, Any]
+    text: str = ""
+    write_out: Callable[[Path, bool], None] | None = None
+    exit_code: int = 0
+    files: list[str] = field(default_factory=list)
+
+
+Handler = Callable[[argparse.Namespace], CommandResult]
+
+
+def add_output_options(
+    parser: argparse.ArgumentParser, out_help: str = "write the result to this file"
+) -> None:
+    """Add the shared ``--json``, ``--out`` and ``--force`` options."""
+    parser.add_argument("--json", action="store_true", help="print machine-readable JSON on stdout")
+    parser.add_argument("--out", type=Path, help=out_help)
+    parser.add_argument("--force", action="store_true", help="overwrite an existing output file")
+
+
+def emit(result: CommandResult, args: argparse.Namespace) -> int:
+    """Write ``--out``, then print JSON or text; return the exit code."""
+    out: Path | None = getattr(args, "out", None)
+    if out is not None:
+        force = bool(getattr(args, "force", False))
+        if result.write_out is not None:
+            result.write_out(out, force)
+        else:
+            write_json(out, result.data, force=force)
+    if getattr(args, "json", False):
+        sys.stdout.write(json.dumps(result.data, indent=2, allow_nan=False, default=str) + "\n")
+    elif result.text:
+        sys.stdout.write(result.text.rstrip("\n") + "\n")
+    return result.exit_code
+
+
+def progress(items: Iterable[T], total: int | None = None, desc: str = "") -> Iterator[T]:
+    """Iterate with a progress bar on stderr (hidden when stderr is not a terminal)."""
+    from tqdm import tqdm
+
+    yield from tqdm(
+        items, total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False
+    )

@@ -1,0 +1,115 @@
+"""The hook specifications of the ``binomap`` plugin project.
+
+Every extension point is a registration hook that takes no arguments and returns a list of
+objects, each with a unique ``name`` (str) and optionally ``override`` (bool, default False) to
+replace a registration of the same name on purpose. Built-in features are registered through
+these same hooks. A plugin implements any subset::
+
+    from binomap_core.plugins import hookimpl
+
+    @hookimpl
+    def binomap_skills():
+        return [MySkill()]
+
+and is found through the entry-point group ``binomap`` of its distribution::
+
+    [project.entry-points.binomap]
+    my_plugin = "my_package.plugin"
+
+See ``docs/hooks.md`` for the contract of each hook.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pluggy
+
+PROJECT = "binomap"
+hookspec = pluggy.HookspecMarker(PROJECT)
+
+
+@hookspec
+def binomap_skills() -> list[Any]:
+    """Register skills (poking, pivoting, ...).
+
+    Returns:
+        Skill objects: their ``name``, skill category, primary arm, parameterisation and
+        adaptation rules, the task pairs they serve and their default hyperparameters.
+    """
+
+
+@hookspec
+def binomap_robots() -> list[Any]:
+    """Register dual-arm robot embodiments.
+
+    Returns:
+        Robot adapter factories with a ``name``: URDFs and base poses [m, xyzw], per-arm joint
+        limits [rad, rad/s, rad/s^2, rad/s^3], TCP offsets [m] and the task-frame mapping.
+    """
+
+
+@hookspec
+def binomap_object_categories() -> list[Any]:
+    """Register object categories (cup, bowl, box, ...).
+
+    Returns:
+        Categories with a ``name``, a base instance and an instance set of size parameters [m],
+        each generating a PyBullet body from its sizes and a named material.
+    """
+
+
+@hookspec
+def binomap_perception_backends() -> list[Any]:
+    """Register perception backends: (RGB-D, camera, text query) -> object mask -> point cloud [m].
+
+    Returns:
+        Backends with a ``name`` (e.g. ``sim``, ``geometric``, ``vlm``).
+    """
+
+
+@hookspec
+def binomap_hand_trackers() -> list[Any]:
+    """Register hand trackers that yield per-frame 21-joint hands (OpenPose/MediaPipe order).
+
+    Returns:
+        Trackers with a ``name`` (e.g. ``keypoints``); joints as pixels and camera-frame 3D [m or
+        non-metric], with handedness and confidence.
+    """
+
+
+@hookspec
+def binomap_contact_verifiers() -> list[Any]:
+    """Register contact verifiers that judge one candidate of the contact adjustment (Eq. 4).
+
+    Returns:
+        Verifiers with a ``name`` (e.g. ``sim``, ``manual``) returning success and a reason.
+    """
+
+
+@hookspec
+def binomap_composer_steps() -> list[Any]:
+    """Register step types of the YAML task composer (perceive, skill, grasp, place, ...).
+
+    Returns:
+        Step types with a ``name`` and a pydantic model of their YAML arguments.
+    """
+
+
+@hookspec
+def binomap_task_pairs() -> list[Any]:
+    """Register object-task pairs: skill, object category, initial state and success predicate.
+
+    Returns:
+        Task pairs with a ``name``; predicates are judged on the settled physics state.
+    """
+
+
+@hookspec
+def binomap_nominal_motions() -> list[Any]:
+    """Register nominal motions: a bimanual task-space template per task pair, used only by the
+    synthetic demonstrator and ``binomap nominal``, never by a skill at run time.
+
+    Returns:
+        Nominal motions with a ``name`` equal to the task pair they serve.
+    """

@@ -1,0 +1,277 @@
+"""Reading and writing binomap files: atomic writes, JSON with optional ``.npz`` sidecar, YAML
+with line numbers, and conversion of validation failures into :class:`InputError`.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any, TypeVar
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from binomap_core.errors import InputError, OutputExistsError
+
+M = TypeVar("M", bound=BaseModel)
+
+MAX_FILE_BYTES = 512 * 1024 * 1024
+"""Largest file a loader reads [bytes]; a larger one is refused rather than exhausting memory."""
+
+SIDECAR_KEY = "$array"
+"""JSON marker of an array stored in the sidecar: ``{"$array": "left.positions"}``."""
+
+
+# --------------------------------------------------------------------------------------- writing
+@contextmanager
+def atomic_open(path: str | Path, *, force: bool = False, binary: bool = False) -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``path``; on success fsync it and rename it over ``path``.
+
+    Nothing is left behind on failure, and an existing ``path`` is untouched until the rename.
+
+    Raises:
+        OutputExistsError: ``path`` exists and ``force`` is false.
+    """
+    target = Path(path)
+    if target.exists() and not force:
+        raise OutputExistsError(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb" if binary else "w", encoding=None if binary else "utf-8") as handle:
+            yield handle
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    _fsync_dir(target.parent)
+
+
+def _fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def write_text(path: str | Path, text: str, *, force: bool = False) -> None:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_open`)."""
+    with atomic_open(path, force=force) as handle:
+        handle.write(text)
+
+
+def write_bytes(path: str | Path, data: bytes, *, force: bool = False) -> None:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_open`)."""
+    with atomic_open(path, force=force, binary=True) as handle:
+        handle.write(data)
+
+
+def write_json(path: str | Path, data: Any, *, force: bool = False) -> None:
+    """Write ``data`` as indented JSON, atomically."""
+    write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n", force=force)
+
+
+def sidecar_path(path: str | Path) -> Path:
+    """The ``.npz`` sidecar beside a JSON file: ``x.json`` -> ``x.npz``."""
+    return Path(path).with_suffix(".npz")
+
+
+def save_model(model: BaseModel, path: str | Path, *, force: bool = False, sidecar: bool = False) -> None:
+    """Save ``model`` as human-readable JSON; with ``sidecar`` its arrays go in ``<name>.npz``.
+
+    The round trip through :func:`load_model` is exact (floats keep every bit).
+    """
+    data = model.model_dump(mode="python")
+    arrays: dict[str, np.ndarray] = {}
+    if sidecar:
+        data = _extract_arrays(data, "", arrays)
+        data["arrays_file"] = sidecar_path(path).name
+    text = json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n"
+    target = Path(path)
+    if target.exists() and not force:
+        raise OutputExistsError(target)
+    if arrays:
+        buf = io.BytesIO()
+        np.savez(buf, allow_pickle=False, **arrays)
+        write_bytes(sidecar_path(path), buf.getvalue(), force=True)
+    write_text(path, text, force=force)
+
+
+def _extract_arrays(node: Any, prefix: str, out: dict[str, np.ndarray]) -> Any:
+    if isinstance(node, np.ndarray):
+        out[prefix] = node
+        return {SIDECAR_KEY: prefix}
+    if isinstance(node, dict):
+        return {k: _extract_arrays(v, f"{prefix}.{k}" if prefix else str(k), out) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_extract_arrays(v, f"{prefix}.{i}", out) for i, v in enumerate(node)]
+    return node
+
+
+def _jsonable(node: Any) -> Any:
+    if isinstance(node, np.ndarray):
+        return node.tolist()
+    if isinstance(node, dict):
+        return {k: _jsonable(v) for k, v in node.items()}
+    if isinstance(node, list | tuple):
+        return [_jsonable(v) for v in node]
+    if isinstance(node, np.generic):
+        return node.item()
+    if hasattr(node, "value") and not isinstance(node, int | float | str | bool):
+        return node.value  # enums
+    return node
+
+
+# --------------------------------------------------------------------------------------- reading
+def read_text(path: str | Path) -> str:
+    """Read a UTF-8 text file, turning every OS or decoding failure into :class:`InputError`."""
+    p = Path(path)
+    if p.is_dir():
+        raise InputError("is a directory, expected a file", path=p)
+    try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise InputError(f"file is {size} bytes, larger than the limit of {MAX_FILE_BYTES}", path=p)
+        raw = p.read_bytes()
+    except FileNotFoundError:
+        raise InputError("no such file", path=p) from None
+    except PermissionError:
+        raise InputError("permission denied", path=p) from None
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror or exc}", path=p) from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text (byte {exc.start})", path=p) from None
+
+
+def read_json(path: str | Path) -> Any:
+    """Parse a JSON file; a syntax error is an :class:`InputError` with its line."""
+    text = read_text(path)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"invalid JSON: {exc.msg}", path=path, line=exc.lineno) from None
+    except RecursionError:
+        raise InputError("invalid JSON: nested too deeply", path=path) from None
+
+
+def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None]:
+    """Parse a YAML file with ``safe_load`` semantics; returns the data and its node tree (for lines)."""
+    text = read_text(path)
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        line = exc.problem_mark.line + 1 if exc.problem_mark is not None else None
+        raise InputError(f"invalid YAML: {exc.problem}", path=path, line=line) from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"invalid YAML: {exc}", path=path) from None
+    except RecursionError:
+        raise InputError("invalid YAML: nested too deeply", path=path) from None
+    return data, node
+
+
+def yaml_line(node: yaml.Node | None, loc: Sequence[str | int]) -> int | None:
+    """The 1-based line of the YAML node at ``loc`` (the deepest existing ancestor if missing)."""
+    line = None if node is None else node.start_mark.line + 1
+    for key in loc:
+        if isinstance(node, yaml.MappingNode):
+            child = next((v for k, v in node.value if getattr(k, "value", None) == str(key)), None)
+        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int) and 0 <= key < len(node.value):
+            child = node.value[key]
+        else:
+            child = None
+        if child is None:
+            break
+        node = child
+        line = node.start_mark.line + 1
+    return line
+
+
+def _restore_arrays(node: Any, arrays: Any, path: Path) -> Any:
+    if isinstance(node, dict):
+        if set(node) == {SIDECAR_KEY}:
+            key = node[SIDECAR_KEY]
+            if not isinstance(key, str) or key not in arrays:
+                raise InputError(f"array '{key}' is missing from the sidecar", path=sidecar_path(path))
+            return arrays[key]
+        return {k: _restore_arrays(v, arrays, path) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_restore_arrays(v, arrays, path) for v in node]
+    return node
+
+
+def _load_sidecar(path: Path, name: Any) -> dict[str, np.ndarray]:
+    if not isinstance(name, str) or Path(name).name != name:
+        raise InputError("must be a file name beside the JSON file", path=path, field="arrays_file")
+    npz = path.parent / name
+    try:
+        with np.load(npz, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except FileNotFoundError:
+        raise InputError("sidecar file not found", path=npz) from None
+    except (OSError, ValueError, EOFError) as exc:
+        raise InputError(f"unreadable .npz sidecar: {exc}", path=npz) from None
+
+
+def validation_error(
+    exc: ValidationError, path: str | Path | None, node: yaml.Node | None = None
+) -> InputError:
+    """Turn the first pydantic error into one :class:`InputError` naming field, index and line."""
+    err = exc.errors()[0]
+    loc = [p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
+    index = (err.get("ctx") or {}).get("index")
+    field = ".".join(str(p) for p in loc) or None
+    msg = err["msg"]
+    if isinstance(index, int):
+        msg = msg.replace(f"index {index}: ", "")
+    elif msg.startswith("Value error, index "):
+        head, _, rest = msg.removeprefix("Value error, index ").partition(": ")
+        if head.isdigit():
+            index, msg = int(head), rest
+    msg = msg.removeprefix("Value error, ")
+    return InputError(msg, path=path, field=field, index=index, line=yaml_line(node, loc) if node else None)
+
+
+def parse_model(
+    model: type[M], data: Any, path: str | Path | None = None, node: yaml.Node | None = None
+) -> M:
+    """Validate ``data`` as ``model``, raising :class:`InputError` rather than pydantic's error."""
+    if not isinstance(data, dict):
+        raise InputError(f"expected a mapping at the top level, got {type(data).__name__}", path=path)
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise validation_error(exc, path, node) from None
+    except RecursionError:
+        raise InputError("nested too deeply", path=path) from None
+
+
+def load_model(model: type[M], path: str | Path) -> M:
+    """Load a JSON (with optional ``.npz`` sidecar) or YAML file as ``model``."""
+    p = Path(path)
+    node = None
+    if p.suffix.lower() in {".yaml", ".yml"}:
+        data, node = read_yaml(p)
+    else:
+        data = read_json(p)
+    if isinstance(data, dict) and "arrays_file" in data:
+        arrays = _load_sidecar(p, data["arrays_file"])
+        data = _restore_arrays({k: v for k, v in data.items() if k != "arrays_file"}, arrays, p)
+    return parse_model(model, data, p, node)
+

@@ -1,0 +1,1 @@
+"""Motion planning: placo IK, ruckig timing, approach/retreat, grasp planning and safety checks."""

@@ -1,0 +1,1 @@
+"""Built-in skill plugins: poking, pivoting, pushing, wrapping."""
