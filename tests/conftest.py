@@ -1,0 +1,46 @@
+"""Shared fixtures. Expensive objects (robots, demos, learned primitives) are session-scoped."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from binomap_core.models import BimanualPrimitive, ObjectGeometry, PoseTrajectory
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+
+
+def make_trajectory(n: int = 20, offset: float = 0.0) -> PoseTrajectory:
+    """A smooth test trajectory: a quarter circle with a rotation about z."""
+    t = np.linspace(0.0, 2.0, n)
+    angle = np.linspace(0.0, np.pi / 2, n)
+    positions = np.stack([0.1 * np.cos(angle), offset + 0.1 * np.sin(angle), 0.05 + 0.01 * t], axis=1)
+    quats = np.stack([np.zeros(n), np.zeros(n), np.sin(angle / 2), np.cos(angle / 2)], axis=1)
+    return PoseTrajectory(times=t, positions=positions, quaternions=quats)
+
+
+@pytest.fixture
+def primitive() -> BimanualPrimitive:
+    """A small valid primary-support primitive."""
+    geometry = ObjectGeometry(
+        centroid=[0.0, 0.0, 0.04],
+        extents=[0.12, 0.12, 0.07],
+        characteristic_dimension_m=0.12,
+        direction=[0.0, 1.0, 0.0],
+        slice_height_m=0.03,
+        category="bowl",
+        size={"radius": 0.06},
+    )
+    return BimanualPrimitive(
+        skill="pivoting",
+        category="primary_support",
+        primary_arm="right",
+        left=make_trajectory(offset=0.1),
+        right=make_trajectory(offset=-0.1),
+        base_object=geometry,
+        base_cloud=np.random.default_rng(0).uniform(-0.06, 0.06, size=(50, 3)),
+        hyperparameters={"d1_m": 0.005, "gamma": 0.85},
+    )

@@ -1,0 +1,77 @@
+"""One test per hookspec (a meta-test below enforces it), and the docs entry of every hook."""
+
+from __future__ import annotations
+
+import inspect
+import sys
+from pathlib import Path
+
+import pytest
+
+from binomap_core import hookspecs, plugins
+
+from .test_plugins import Thing, _plugin, _registry
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "hooks.md"
+HOOKS = sorted(n for n, f in vars(hookspecs).items() if n.startswith("binomap_") and inspect.isfunction(f))
+
+
+def _roundtrip(hook: str) -> None:
+    kind = next(k for k, h in plugins.KINDS.items() if h == hook)
+    thing = Thing(f"test-{kind}")
+    reg = _registry(kind, _plugin(hook, thing))
+    assert reg.get(thing.name) is thing
+    assert reg.registration(thing.name).kind == kind
+
+
+def test_hook_binomap_skills() -> None:
+    _roundtrip("binomap_skills")
+
+
+def test_hook_binomap_robots() -> None:
+    _roundtrip("binomap_robots")
+
+
+def test_hook_binomap_object_categories() -> None:
+    _roundtrip("binomap_object_categories")
+
+
+def test_hook_binomap_perception_backends() -> None:
+    _roundtrip("binomap_perception_backends")
+
+
+def test_hook_binomap_hand_trackers() -> None:
+    _roundtrip("binomap_hand_trackers")
+
+
+def test_hook_binomap_contact_verifiers() -> None:
+    _roundtrip("binomap_contact_verifiers")
+
+
+def test_hook_binomap_composer_steps() -> None:
+    _roundtrip("binomap_composer_steps")
+
+
+def test_hook_binomap_task_pairs() -> None:
+    _roundtrip("binomap_task_pairs")
+
+
+def test_hook_binomap_nominal_motions() -> None:
+    _roundtrip("binomap_nominal_motions")
+
+
+def test_every_kind_has_a_hookspec() -> None:
+    assert sorted(plugins.KINDS.values()) == HOOKS
+
+
+@pytest.mark.parametrize("hook", HOOKS)
+def test_every_hookspec_has_a_test(hook: str) -> None:
+    assert callable(getattr(sys.modules[__name__], f"test_hook_{hook}", None)), f"no test_hook_{hook}"
+
+
+@pytest.mark.parametrize("hook", HOOKS)
+def test_every_hookspec_is_documented(hook: str) -> None:
+    text = DOCS.read_text()
+    signature = f"{hook}{inspect.signature(getattr(hookspecs, hook))}".replace("'", "")
+    assert f"### `{hook}`" in text, f"docs/hooks.md has no section for {hook}"
+    assert signature in text, f"docs/hooks.md does not show the signature {signature}"
