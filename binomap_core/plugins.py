@@ -29,7 +29,10 @@ ALLOW_ENV = "BINOMAP_PLUGINS"
 """Environment variable: a comma-separated allow-list of entry-point names to load. Unset loads
 all; ``none`` loads only the built-ins."""
 
-BUILTIN_PLUGINS: tuple[str, ...] = ("binomap_core.builtin",)
+BUILTIN_PLUGINS: tuple[str, ...] = (
+    "binomap_core.builtin",
+    "binomap_adapters.plugin",
+)
 """Modules of the built-in plugins, registered through the same manager as third-party ones."""
 
 KINDS: dict[str, str] = {

@@ -16,7 +16,10 @@ from binomap_core import __version__
 from binomap_core.cli.common import emit
 from binomap_core.errors import BinomapError
 
-COMMAND_MODULES: tuple[str, ...] = ("binomap_core.cli.info",)
+COMMAND_MODULES: tuple[str, ...] = (
+    "binomap_core.cli.info",
+    "binomap_core.cli.robot_cmds",
+)
 """Modules that contribute subcommands, in help order."""
 
 EXIT_USAGE = 2

@@ -1,0 +1,1 @@
+"""The adapter conformance suite, shipped as a pytest plugin (``pytest --binomap-robot NAME``)."""

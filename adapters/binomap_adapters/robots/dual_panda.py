@@ -1,0 +1,91 @@
+"""``dual_panda``: two Franka Pandas facing each other across a table (opposing-arm platform).
+
+World frame: origin on the floor under the table centre, x away from the demonstrator, y left,
+z up, so the task frame is the world frame shifted onto the table top (axis order ``+x +y +z``).
+The left arm stands on +y facing -y, the right arm on -y facing +y. The bases sit on pedestals
+``BASE_ABOVE_TABLE_M`` above the table top so that the hand can be both vertical (pointing down)
+and horizontal at table height (at floor level a Panda cannot hold its hand horizontal there).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from binomap_adapters.base import ArmSpec, BoxSpec, Embodiment, GripperSpec, RobotAdapter, WorkspaceBox
+from binomap_adapters.frames import TaskFrameMapping, rigid
+from binomap_adapters.robots.common import data_path, translation, yaw_pose
+
+TABLE_TOP_M = 0.60
+"""Height of the table top above the floor [m]."""
+TABLE_SIZE_M = (0.80, 0.60, 0.05)
+"""Table extents x, y, thickness [m]."""
+BASE_OFFSET_Y_M = 0.50
+"""Distance of each base from the table centre along y [m]."""
+BASE_ABOVE_TABLE_M = 0.10
+"""Height of the bases above the table top [m]."""
+PANDA_TCP_M = 0.1034
+"""Flange (panda_hand) to the fingertip centre of the closed fingers [m]."""
+
+JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+HOME = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)
+
+
+def panda_arm() -> ArmSpec:
+    """One Panda arm with its hand; limits from the URDF and a conservative share of Franka's
+    datasheet accelerations and jerks."""
+    return ArmSpec(
+        joint_names=JOINTS,
+        lower=np.array([-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671]),
+        upper=np.array([2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671]),
+        max_velocity=np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]),
+        max_acceleration=np.array([7.5, 3.75, 5.0, 6.25, 7.5, 10.0, 10.0]),
+        max_jerk=np.array([375.0, 187.5, 250.0, 312.5, 375.0, 500.0, 500.0]),
+        ee_frame="panda_hand",
+        tcp_offset=translation(PANDA_TCP_M),
+        home=np.array(HOME),
+        gripper=GripperSpec(
+            joint_names=("panda_finger_joint1", "panda_finger_joint2"),
+            closed=np.zeros(2),
+            opened=np.array([0.04, 0.04]),
+            max_opening_m=0.08,
+        ),
+    )
+
+
+class DualPanda(RobotAdapter):
+    """Two Pandas facing each other across a table."""
+
+    name = "dual_panda"
+
+    def build_embodiment(self) -> Embodiment:
+        urdf = data_path("franka_panda/panda.urdf")
+        z_base = TABLE_TOP_M + BASE_ABOVE_TABLE_M
+        table = BoxSpec(
+            "table",
+            np.array(TABLE_SIZE_M),
+            yaw_pose(0.0, 0.0, TABLE_TOP_M - TABLE_SIZE_M[2] / 2.0, 0.0),
+        )
+        pedestals = tuple(
+            BoxSpec(
+                f"{arm}_pedestal",
+                np.array([0.2, 0.2, z_base]),
+                yaw_pose(0.0, sign * BASE_OFFSET_Y_M, z_base / 2, 0.0),
+            )
+            for arm, sign in (("left", 1.0), ("right", -1.0))
+        )
+        return Embodiment(
+            name=self.name,
+            urdfs={"left": urdf, "right": urdf},
+            base_poses={
+                "left": yaw_pose(0.0, BASE_OFFSET_Y_M, z_base, -np.pi / 2),
+                "right": yaw_pose(0.0, -BASE_OFFSET_Y_M, z_base, np.pi / 2),
+            },
+            arms={"left": panda_arm(), "right": panda_arm()},
+            table=table,
+            mounts=pedestals,
+            workspaces={
+                "left": WorkspaceBox(np.array([-0.15, 0.0, 0.02]), np.array([0.15, 0.20, 0.25])),
+                "right": WorkspaceBox(np.array([-0.15, -0.20, 0.02]), np.array([0.15, 0.0, 0.25])),
+            },
+            task_frame=TaskFrameMapping(T_world_task=rigid(np.eye(3), np.array([0.0, 0.0, TABLE_TOP_M]))),
+        )

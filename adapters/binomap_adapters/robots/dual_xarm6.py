@@ -1,0 +1,93 @@
+"""``dual_xarm6``: two xArm6 with grippers side by side on a torso, both facing forward
+(humanoid-style platform).
+
+World frame (the torso's): origin on the floor under the torso, x to the robot's right, y
+forward, z up. The task frame's x (forward) is therefore world +y and its y (left) world -x:
+axis order ``+y -x +z``, the paper's axis-order adjustment for a humanoid mount.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from binomap_adapters.base import ArmSpec, BoxSpec, Embodiment, GripperSpec, RobotAdapter, WorkspaceBox
+from binomap_adapters.frames import TaskFrameMapping, rigid
+from binomap_adapters.robots.common import data_path, translation, yaw_pose
+
+TABLE_TOP_M = 0.60
+"""Height of the table top above the floor [m]."""
+TABLE_SIZE_M = (0.60, 0.80, 0.05)
+"""Table extents along world x (sideways), world y (forward) and thickness [m]."""
+TASK_FORWARD_M = 0.38
+"""Distance of the task-frame origin in front of the torso [m]."""
+SHOULDER_HALF_WIDTH_M = 0.28
+"""Half the distance between the two arm bases [m]."""
+BASE_ABOVE_TABLE_M = 0.05
+"""Height of the arm bases above the table top [m]."""
+XARM_TCP_M = 0.172
+"""Flange to the centre between the closed fingertips of the xArm gripper [m]."""
+
+JOINTS = tuple(f"joint{i}" for i in range(1, 7))
+GRIPPER = (
+    "drive_joint",
+    "left_finger_joint",
+    "left_inner_knuckle_joint",
+    "right_outer_knuckle_joint",
+    "right_finger_joint",
+    "right_inner_knuckle_joint",
+)
+HOME = (0.0, -0.2, -1.2, 0.0, 1.4, 0.0)
+
+
+def xarm6_arm() -> ArmSpec:
+    """One xArm6 with its gripper; limits from the URDF and UFactory's datasheet."""
+    two_pi = 2.0 * np.pi
+    return ArmSpec(
+        joint_names=JOINTS,
+        lower=np.array([-two_pi, -2.059, -3.927, -two_pi, -1.69297, -two_pi]),
+        upper=np.array([two_pi, 2.0944, 0.19198, two_pi, np.pi, two_pi]),
+        max_velocity=np.full(6, 3.14),
+        max_acceleration=np.full(6, 10.0),
+        max_jerk=np.full(6, 400.0),
+        ee_frame="xarm_gripper_base_link",
+        tcp_offset=translation(XARM_TCP_M),
+        home=np.array(HOME),
+        gripper=GripperSpec(
+            joint_names=GRIPPER, closed=np.full(6, 0.85), opened=np.zeros(6), max_opening_m=0.085
+        ),
+    )
+
+
+class DualXarm6(RobotAdapter):
+    """Two xArm6 side by side on a torso, facing forward."""
+
+    name = "dual_xarm6"
+
+    def build_embodiment(self) -> Embodiment:
+        urdf = data_path("xarm/xarm6_with_gripper.urdf")
+        z_base = TABLE_TOP_M + BASE_ABOVE_TABLE_M
+        # Task x (forward) = world +y, task y (left) = world -x, z = z.
+        R_world_task = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+        table_y = TASK_FORWARD_M + 0.08
+        table = BoxSpec(
+            "table", np.array(TABLE_SIZE_M), yaw_pose(0.0, table_y, TABLE_TOP_M - TABLE_SIZE_M[2] / 2.0, 0.0)
+        )
+        torso = BoxSpec("torso", np.array([0.72, 0.16, z_base]), yaw_pose(0.0, -0.03, z_base / 2.0, 0.0))
+        return Embodiment(
+            name=self.name,
+            urdfs={"left": urdf, "right": urdf},
+            base_poses={
+                "left": yaw_pose(-SHOULDER_HALF_WIDTH_M, 0.0, z_base, np.pi / 2),
+                "right": yaw_pose(SHOULDER_HALF_WIDTH_M, 0.0, z_base, np.pi / 2),
+            },
+            arms={"left": xarm6_arm(), "right": xarm6_arm()},
+            table=table,
+            mounts=(torso,),
+            workspaces={
+                "left": WorkspaceBox(np.array([-0.15, 0.0, 0.02]), np.array([0.15, 0.20, 0.25])),
+                "right": WorkspaceBox(np.array([-0.15, -0.20, 0.02]), np.array([0.15, 0.0, 0.25])),
+            },
+            task_frame=TaskFrameMapping(
+                T_world_task=rigid(R_world_task, np.array([0.0, TASK_FORWARD_M, TABLE_TOP_M]))
+            ),
+        )

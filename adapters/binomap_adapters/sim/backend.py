@@ -1,0 +1,323 @@
+"""PyBullet execution of joint trajectories: embodiment + table + objects, position control.
+
+Each backend owns its own PyBullet client (``BulletClient``), so several backends in one process
+do not interfere. DIRECT (headless) by default; ``gui=True`` opens a window. Nothing is rendered
+unless :meth:`SimBackend.render` is called.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient  # type: ignore[import-untyped]
+
+from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog
+from binomap_adapters.base import BoxSpec, RobotAdapter
+from binomap_core.errors import SimulationError
+from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """Scene physics settings.
+
+    Fields:
+        timestep_s: physics step [s].
+        solver_iterations: constraint-solver iterations per step [-].
+        gravity_mps2: gravity along -z [m/s^2].
+        joint_force_n: force/torque limit of the position controllers [N or N m].
+        position_gain: position gain of the position controllers [-].
+        gripper_force_n: force limit of the gripper joints [N].
+    """
+
+    timestep_s: float = 1.0 / 240.0
+    solver_iterations: int = 50
+    gravity_mps2: float = 9.81
+    joint_force_n: float = 500.0
+    position_gain: float = 0.3
+    gripper_force_n: float = 100.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.timestep_s <= 0.05:
+            raise ValueError("timestep_s must be in (0, 0.05]")
+        if self.solver_iterations < 1:
+            raise ValueError("solver_iterations must be >= 1")
+        if self.joint_force_n <= 0.0 or self.gripper_force_n <= 0.0 or not 0.0 < self.position_gain <= 1.0:
+            raise ValueError("forces must be positive and position_gain in (0, 1]")
+
+
+@dataclass(frozen=True, eq=False)
+class CameraImage:
+    """A rendered frame: rgb (H,W,3) uint8 and depth (H,W) metric [m]."""
+
+    rgb: np.ndarray
+    depth_m: np.ndarray
+
+
+class SimBackend(ExecutionBackend):
+    """A PyBullet world with the embodiment of ``adapter`` and its table.
+
+    Args:
+        adapter: the robot.
+        physics: scene physics settings.
+        gui: open a GUI window instead of running headless.
+    """
+
+    def __init__(
+        self, adapter: RobotAdapter, physics: PhysicsSettings | None = None, gui: bool = False
+    ) -> None:
+        self.adapter = adapter
+        self.physics = physics or PhysicsSettings()
+        self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._stop = False
+        self.rng = np.random.default_rng(0)
+        self.time_s = 0.0
+        self.labels: dict[int, str] = {}
+        self.robots: dict[Arm, int] = {}
+        self._joints: dict[Arm, list[int]] = {}
+        self._grip: dict[Arm, list[int]] = {}
+        self._ee: dict[Arm, int] = {}
+        self._grip_targets: dict[Arm, np.ndarray] = {}
+        self.reset(0)
+
+    # ------------------------------------------------------------------ scene
+    def reset(self, seed: int = 0) -> None:
+        """Rebuild the scene (embodiment, table, mounts) at home with closed grippers; reseed
+        :attr:`rng`. Objects added before are removed: add them again after a reset."""
+        c = self.client
+        c.resetSimulation()
+        p = self.physics
+        c.setTimeStep(p.timestep_s)
+        c.setPhysicsEngineParameter(numSolverIterations=p.solver_iterations, deterministicOverlappingPairs=1)
+        c.setGravity(0.0, 0.0, -p.gravity_mps2)
+        self.rng = np.random.default_rng(seed)
+        self.time_s = 0.0
+        self._stop = False
+        self.labels = {}
+        emb = self.adapter.embodiment
+        for box in (emb.table, *emb.mounts):
+            self.labels[self._add_box(box)] = box.name
+        for arm in ARMS:
+            pose = emb.base_poses[arm]
+            body = c.loadURDF(
+                emb.urdfs[arm],
+                pose.position.tolist(),
+                pose.quaternion.tolist(),
+                useFixedBase=True,
+                flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            )
+            self.robots[arm] = body
+            self.labels[body] = f"{arm}_arm"
+            index = {c.getJointInfo(body, j)[12].decode(): j for j in range(c.getNumJoints(body))}
+            names = {c.getJointInfo(body, j)[1].decode(): j for j in range(c.getNumJoints(body))}
+            spec = emb.arms[arm]
+            try:
+                self._joints[arm] = [names[n] for n in spec.joint_names]
+                self._grip[arm] = [names[n] for n in spec.gripper.joint_names]
+                self._ee[arm] = index[spec.ee_frame]
+            except KeyError as exc:
+                raise SimulationError(f"{emb.urdfs[arm]}: no joint or link {exc} for the {arm} arm") from None
+            self.set_arm_joints(arm, spec.home)
+            for j, v in zip(self._grip[arm], spec.gripper.closed, strict=True):
+                c.resetJointState(body, j, float(v))
+            self.set_gripper(arm, 0.0)
+
+    def _add_box(self, box: BoxSpec) -> int:
+        c = self.client
+        half = (box.size / 2.0).tolist()
+        col = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+        vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half, rgbaColor=[0.6, 0.5, 0.4, 1.0])
+        body: int = c.createMultiBody(0.0, col, vis, box.pose.position.tolist(), box.pose.quaternion.tolist())
+        return body
+
+    def add_urdf(
+        self, path: str | Path, pose: Pose, *, fixed: bool = False, scale: float = 1.0, label: str = ""
+    ) -> int:
+        """Load a URDF at ``pose`` [m, xyzw] (its link frame); returns the body id.
+
+        Raises:
+            SimulationError: the file cannot be loaded.
+        """
+        try:
+            body: int = self.client.loadURDF(
+                str(path),
+                pose.position.tolist(),
+                pose.quaternion.tolist(),
+                useFixedBase=fixed,
+                globalScaling=scale,
+            )
+        except pybullet.error as exc:
+            raise SimulationError(f"{path}: cannot load URDF ({exc})") from None
+        self.labels[body] = label or f"object_{body}"
+        return body
+
+    # ------------------------------------------------------------------ state
+    def set_arm_joints(self, arm: Arm, q: np.ndarray) -> None:
+        """Teleport ``arm``'s joints to ``q`` (n,) [rad] (set-up only, never during a task) and
+        hold them there."""
+        body = self.robots[arm]
+        for j, v in zip(self._joints[arm], q, strict=True):
+            self.client.resetJointState(body, j, float(v))
+        self._command(arm, np.asarray(q, dtype=np.float64))
+
+    def set_gripper(self, arm: Arm, opening: float) -> None:
+        """Command the jaws of ``arm`` to an opening fraction [-] (0 closed, 1 fully open)."""
+        targets = self.adapter.embodiment.arms[arm].gripper.targets(opening)
+        self._grip_targets[arm] = targets
+        self.client.setJointMotorControlArray(
+            self.robots[arm],
+            self._grip[arm],
+            pybullet.POSITION_CONTROL,
+            targetPositions=targets.tolist(),
+            forces=[self.physics.gripper_force_n] * len(targets),
+        )
+
+    def _command(self, arm: Arm, q: np.ndarray) -> None:
+        n = len(q)
+        self.client.setJointMotorControlArray(
+            self.robots[arm],
+            self._joints[arm],
+            pybullet.POSITION_CONTROL,
+            targetPositions=q.tolist(),
+            forces=[self.physics.joint_force_n] * n,
+            positionGains=[self.physics.position_gain] * n,
+        )
+
+    def joint_positions(self, arm: Arm) -> np.ndarray:
+        """Current joint positions (n,) [rad]."""
+        states = self.client.getJointStates(self.robots[arm], self._joints[arm])
+        return np.array([s[0] for s in states])
+
+    def tcp_pose(self, arm: Arm) -> Pose:
+        """Current TCP pose in the world [m, xyzw]."""
+        return Pose.from_matrix(self.link_pose(arm) @ self.adapter.embodiment.arms[arm].tcp_offset)
+
+    def link_pose(self, arm: Arm) -> np.ndarray:
+        """4x4 world pose of ``arm``'s end-effector link frame [m]."""
+        st = self.client.getLinkState(self.robots[arm], self._ee[arm], computeForwardKinematics=True)
+        T = np.eye(4)
+        T[:3, :3] = np.array(self.client.getMatrixFromQuaternion(st[5])).reshape(3, 3)
+        T[:3, 3] = st[4]
+        return T
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` steps."""
+        for _ in range(n):
+            self.client.stepSimulation()
+            self.time_s += self.physics.timestep_s
+
+    # ------------------------------------------------------------------ execution
+    def stop(self) -> None:
+        """Stop the running :meth:`execute` at its next step; the arms hold their position."""
+        self._stop = True
+
+    def execute(self, trajectory: JointTrajectory) -> ExecutionLog:
+        """Track ``trajectory`` with position control at the physics rate (targets linearly
+        interpolated between samples) and log joints, TCP poses and contacts at the sample times.
+
+        Raises:
+            SimulationError: the trajectory's joints do not match the robot.
+        """
+        emb = self.adapter.embodiment
+        for arm in ARMS:
+            if arm not in trajectory.arms or list(trajectory.arms[arm].joint_names) != list(
+                emb.arms[arm].joint_names
+            ):
+                raise SimulationError(f"trajectory joints do not match the {arm} arm of '{emb.name}'")
+        dt = self.physics.timestep_s
+        t_rel = trajectory.times - trajectory.times[0]
+        n_steps = int(np.ceil(t_rel[-1] / dt - 1e-9)) + 1
+        step_t = np.minimum(np.arange(n_steps) * dt, t_rel[-1])
+        cmd = {a: _interp(step_t, t_rel, trajectory.arms[a].positions) for a in ARMS}
+        log_at = np.unique(np.clip(np.searchsorted(step_t, t_rel), 0, n_steps - 1))
+        log_set = set(log_at.tolist())
+        t0 = self.time_s
+        times: list[float] = []
+        joints: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
+        commanded: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
+        tcps: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
+        contacts: dict[tuple[str, str], list[float]] = {}
+        self._stop = False
+        stopped = False
+        for k in range(n_steps):
+            if self._stop:
+                stopped = True
+                break
+            for a in ARMS:
+                self._command(a, cmd[a][k])
+            self.step()
+            self._record_contacts(contacts, self.time_s - t0)
+            if k in log_set:
+                times.append(self.time_s - t0)
+                for a in ARMS:
+                    joints[a].append(self.joint_positions(a))
+                    commanded[a].append(cmd[a][k])
+                    pose = self.tcp_pose(a)
+                    tcps[a].append(np.concatenate([pose.position, pose.quaternion]))
+        if stopped:
+            for a in ARMS:
+                self._command(a, self.joint_positions(a))
+        records = tuple(ContactRecord(k[0], k[1], v[0], v[1]) for k, v in sorted(contacts.items()))
+        n_arm = {a: emb.arms[a].dof for a in ARMS}
+        return ExecutionLog(
+            times=np.array(times),
+            joint_positions={a: np.array(joints[a]).reshape(-1, n_arm[a]) for a in ARMS},
+            commanded_positions={a: np.array(commanded[a]).reshape(-1, n_arm[a]) for a in ARMS},
+            tcp_poses={a: np.array(tcps[a]).reshape(-1, 7) for a in ARMS},
+            contacts=records,
+            stopped=stopped,
+        )
+
+    def _record_contacts(self, contacts: dict[tuple[str, str], list[float]], t: float) -> None:
+        forces: dict[tuple[str, str], float] = {}
+        for cp in self.client.getContactPoints():
+            a, b = self.labels.get(cp[1], f"body_{cp[1]}"), self.labels.get(cp[2], f"body_{cp[2]}")
+            if a == b:
+                continue
+            key = (a, b) if a < b else (b, a)
+            forces[key] = forces.get(key, 0.0) + float(cp[9])
+        for key, f in forces.items():
+            entry = contacts.setdefault(key, [0.0, t])
+            entry[0] = max(entry[0], f)
+
+    # ------------------------------------------------------------------ rendering
+    def render(
+        self,
+        eye_m: np.ndarray,
+        target_m: np.ndarray,
+        width: int = 320,
+        height: int = 240,
+        fov_deg: float = 60.0,
+        near_m: float = 0.05,
+        far_m: float = 5.0,
+    ) -> CameraImage:
+        """Render one frame with TinyRenderer from ``eye_m`` looking at ``target_m`` (world, [m])."""
+        c = self.client
+        view = c.computeViewMatrix(list(map(float, eye_m)), list(map(float, target_m)), [0.0, 0.0, 1.0])
+        proj = c.computeProjectionMatrixFOV(fov_deg, width / height, near_m, far_m)
+        _, _, rgba, depth, _ = c.getCameraImage(width, height, view, proj, renderer=pybullet.ER_TINY_RENDERER)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        d = np.asarray(depth, dtype=np.float64).reshape(height, width)
+        return CameraImage(rgb, far_m * near_m / (far_m - (far_m - near_m) * d))
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client."""
+        self.client.disconnect()
+
+    @contextmanager
+    def session(self) -> Iterator[SimBackend]:
+        """``with backend.session():`` closes the client on exit."""
+        try:
+            yield self
+        finally:
+            self.close()
+
+
+def _interp(t: np.ndarray, tp: np.ndarray, values: np.ndarray) -> np.ndarray:
+    out: np.ndarray = np.column_stack([np.interp(t, tp, values[:, j]) for j in range(values.shape[1])])
+    return out

@@ -1,0 +1,77 @@
+"""ruckig timing: one timeline, limits, and no path to the cloud waypoint API."""
+
+from __future__ import annotations
+
+import ast
+import socket
+from pathlib import Path
+from typing import Any
+
+import binomap_adapters
+import binomap_planners
+import numpy as np
+import pytest
+import ruckig
+from binomap_planners import timing
+
+from binomap_core import plugins
+
+CLOUD_ATTRIBUTE = "intermediate" + "_positions"
+
+
+class RecordingInput(ruckig.InputParameter):  # type: ignore[misc]
+    """An InputParameter that fails the test if the cloud-waypoint attribute is ever set."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == CLOUD_ATTRIBUTE:
+            raise AssertionError("the ruckig cloud waypoint API was reached")
+        super().__setattr__(name, value)
+
+
+def _path(n: int = 30) -> dict[str, np.ndarray]:
+    robot = plugins.get("robot", "dual_panda")
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    return {arm: robot.embodiment.arms[arm].home + 0.3 * np.sin(np.pi * s) for arm in ("left", "right")}
+
+
+def test_no_code_path_sets_intermediate_waypoints(monkeypatch: pytest.MonkeyPatch) -> None:
+    def no_network(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("network access attempted")
+
+    monkeypatch.setattr(timing.ruckig, "InputParameter", RecordingInput)
+    monkeypatch.setattr(socket.socket, "connect", no_network)
+    robot = plugins.get("robot", "dual_panda")
+    timed = timing.time_joint_path(robot, _path(), np.linspace(0.0, 2.0, 30))
+    assert timed.trajectory.duration >= 2.0 - 1e-9
+
+
+def test_no_source_mentions_the_cloud_attribute() -> None:
+    for package in (binomap_planners, binomap_adapters):
+        for path in Path(next(iter(package.__path__))).rglob("*.py"):
+            tree = ast.parse(path.read_text())
+            names = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)}
+            names |= {
+                n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+            }
+            assert CLOUD_ATTRIBUTE not in names, path
+
+
+def test_shared_timeline_respects_limits_and_input_times() -> None:
+    robot = plugins.get("robot", "dual_panda")
+    times = np.linspace(0.0, 3.0, 30)
+    timed = timing.time_joint_path(robot, _path(), times, timing.TimingSettings(control_rate_hz=200.0))
+    traj = timed.trajectory
+    assert np.all(np.diff(timed.waypoint_times) >= np.diff(times) - 1e-9)
+    assert np.allclose(np.diff(traj.times)[:-1], 1 / 200.0)
+    for arm in ("left", "right"):
+        spec = robot.embodiment.arms[arm]
+        assert np.all(np.abs(traj.arms[arm].velocities) <= spec.max_velocity * (1 + 1e-9))
+        assert np.allclose(traj.arms[arm].positions[-1], _path()[arm][-1])
+
+
+def test_mismatched_waypoint_counts_are_rejected() -> None:
+    robot = plugins.get("robot", "dual_panda")
+    q = _path()
+    q["right"] = q["right"][:-1]
+    with pytest.raises(ValueError, match="same number"):
+        timing.time_joint_path(robot, q)
