@@ -15,10 +15,14 @@ from binomap_core.models.base import VersionedFile
 FILE_KINDS: dict[str, str] = {
     "primitive": "binomap_core.models:BimanualPrimitive",
     "joint_trajectory": "binomap_core.models:JointTrajectory",
+    "coarse_trajectory": "binomap_core.stages.trajectories:CoarseTrajectory",
+    "refined_trajectory": "binomap_core.stages.trajectories:RefinedTrajectory",
+    "demo": "binomap_core.demo.models:DemoMeta",
+    "hand_keypoints": "binomap_core.demo.models:HandKeypoints",
 }
 """File kind -> ``module:Model`` of its pydantic model (a :class:`VersionedFile`)."""
 
-PATH_LOADERS: dict[str, str] = {}
+PATH_LOADERS: dict[str, str] = {"demo": "binomap_core.demo.loader:DEMO_LOADER"}
 """Kinds that are not one JSON/YAML document (a demo folder, a CSV) -> ``module:function(path)``."""
 
 

@@ -18,6 +18,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from binomap_core.errors import InputError, OutputExistsError
+from binomap_core.models.base import VersionedFile
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -254,6 +255,10 @@ def parse_model(
     """Validate ``data`` as ``model``, raising :class:`InputError` rather than pydantic's error."""
     if not isinstance(data, dict):
         raise InputError(f"expected a mapping at the top level, got {type(data).__name__}", path=path)
+    if issubclass(model, VersionedFile):
+        for key in ("kind", "schema_version"):
+            if key not in data:
+                raise InputError(f"missing (expected {getattr(model, key.upper())!r})", path=path, field=key)
     try:
         return model.model_validate(data)
     except ValidationError as exc:

@@ -32,6 +32,7 @@ all; ``none`` loads only the built-ins."""
 BUILTIN_PLUGINS: tuple[str, ...] = (
     "binomap_core.builtin",
     "binomap_adapters.plugin",
+    "binomap_core.demo.plugin",
 )
 """Modules of the built-in plugins, registered through the same manager as third-party ones."""
 

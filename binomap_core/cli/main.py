@@ -19,6 +19,7 @@ from binomap_core.errors import BinomapError
 COMMAND_MODULES: tuple[str, ...] = (
     "binomap_core.cli.info",
     "binomap_core.cli.robot_cmds",
+    "binomap_core.cli.learn_cmds",
 )
 """Modules that contribute subcommands, in help order."""
 

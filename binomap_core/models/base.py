@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 
 def _equal(a: Any, b: Any) -> bool:
@@ -35,23 +35,22 @@ class FrozenModel(BaseModel):
 class VersionedFile(FrozenModel):
     """A model that is saved as a file: it carries ``kind`` and ``schema_version``.
 
-    Subclasses set ``KIND`` and ``SCHEMA_VERSION``; a loader refuses any other version.
+    Subclasses set ``KIND`` and ``SCHEMA_VERSION``. Built in code, both default to the class's
+    values; read from a file, both must be present (:func:`binomap_core.io.parse_model`) and a
+    loader refuses any other version.
     """
 
     KIND: ClassVar[str] = ""
     SCHEMA_VERSION: ClassVar[int] = 1
 
-    kind: str
-    schema_version: int
-
-    def __init__(self, **data: Any) -> None:
-        data.setdefault("kind", self.KIND)
-        data.setdefault("schema_version", self.SCHEMA_VERSION)
-        super().__init__(**data)
+    kind: str = Field(default="", validate_default=True)
+    schema_version: int = Field(default=0, validate_default=True)
 
     @field_validator("kind")
     @classmethod
     def _check_kind(cls, value: str) -> str:
+        if value == "":
+            return cls.KIND
         if value != cls.KIND:
             raise ValueError(f"kind must be '{cls.KIND}', got '{value}'")
         return value
@@ -59,6 +58,8 @@ class VersionedFile(FrozenModel):
     @field_validator("schema_version")
     @classmethod
     def _check_version(cls, value: int) -> int:
+        if value == 0:
+            return cls.SCHEMA_VERSION
         if value != cls.SCHEMA_VERSION:
             raise ValueError(
                 f"unknown schema_version {value} for a {cls.KIND} file (this binomap reads version "

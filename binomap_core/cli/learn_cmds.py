@@ -1,0 +1,116 @@
+"""Subcommands of stages 1-2: ``extract``, ``import-trajectory`` and ``refine``."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+from binomap_core.cli.common import CommandResult, add_output_options
+from binomap_core.io import load_model, save_model, write_json
+from binomap_core.stages.trajectories import CoarseTrajectory
+
+
+def _coarse_summary(coarse: CoarseTrajectory) -> dict[str, Any]:
+    return {
+        "kind": coarse.kind,
+        "source": coarse.source,
+        "t_s": coarse.t_s,
+        "t_e": coarse.t_e,
+        "frames": len(coarse.frame_times),
+        "valid_frames": {arm: sum(getattr(coarse, f"{arm}_valid")) for arm in ("left", "right")},
+        "rejections": coarse.rejections,
+        "relabelled": coarse.relabelled,
+        "object_cloud_points": 0 if coarse.object_cloud is None else len(coarse.object_cloud),
+    }
+
+
+def _coarse_result(coarse: CoarseTrajectory, seconds: float) -> CommandResult:
+    data = {**_coarse_summary(coarse), "timings_s": {"stage1": seconds}}
+    valid = data["valid_frames"]
+    text = (
+        f"coarse trajectory {coarse.t_s:.2f}-{coarse.t_e:.2f} s: {valid['left']} left / {valid['right']} right "
+        f"valid frames of {data['frames']}; rejected {coarse.rejections}"
+    )
+    return CommandResult(data, text, write_out=lambda p, force: save_model(coarse, p, force=force))
+
+
+def _extract(args: argparse.Namespace) -> CommandResult:
+    from binomap_core.demo.loader import load_demo
+    from binomap_core.stages.extract import ExtractSettings, extract
+
+    start = time.perf_counter()
+    coarse = extract(load_demo(args.demo), ExtractSettings(map_points=not args.no_map_points))
+    return _coarse_result(coarse, time.perf_counter() - start)
+
+
+def _import(args: argparse.Namespace) -> CommandResult:
+    from binomap_core.stages.real_import import import_trajectory_csv
+
+    start = time.perf_counter()
+    coarse = import_trajectory_csv(args.csv)
+    return _coarse_result(coarse, time.perf_counter() - start)
+
+
+def _refine(args: argparse.Namespace) -> CommandResult:
+    from binomap_core.stages.plots import plot_refinement
+    from binomap_core.stages.refine import RefineSettings, refine
+
+    start = time.perf_counter()
+    coarse = load_model(CoarseTrajectory, args.coarse)
+    loaded = time.perf_counter()
+    settings = RefineSettings(
+        smooth_points=not args.no_smooth_points,
+        smooth_pose=not args.no_smooth_pose,
+        n_anchors=args.anchors,
+        rate_hz=args.rate,
+    )
+    result = refine(coarse, settings)
+    done = time.perf_counter()
+    report = {
+        "source": coarse.source,
+        "arms": {arm: rep.as_dict() for arm, rep in result.reports.items()},
+        "samples": len(result.refined.times),
+        "settings": settings.as_hyperparameters(),
+        "timings_s": {"load": loaded - start, "stage2": done - loaded},
+    }
+    if args.report is not None:
+        write_json(args.report, report, force=args.force)
+
+    def write_out(path: Path, force: bool) -> None:
+        save_model(result.refined, path, force=force)
+        plot_refinement(coarse, result.refined, path.with_suffix(".png"), force=force, title=coarse.source)
+
+    lines = [
+        f"{arm}: max step {r['max_position_step_m'] * 1000:.1f} mm, {r['max_orientation_step_deg']:.2f} deg; "
+        f"end deviation {r['end_deviation_m'] * 1000:.1f} mm"
+        for arm, r in ((a, rep.as_dict()) for a, rep in result.reports.items())
+    ]
+    return CommandResult(report, "\n".join(lines), write_out=write_out)
+
+
+def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``extract``, ``import-trajectory`` and ``refine``."""
+    p = sub.add_parser("extract", help="stage 1: a demo folder -> coarse trajectory")
+    p.add_argument("demo", type=Path, help="the demo folder (holding demo.json)")
+    p.add_argument("--no-map-points", action="store_true", help="ablation: use the tracker's 3D, not depth")
+    add_output_options(p, "write the coarse trajectory (JSON) here")
+    p.set_defaults(handler=_extract)
+
+    p = sub.add_parser(
+        "import-trajectory", help="import a real 21-column trajectory CSV as a coarse trajectory"
+    )
+    p.add_argument("csv", type=Path)
+    add_output_options(p, "write the coarse trajectory (JSON) here")
+    p.set_defaults(handler=_import)
+
+    p = sub.add_parser("refine", help="stage 2: smooth a coarse trajectory onto one uniform timeline")
+    p.add_argument("coarse", type=Path, help="a coarse_trajectory file")
+    p.add_argument("--report", type=Path, help="write the JSON report (step figures, timings) here")
+    p.add_argument("--anchors", type=int, default=3, help="intermediate anchor frames n (default 3)")
+    p.add_argument("--rate", type=float, default=0.0, help="output rate [Hz] (default: the recording's fps)")
+    p.add_argument("--no-smooth-points", action="store_true", help="ablation: no plane fit / B-spline")
+    p.add_argument("--no-smooth-pose", action="store_true", help="ablation: no anchors / SLERP")
+    add_output_options(p, "write the refined trajectory (JSON) here, and its plot beside it (.png)")
+    p.set_defaults(handler=_refine)

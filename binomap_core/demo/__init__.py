@@ -1,0 +1,1 @@
+"""Demonstration folders: the format (``demo.json`` + frames + hand joints), its loader and writer."""

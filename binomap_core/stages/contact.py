@@ -1,0 +1,240 @@
+"""Geometry-aware iterative contact adjustment (paper Sec. III-C-2, Eq. 4).
+
+In iteration k the target distance is d_k = d_1 * gamma^(k-1) (k <= k_max), measured from the
+gripper's contact surface to o_base along the inter-arm line. A rule turns d_k into a candidate:
+
+- ``primary_support`` (Eq. 4 as written): the primary arm's initial contact moves along the line
+  to d_k; s_k = |p'_P - p_S| / |p_P - p_S| scales the whole primary trajectory relative to the
+  support arm, which is unchanged.
+- ``symmetric``: both arms are scaled about their midpoint until the nearer one is at d_k.
+- ``single_arm``: the one arm's trajectory is translated along its approach direction (towards
+  the nearest point of o_base) until it is at d_k.
+
+The inter-arm gap is bounded below, so that scaling cannot drive the grippers into each other or
+through the object. Each candidate is judged by a :class:`~binomap_core.verifiers.ContactVerifier`
+and the history of (k, d_k, s_k, verdict) is stored in the primitive's provenance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from binomap_core.errors import InputError
+from binomap_core.models import Arm, BimanualPrimitive, ContactAdjustmentStep, PoseTrajectory, SkillCategory
+from binomap_core.verifiers import ContactVerifier, VerificationContext
+
+Rule = Literal["primary_support", "symmetric", "single_arm"]
+RULES: tuple[Rule, ...] = ("primary_support", "symmetric", "single_arm")
+
+DEFAULT_RULE: dict[SkillCategory, Rule] = {
+    SkillCategory.SINGLE_ARM: "single_arm",
+    SkillCategory.PRIMARY_SUPPORT: "primary_support",
+    SkillCategory.COOPERATIVE: "symmetric",
+}
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """Settings of the contact adjustment.
+
+    Fields:
+        d1_m: initial target distance d_1 [m].
+        gamma: decay factor [-], 0 < gamma < 1.
+        max_iterations: k_max [-].
+        surface_offset_m: distance from the TCP to the gripper's contact surface, towards the
+            object [m].
+        ray_radius_m: cloud points within this distance of the inter-arm line count as on it [m].
+        min_gap_m: smallest inter-arm distance any candidate may reach at any time [m].
+        max_scale_change: |s_k - 1| is clamped to this [-].
+    """
+
+    d1_m: float = 0.005
+    gamma: float = 0.85
+    max_iterations: int = 10
+    surface_offset_m: float = 0.0
+    ray_radius_m: float = 0.01
+    min_gap_m: float = 0.03
+    max_scale_change: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.d1_m <= 0.0 or not 0.0 < self.gamma < 1.0 or self.max_iterations < 1:
+            raise ValueError("need d1_m > 0, 0 < gamma < 1 and max_iterations >= 1")
+        if self.surface_offset_m < 0.0 or self.ray_radius_m <= 0.0 or self.min_gap_m < 0.0:
+            raise ValueError("surface_offset_m >= 0, ray_radius_m > 0 and min_gap_m >= 0 are required")
+        if not 0.0 < self.max_scale_change < 1.0:
+            raise ValueError("max_scale_change must be in (0, 1)")
+
+    def distance(self, k: int) -> float:
+        """d_k = d_1 * gamma^(k-1) [m]."""
+        return self.d1_m * self.gamma ** (k - 1)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One candidate of iteration k: the primitive, the scale s_k [-] and whether a bound clamped it."""
+
+    primitive: BimanualPrimitive
+    scale: float
+    clamped: bool
+
+
+@dataclass(frozen=True)
+class AdjustmentResult:
+    """The adjustment's outcome: the last candidate (the successful one if ``success``) and the history."""
+
+    primitive: BimanualPrimitive
+    success: bool
+    steps: list[ContactAdjustmentStep]
+
+
+def surface_gap(point: np.ndarray, toward: np.ndarray, cloud: np.ndarray, s: ContactSettings) -> float:
+    """Distance from the contact surface at ``point`` [m] to o_base along unit ``toward`` [m].
+
+    The first cloud point within ``ray_radius_m`` of the ray counts; if none is on the ray, the
+    nearest cloud point's distance is used. Negative means the surface is inside the object.
+    """
+    rel = cloud - point
+    along = rel @ toward
+    off = np.linalg.norm(rel - np.outer(along, toward), axis=1)
+    on_ray = (off <= s.ray_radius_m) & (along > -s.ray_radius_m)
+    hit = float(along[on_ray].min()) if on_ray.any() else float(cKDTree(cloud).query(point)[0])
+    return hit - s.surface_offset_m
+
+
+def _with_positions(traj: PoseTrajectory, positions: np.ndarray) -> PoseTrajectory:
+    return PoseTrajectory(times=traj.times, positions=positions, quaternions=traj.quaternions)
+
+
+def _bounded_scale(scale: float, gaps: np.ndarray, factor: float, s: ContactSettings) -> tuple[float, bool]:
+    """Clamp s so that |s - 1| <= max_scale_change and min_t(factor(s) * gap_t) >= min_gap."""
+    lo, hi = 1.0 - s.max_scale_change, 1.0 + s.max_scale_change
+    smallest = float(gaps.min())
+    if smallest > 0.0:
+        lo = max(lo, s.min_gap_m / (smallest * factor))
+    bounded = min(max(scale, lo), hi)
+    return bounded, bounded != scale
+
+
+def make_candidate(
+    primitive: BimanualPrimitive, cloud: np.ndarray, distance_m: float, rule: Rule, s: ContactSettings
+) -> Candidate:
+    """The candidate of Eq. 4 (or the ``symmetric`` / ``single_arm`` rule) for target ``distance_m`` [m].
+
+    Raises:
+        InputError: the rule needs a primary arm and the primitive has none, or the arms coincide.
+    """
+    left, right = primitive.left.positions, primitive.right.positions
+    if rule == "single_arm":
+        arm: Arm = primitive.primary_arm or "right"
+        traj = primitive.arm(arm)
+        p0 = traj.positions[0]
+        nearest = cloud[int(cKDTree(cloud).query(p0)[1])]
+        approach = (nearest - p0) / max(float(np.linalg.norm(nearest - p0)), 1e-12)
+        shift = surface_gap(p0, approach, cloud, s) - distance_m
+        moved = _with_positions(traj, traj.positions + shift * approach)
+        update = {"left": moved} if arm == "left" else {"right": moved}
+        return Candidate(primitive.model_copy(update=update), 1.0, False)
+    line = right[0] - left[0]
+    span = float(np.linalg.norm(line))
+    if span < 1e-9:
+        raise InputError("the two arms start at the same point: the inter-arm line is undefined")
+    unit = line / span
+    gaps = np.linalg.norm(right - left, axis=1)
+    if rule == "primary_support":
+        if primitive.primary_arm is None:
+            raise InputError("the primary_support rule needs primitive.primary_arm")
+        primary: Arm = primitive.primary_arm
+        toward = -unit if primary == "right" else unit  # from the primary arm towards the support arm
+        p_primary = primitive.arm(primary).positions[0]
+        moved = p_primary + (surface_gap(p_primary, toward, cloud, s) - distance_m) * toward
+        support = left[0] if primary == "right" else right[0]
+        scale, clamped = _bounded_scale(float(np.linalg.norm(moved - support)) / span, gaps, 1.0, s)
+        base = left if primary == "right" else right
+        new = base + scale * (primitive.arm(primary).positions - base)  # Eq. 4
+        traj = _with_positions(primitive.arm(primary), new)
+        update = {"right": traj} if primary == "right" else {"left": traj}
+        return Candidate(primitive.model_copy(update=update), scale, clamped)
+    gap = min(surface_gap(left[0], unit, cloud, s), surface_gap(right[0], -unit, cloud, s))
+    scale, clamped = _bounded_scale((span - 2.0 * (gap - distance_m)) / span, gaps, 1.0, s)
+    mid = 0.5 * (left + right)
+    return Candidate(
+        primitive.model_copy(
+            update={
+                "left": _with_positions(primitive.left, mid + scale * (left - mid)),
+                "right": _with_positions(primitive.right, mid + scale * (right - mid)),
+            }
+        ),
+        scale,
+        clamped,
+    )
+
+
+def adjust_contact(
+    primitive: BimanualPrimitive,
+    verifier: ContactVerifier,
+    *,
+    task_pair: str,
+    robot: str,
+    rule: Rule | None = None,
+    settings: ContactSettings | None = None,
+    cloud: np.ndarray | None = None,
+    seed: int = 0,
+) -> AdjustmentResult:
+    """Iterate Eq. 4: try d_1, d_2, ... until the verifier accepts a candidate or k_max is reached.
+
+    Args:
+        primitive: the smoothed primitive (P after stage 2's smoothing).
+        verifier: judges each candidate.
+        task_pair: the task pair whose success predicate the verifier applies.
+        robot: the robot embodiment name.
+        rule: the skill's rule (default: from the primitive's category).
+        settings: d_1, gamma, k_max and the bounds.
+        cloud: o_base (N,3) [m] (default: ``primitive.base_cloud``).
+        seed: seed passed to the verifier.
+
+    Raises:
+        InputError: no object cloud, or an unknown rule.
+    """
+    s = settings or ContactSettings()
+    rule = rule or DEFAULT_RULE[primitive.category]
+    if rule not in RULES:
+        raise InputError(f"unknown contact rule '{rule}' (available: {', '.join(RULES)})")
+    points = primitive.base_cloud if cloud is None else np.asarray(cloud, dtype=np.float64)
+    if points is None or len(points) == 0:
+        raise InputError("contact adjustment needs the object cloud o_base (primitive.base_cloud is empty)")
+    steps: list[ContactAdjustmentStep] = []
+    candidate = primitive
+    success = False
+    for k in range(1, s.max_iterations + 1):
+        d_k = s.distance(k)
+        made = make_candidate(primitive, points, d_k, rule, s)
+        verdict = verifier.verify(made.primitive, VerificationContext(task_pair, robot, k, d_k, seed))
+        reason = verdict.reason + (" (scale clamped by the gap bounds)" if made.clamped else "")
+        steps.append(
+            ContactAdjustmentStep(
+                k=k, distance_m=d_k, scale=made.scale, success=verdict.success, reason=reason
+            )
+        )
+        candidate = made.primitive
+        if verdict.success:
+            success = True
+            break
+    provenance = candidate.provenance.model_copy(
+        update={
+            "contact_adjustment": steps,
+            "stage_settings": {
+                **candidate.provenance.stage_settings,
+                "contact": {
+                    "rule": rule,
+                    "d1_m": s.d1_m,
+                    "gamma": s.gamma,
+                    "max_iterations": s.max_iterations,
+                },
+            },
+        }
+    )
+    return AdjustmentResult(candidate.model_copy(update={"provenance": provenance}), success, steps)

@@ -1,0 +1,124 @@
+"""The contact adjustment loop (Eq. 4) against a fake verifier that judges geometry."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from binomap_core.models import BimanualPrimitive, ObjectGeometry, PoseTrajectory
+from binomap_core.stages.contact import ContactSettings, adjust_contact, make_candidate, surface_gap
+from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
+
+RADIUS = 0.06
+
+
+def _ball_cloud() -> np.ndarray:
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=(4000, 3))
+    return RADIUS * v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def _arm(y0: float, n: int = 30) -> PoseTrajectory:
+    t = np.arange(n) / 30.0
+    pos = np.stack([np.zeros(n), np.full(n, y0), np.linspace(0.0, 0.05, n)], axis=1)
+    return PoseTrajectory(times=t, positions=pos, quaternions=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
+
+
+def _primitive(category: str = "primary_support", gap: float = 0.02) -> BimanualPrimitive:
+    geometry = ObjectGeometry(
+        centroid=[0.0, 0.0, 0.0],
+        extents=[0.12, 0.12, 0.12],
+        characteristic_dimension_m=0.12,
+        direction=[0.0, 1.0, 0.0],
+        slice_height_m=0.0,
+    )
+    return BimanualPrimitive(
+        skill="pivoting",
+        category=category,
+        primary_arm=None if category == "cooperative" else "right",
+        left=_arm(RADIUS + gap),
+        right=_arm(-(RADIUS + gap)),
+        base_object=geometry,
+        base_cloud=_ball_cloud(),
+    )
+
+
+class GapVerifier(ContactVerifier):
+    """Succeeds when every moved arm's initial contact surface is within ``limit`` of the ball."""
+
+    name = "gap"
+
+    def __init__(self, limit: float) -> None:
+        self.limit = limit
+        self.seen: list[float] = []
+
+    def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
+        gap = float(np.linalg.norm(candidate.right.positions[0]) - RADIUS)
+        self.seen.append(gap)
+        return Verdict(gap <= self.limit, f"gap {gap * 1000:.2f} mm")
+
+
+def test_distance_schedule_and_history() -> None:
+    verifier = GapVerifier(limit=0.0030)
+    result = adjust_contact(_primitive(), verifier, task_pair="pivoting_bowl", robot="fake")
+    assert result.success
+    expected = [0.005 * 0.85**k for k in range(5)]  # 3.07 mm at k = 4 fails, 2.61 mm at k = 5 passes
+    assert [s.distance_m for s in result.steps] == pytest.approx(expected)
+    assert [s.success for s in result.steps] == [False, False, False, False, True]
+    assert verifier.seen == pytest.approx(expected, abs=5e-4)  # the cloud is sampled, not exact
+    assert result.primitive.provenance.contact_adjustment == result.steps
+    assert result.primitive.provenance.stage_settings["contact"]["rule"] == "primary_support"
+
+
+def test_primary_support_is_eq4() -> None:
+    prim = _primitive()
+    cand = make_candidate(prim, prim.base_cloud, 0.005, "primary_support", ContactSettings())  # type: ignore[arg-type]
+    assert np.array_equal(cand.primitive.left.positions, prim.left.positions)  # support unchanged
+    rel_old = prim.right.positions - prim.left.positions
+    rel_new = cand.primitive.right.positions - prim.left.positions
+    assert np.allclose(rel_new, cand.scale * rel_old)
+    assert cand.scale == pytest.approx((2 * RADIUS + 0.02 + 0.005) / (2 * RADIUS + 0.04), abs=1e-3)
+
+
+def test_symmetric_scales_both_about_the_midpoint() -> None:
+    prim = _primitive("cooperative")
+    cand = make_candidate(prim, prim.base_cloud, 0.004, "symmetric", ContactSettings())  # type: ignore[arg-type]
+    for arm in (cand.primitive.left, cand.primitive.right):
+        assert float(np.linalg.norm(arm.positions[0]) - RADIUS) == pytest.approx(0.004, abs=6e-4)
+    mid_old = 0.5 * (prim.left.positions + prim.right.positions)
+    mid_new = 0.5 * (cand.primitive.left.positions + cand.primitive.right.positions)
+    assert np.allclose(mid_old, mid_new)
+
+
+def test_single_arm_translates_along_the_approach() -> None:
+    prim = _primitive("single_arm")
+    cand = make_candidate(prim, prim.base_cloud, 0.005, "single_arm", ContactSettings())  # type: ignore[arg-type]
+    shift = cand.primitive.right.positions - prim.right.positions
+    assert np.allclose(shift, shift[0])  # a pure translation
+    assert shift[0, 1] > 0.0  # towards the ball
+    assert float(np.linalg.norm(cand.primitive.right.positions[0]) - RADIUS) == pytest.approx(0.005, abs=6e-4)
+
+
+def test_gap_bound_stops_the_grippers_meeting() -> None:
+    prim = _primitive(gap=0.03)
+    settings = ContactSettings(min_gap_m=0.16)
+    cand = make_candidate(prim, prim.base_cloud, 0.001, "primary_support", settings)  # type: ignore[arg-type]
+    assert cand.clamped
+    gaps = np.linalg.norm(cand.primitive.right.positions - cand.primitive.left.positions, axis=1)
+    assert gaps.min() >= 0.16 - 1e-9
+
+
+def test_failing_verifier_runs_k_max_times() -> None:
+    result = adjust_contact(_primitive(), GapVerifier(limit=-1.0), task_pair="p", robot="fake")
+    assert not result.success and len(result.steps) == 10
+    assert result.steps[-1].distance_m == pytest.approx(0.005 * 0.85**9)
+
+
+def test_surface_gap_along_the_line() -> None:
+    cloud = _ball_cloud()
+    gap = surface_gap(np.array([0.0, -0.1, 0.0]), np.array([0.0, 1.0, 0.0]), cloud, ContactSettings())
+    assert gap == pytest.approx(0.04, abs=1e-3)
+    offset = ContactSettings(surface_offset_m=0.01)
+    assert surface_gap(np.array([0.0, -0.1, 0.0]), np.array([0.0, 1.0, 0.0]), cloud, offset) == pytest.approx(
+        0.03, abs=1e-3
+    )
