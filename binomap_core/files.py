@@ -19,6 +19,7 @@ FILE_KINDS: dict[str, str] = {
     "refined_trajectory": "binomap_core.stages.trajectories:RefinedTrajectory",
     "demo": "binomap_core.demo.models:DemoMeta",
     "hand_keypoints": "binomap_core.demo.models:HandKeypoints",
+    "scene": "binomap_core.scenes.model:SceneFile",
 }
 """File kind -> ``module:Model`` of its pydantic model (a :class:`VersionedFile`)."""
 

@@ -33,6 +33,8 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "binomap_core.builtin",
     "binomap_adapters.plugin",
     "binomap_core.demo.plugin",
+    "binomap_core.objects.plugin",
+    "binomap_core.perception.plugin",
 )
 """Modules of the built-in plugins, registered through the same manager as third-party ones."""
 

@@ -20,6 +20,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "binomap_core.cli.info",
     "binomap_core.cli.robot_cmds",
     "binomap_core.cli.learn_cmds",
+    "binomap_core.cli.objects_cmd",
 )
 """Modules that contribute subcommands, in help order."""
 

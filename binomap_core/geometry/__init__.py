@@ -1,0 +1,1 @@
+"""Geometry shared by perception and the three stages."""

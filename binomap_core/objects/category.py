@@ -1,0 +1,247 @@
+"""The object category base class: size parameters, instance sets, states and spawning in PyBullet."""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import ClassVar, Literal, get_args
+
+import numpy as np
+import pybullet as p
+from scipy.spatial.transform import Rotation
+
+from binomap_core.errors import InputError, SimulationError
+from binomap_core.models import Pose
+from binomap_core.objects.materials import Material, get_material
+from binomap_core.objects.pieces import Piece, aabb, mass_properties, support
+from binomap_core.objects.urdf import cached_urdf, urdf_text
+
+ObjectState = Literal["upright", "inverted", "lying", "toppled", "face_down"]
+OBJECT_STATES: tuple[str, ...] = get_args(ObjectState)
+
+UP_AXIS = np.array([0.0, 0.0, 1.0])
+"""The canonical up axis of every category in its body frame [-]: upright means it points up."""
+
+STATE_ROTATIONS: dict[str, Rotation] = {
+    "upright": Rotation.identity(),
+    "inverted": Rotation.from_euler("x", math.pi),
+    "lying": Rotation.from_euler("x", math.pi / 2),
+    "toppled": Rotation.from_euler("x", math.pi / 2),
+    "face_down": Rotation.from_euler("y", math.pi / 2),
+}
+"""Body rotation of each initial state before the pose's own rotation. ``toppled`` is ``lying`` by
+another name (a cup topples, a bottle lies); ``face_down`` puts the body's +x face on the table."""
+
+SPAWN_CLEARANCE_M = 1e-4
+"""Gap left between an object's lowest point and its support surface at spawn [m]."""
+
+Size = dict[str, float]
+
+
+@dataclass(frozen=True)
+class SpawnedObject:
+    """The bodies created for one object: its own ``body_id`` and any separate companion bodies
+    (the load inside a heavy basket)."""
+
+    body_id: int
+    companion_ids: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class ResolvedSize:
+    """An instance name (or ``custom``) and its full size parameters [m]."""
+
+    name: str
+    size: Size
+
+
+class ObjectCategory(ABC):
+    """A procedurally generated object category.
+
+    Subclasses set ``name``, ``material``, ``parameters`` (the size parameter names), ``instances``
+    (name -> size [m], including ``base``), ``rgba``, ``yaw_defined`` and ``contact_height_fraction``,
+    and implement :meth:`pieces` and :meth:`characteristic_dimension`. Body frame: the canonical up axis
+    is +z, the origin is the centre of the footprint on the support surface when upright.
+    """
+
+    name: str = ""
+    description: str = ""
+    material: str = "plastic"
+    parameters: tuple[str, ...] = ()
+    instances: ClassVar[Mapping[str, Size]] = {}
+    rgba: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
+    yaw_defined: bool = False
+    contact_height_fraction: float = 0.5
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def base(self) -> Size:
+        """The base instance's size parameters [m]."""
+        return dict(self.instances["base"])
+
+    def validate_size(self, size: Mapping[str, float]) -> Size:
+        """Check that ``size`` has exactly the category's parameters, positive and finite [m].
+
+        Raises:
+            ValueError: a parameter is missing, unknown, non-positive or inconsistent.
+        """
+        missing = [k for k in self.parameters if k not in size]
+        unknown = [k for k in size if k not in self.parameters]
+        if missing or unknown:
+            raise ValueError(
+                f"{self.name}: size parameters are {', '.join(self.parameters)}"
+                + (f"; missing {', '.join(missing)}" if missing else "")
+                + (f"; unknown {', '.join(unknown)}" if unknown else "")
+            )
+        out = {k: float(size[k]) for k in self.parameters}
+        bad = [k for k, v in out.items() if not (math.isfinite(v) and v > 0.0)]
+        if bad:
+            raise ValueError(f"{self.name}: size parameters must be positive and finite: {', '.join(bad)}")
+        self._check_relations(out)
+        return out
+
+    def _check_relations(self, size: Size) -> None:  # noqa: B027 (optional hook, no check by default)
+        """Raise ``ValueError`` if the parameters are inconsistent (a wall thicker than the radius)."""
+
+    def resolve_size(self, spec: str | Mapping[str, float]) -> ResolvedSize:
+        """An instance name, or explicit parameters that override the base instance's.
+
+        Raises:
+            InputError: an unknown instance name or invalid parameters.
+        """
+        if isinstance(spec, str):
+            if spec not in self.instances:
+                names = ", ".join(self.instances)
+                raise InputError(f"{self.name} has no instance '{spec}' (instances: {names})", field="size")
+            return ResolvedSize(spec, self.validate_size(self.instances[spec]))
+        try:
+            return ResolvedSize("custom", self.validate_size({**self.base, **spec}))
+        except ValueError as exc:
+            raise InputError(str(exc), field="size") from None
+
+    # ------------------------------------------------------------------ geometry
+    @abstractmethod
+    def pieces(self, size: Size) -> list[Piece]:
+        """The convex pieces of an instance in the body frame [m]."""
+
+    def companion_pieces(self, size: Size) -> list[list[Piece]]:
+        """Pieces of separate companion bodies in the body frame [m] (none by default)."""
+        return []
+
+    def companion_material(self) -> Material:
+        """Material of the companion bodies."""
+        return get_material(self.material)
+
+    def height(self, size: Size) -> float:
+        """Height of the upright instance [m]."""
+        return float(aabb(self.pieces(size))[1][2])
+
+    def default_contact_height(self, size: Size) -> float:
+        """Height above the table of the default contact slice, upright [m]."""
+        return self.contact_height_fraction * self.height(size)
+
+    @abstractmethod
+    def characteristic_dimension(self, size: Size) -> float:
+        """True Eq. 5 extent along the body y axis on the default contact slice, upright [m]."""
+
+    def footprint_radius(self, size: Size, state: str = "upright") -> float:
+        """Radius of a vertical cylinder about the body origin that holds the object in ``state`` [m]."""
+        pieces = self.pieces(size) + [q for c in self.companion_pieces(size) for q in c]
+        R = STATE_ROTATIONS[state].as_matrix()
+        lo, hi = aabb(pieces, R)
+        return float(np.hypot(max(-lo[0], hi[0]), max(-lo[1], hi[1])))
+
+    # ------------------------------------------------------------------ spawning
+    def spawn_pose_matrix(self, size: Size, pose: Pose, state: str = "upright") -> np.ndarray:
+        """The 4x4 link pose that rests the object in ``state`` on the surface point ``pose.position``.
+
+        The body is first turned into ``state``, then by ``pose.quaternion`` (usually a yaw) [m, xyzw].
+        """
+        if state not in STATE_ROTATIONS:
+            raise InputError(f"unknown state '{state}' (states: {', '.join(OBJECT_STATES)})", field="state")
+        R = Rotation.from_quat(pose.quaternion).as_matrix() @ STATE_ROTATIONS[state].as_matrix()
+        lowest = -support(self.pieces(size), (0.0, 0.0, -1.0), R)
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = np.asarray(pose.position) + np.array([0.0, 0.0, SPAWN_CLEARANCE_M - lowest])
+        return T
+
+    def spawn_object(
+        self, client_id: int, size: Size, pose: Pose, material: str | None = None, state: str = "upright"
+    ) -> SpawnedObject:
+        """Create the instance in PyBullet client ``client_id`` resting at ``pose`` in ``state``.
+
+        Args:
+            client_id: PyBullet physics client id.
+            size: size parameters [m] (validated here).
+            pose: surface point under the object [m] and extra rotation (xyzw).
+            material: a material name overriding the category's own.
+            state: one of :data:`OBJECT_STATES`.
+
+        Raises:
+            SimulationError: PyBullet failed to load the generated URDF.
+        """
+        size = self.validate_size(size)
+        mat = get_material(material or self.material)
+        T = self.spawn_pose_matrix(size, pose, state)
+        body = _load(client_id, f"{self.name}", self.pieces(size), mat, self.rgba, T)
+        companions = tuple(
+            _load(
+                client_id, f"{self.name}_load{i}", pieces, self.companion_material(), (0.3, 0.3, 0.35, 1.0), T
+            )
+            for i, pieces in enumerate(self.companion_pieces(size))
+        )
+        return SpawnedObject(body, companions)
+
+    def spawn(
+        self, client_id: int, size: Size, pose: Pose, material: str | None = None, state: str = "upright"
+    ) -> int:
+        """Like :meth:`spawn_object` but returns only the object's body id."""
+        return self.spawn_object(client_id, size, pose, material, state).body_id
+
+    def world_bounds(self, size: Size, link_pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Exact world AABB (lower (3,), upper (3,)) of the instance at 4x4 ``link_pose`` [m]."""
+        return aabb(self.pieces(size), link_pose[:3, :3], link_pose[:3, 3])
+
+
+def _load(
+    client_id: int, name: str, pieces: Sequence[Piece], mat: Material, rgba: Sequence[float], T: np.ndarray
+) -> int:
+    path = cached_urdf(urdf_text(name, pieces, mass_properties(pieces, mat.density_kg_m3), rgba))
+    quat = Rotation.from_matrix(T[:3, :3]).as_quat()
+    try:
+        body = p.loadURDF(
+            str(path),
+            T[:3, 3].tolist(),
+            quat.tolist(),
+            flags=p.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client_id,
+        )
+    except p.error as exc:
+        raise SimulationError(f"cannot load the generated URDF of '{name}' ({path}): {exc}") from None
+    p.changeDynamics(
+        body,
+        -1,
+        lateralFriction=mat.lateral_friction,
+        rollingFriction=mat.rolling_friction,
+        spinningFriction=mat.spinning_friction,
+        restitution=mat.restitution,
+        physicsClientId=client_id,
+    )
+    return int(body)
+
+
+def link_pose(client_id: int, body_id: int) -> np.ndarray:
+    """The 4x4 pose of a body's link frame [m]. PyBullet reports the centre-of-mass frame; this undoes
+    the local inertial offset so that objects with an off-centre COM (mug, heavy basket) are right."""
+    pos, orn = p.getBasePositionAndOrientation(body_id, physicsClientId=client_id)
+    info = p.getDynamicsInfo(body_id, -1, physicsClientId=client_id)
+    T_com = np.eye(4)
+    T_com[:3, :3] = Rotation.from_quat(orn).as_matrix()
+    T_com[:3, 3] = pos
+    T_local = np.eye(4)
+    T_local[:3, :3] = Rotation.from_quat(info[4]).as_matrix()
+    T_local[:3, 3] = info[3]
+    return np.asarray(T_com @ np.linalg.inv(T_local))
