@@ -1,5 +1,6 @@
 """Benchmark the robot adapters: IK per waypoint per arm, ruckig per segment, a 200-waypoint
-bimanual primitive -> timed JointTrajectory (no safety checks), and simulation speed (camera off).
+bimanual primitive -> timed JointTrajectory (no safety checks), and simulation speed (camera off,
+with logging and per-step contact recording; also with the pre-execution safety check).
 
 Run: ``.venv/bin/python benchmarks/bench_adapters.py`` (prints a markdown table and JSON).
 """
@@ -10,14 +11,14 @@ import json
 import time
 
 import numpy as np
+
 from binomap_adapters.conformance.suite import PATH_WAYPOINTS, bimanual_path
 from binomap_adapters.sim.backend import SimBackend
+from binomap_core import plugins
+from binomap_core.models import ARMS
 from binomap_planners.ik import BimanualIK
 from binomap_planners.pipeline import plan_joint_trajectory, tcp_targets
 from binomap_planners.timing import time_joint_path
-
-from binomap_core import plugins
-from binomap_core.models import ARMS
 
 REPEATS = 5
 SIM_STEPS = 2400
@@ -47,10 +48,18 @@ def bench(name: str) -> dict[str, float]:
     sim.reset(0)
     for arm in ARMS:
         sim.set_arm_joints(arm, planned.trajectory.arms[arm].positions[0])
+    # Physics + logging only: the safety layer that wraps every execute() is benchmarked apart.
     tic = time.perf_counter()
-    log = sim.execute(planned.trajectory)
+    log = type(sim).execute.__wrapped__(sim, planned.trajectory)
     run = time.perf_counter() - tic
     steps = round(float(log.times[-1]) / sim.physics.timestep_s)
+    sim.check(planned.trajectory)  # builds the cached collision world outside the timing
+    sim.reset(0)
+    for arm in ARMS:
+        sim.set_arm_joints(arm, planned.trajectory.arms[arm].positions[0])
+    tic = time.perf_counter()
+    sim.execute(planned.trajectory)
+    run_checked = time.perf_counter() - tic
     sim.close()
     return {
         "ik_ms_per_waypoint_per_arm": 1e3 * float(np.median(ik_s)),
@@ -59,6 +68,7 @@ def bench(name: str) -> dict[str, float]:
         "sim_steps_per_s_idle": SIM_STEPS / idle,
         "sim_steps_per_s_executing": steps / run,
         "sim_real_time_factor_executing": steps * sim.physics.timestep_s / run,
+        "sim_real_time_factor_executing_with_safety_check": steps * sim.physics.timestep_s / run_checked,
     }
 
 

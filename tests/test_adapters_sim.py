@@ -1,12 +1,16 @@
-"""The PyBullet backend: isolated clients, deterministic reset, execution log."""
+"""The PyBullet backend: isolated clients, deterministic reset, execution log, contact peaks."""
 
 from __future__ import annotations
 
 import numpy as np
-from binomap_adapters.sim.backend import SimBackend
+import pybullet_data
+import pytest
 
+from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins
-from binomap_core.models import ArmJoints, JointTrajectory
+from binomap_core.models import ArmJoints, JointTrajectory, Pose
+
+ROBOTS = ("dual_panda", "dual_xarm6")
 
 
 def _hold_trajectory(robot_name: str, delta: float) -> JointTrajectory:
@@ -25,21 +29,46 @@ def _hold_trajectory(robot_name: str, delta: float) -> JointTrajectory:
     return JointTrajectory(times=t, arms=arms, robot=robot_name)
 
 
-def test_two_backends_do_not_interfere_and_reset_is_deterministic() -> None:
-    robot = plugins.get("robot", "dual_xarm6")
+@pytest.mark.parametrize("name", ROBOTS)
+def test_two_backends_do_not_interfere_and_reset_is_deterministic(name: str) -> None:
+    robot = plugins.get("robot", name)
     a, b = SimBackend(robot), SimBackend(robot)
     try:
         assert a.client._client != b.client._client
-        log1 = a.execute(_hold_trajectory("dual_xarm6", 0.2))
+        log1 = a.execute(_hold_trajectory(name, 0.05))
         assert np.allclose(b.joint_positions("left"), robot.embodiment.arms["left"].home)
         a.reset(seed=1)
-        log2 = a.execute(_hold_trajectory("dual_xarm6", 0.2))
+        log2 = a.execute(_hold_trajectory(name, 0.05))
         assert np.array_equal(log1.joint_positions["left"], log2.joint_positions["left"])
         assert log1.max_tracking_error_rad() < 0.05
         assert log1.tcp_poses["right"].shape == (51, 7)
+        end = log1.tcp_poses["right"][-1]
+        assert np.allclose(end[:3], a.tcp_pose("right").position, atol=1e-6)
+        assert abs(abs(float(end[3:] @ a.tcp_pose("right").quaternion)) - 1.0) < 1e-6
+        assert not any("arm" in c.body_a and "arm" in c.body_b for c in log1.contacts), "arms touched"
     finally:
         a.close()
         b.close()
+
+
+def test_contact_peak_force_is_recorded_every_step() -> None:
+    robot = plugins.get("robot", "dual_panda")
+    sim = SimBackend(robot)
+    try:
+        top = robot.embodiment.table.top_height_m
+        cube = sim.add_urdf(
+            f"{pybullet_data.getDataPath()}/cube_small.urdf",
+            Pose(position=np.array([0.0, 0.0, top + 0.05]), quaternion=np.array([0.0, 0.0, 0.0, 1.0])),
+            label="cube",
+        )
+        mass = sim.client.getDynamicsInfo(cube, -1)[0]
+        log = sim.execute(_hold_trajectory("dual_panda", 0.0))
+        rec = {(c.body_a, c.body_b): c for c in log.contacts}[("cube", "table")]
+        # Dropped 2.5 cm: the impact peak exceeds the weight; the first touch is after ~70 ms of fall.
+        assert rec.peak_normal_force_n > 2.0 * mass * 9.81
+        assert 0.05 < rec.first_contact_s < 0.1
+    finally:
+        sim.close()
 
 
 def test_gripper_opening_moves_the_jaws() -> None:

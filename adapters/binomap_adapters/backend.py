@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from binomap_adapters.base import RobotAdapter
 from binomap_core.models import Arm, JointTrajectory
+from binomap_planners.safety import BackendKind, SafetyReport, SafetySettings, check_trajectory
 
 
 @dataclass(frozen=True)
@@ -60,7 +65,35 @@ class ExecutionLog:
 
 
 class ExecutionBackend(ABC):
-    """Something that executes a :class:`JointTrajectory`: the simulation or a real robot."""
+    """Something that executes a :class:`JointTrajectory`: the simulation or a real robot.
+
+    A subclass declares ``kind`` (``"real"`` unless it says ``"simulation"``) and ``adapter``.
+    Every subclass's :meth:`execute` is wrapped so that :meth:`check` runs first: a trajectory
+    that fails a safety check raises :class:`~binomap_core.errors.UnsafeTrajectory` before
+    anything moves, and there is no way around it on a real backend (``safety.allow_override``
+    is honoured by a simulation only). Set :attr:`safety` (e.g. with the object's pose) before
+    executing.
+    """
+
+    kind: ClassVar[BackendKind] = "real"
+    adapter: RobotAdapter
+    safety: SafetySettings = SafetySettings()
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        if cls.kind not in ("simulation", "real"):
+            raise TypeError(f"{cls.__name__}.kind must be 'simulation' or 'real', got {cls.kind!r}")
+        run = cls.__dict__.get("execute")
+        if run is not None:
+            cls.execute = _checked(run)  # type: ignore[method-assign]
+
+    def check(self, trajectory: JointTrajectory) -> SafetyReport:
+        """Run the safety layer (:func:`binomap_planners.safety.check_trajectory`) on ``trajectory``.
+
+        Raises:
+            UnsafeTrajectory: the first violation, unless overridden on a simulation.
+        """
+        return check_trajectory(self.adapter, trajectory, self.safety, backend_kind=self.kind)
 
     @abstractmethod
     def reset(self, seed: int = 0) -> None:
@@ -73,3 +106,12 @@ class ExecutionBackend(ABC):
     @abstractmethod
     def stop(self) -> None:
         """Stop motion as soon as possible (the current ``execute`` returns ``stopped=True``)."""
+
+
+def _checked(run: Callable[[ExecutionBackend, JointTrajectory], ExecutionLog]) -> Callable[..., ExecutionLog]:
+    @functools.wraps(run)
+    def execute(self: ExecutionBackend, trajectory: JointTrajectory) -> ExecutionLog:
+        self.check(trajectory)
+        return run(self, trajectory)
+
+    return execute

@@ -52,7 +52,10 @@ class ImportSettings:
 
 def _read_rows(path: Path) -> np.ndarray:
     lines = read_text(path).splitlines()
-    rows = list(csv.reader(lines))
+    try:
+        rows = list(csv.reader(lines))
+    except csv.Error as exc:
+        raise InputError(f"malformed CSV: {exc}", path=path) from None
     if not rows:
         raise InputError("empty CSV file", path=path)
     if len(rows[0]) != len(COLUMNS):

@@ -8,15 +8,16 @@ far-off solution is ever returned.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
 import placo
-from binomap_adapters.base import ArmSpec, RobotAdapter
-from binomap_adapters.frames import invert
 from scipy.spatial.transform import Rotation, Slerp
 
+from binomap_adapters.base import ArmSpec, RobotAdapter
+from binomap_adapters.frames import invert
 from binomap_core.errors import UnreachablePose
 from binomap_core.models import ARMS, Arm, Pose
 
@@ -35,7 +36,7 @@ class IKSettings:
         orientation_tolerance_rad: largest accepted orientation residual [rad].
         max_joint_step_rad: continuity bound: largest joint change between waypoints [rad].
         homotopy_steps: steps of the straight TCP path from a seed's pose to the first waypoint,
-            tried when the direct solve from that seed fails [-].
+            tried (seed by seed) when no direct solve from the seeds converges [-].
         limit_margin_rad: solutions stay this far inside the position limits [rad].
         seed: seed of the restarts' random configurations.
     """
@@ -83,8 +84,13 @@ def load_robot(urdf: str) -> placo.RobotWrapper:
     return placo.RobotWrapper(urdf, placo.Flags.ignore_collisions)
 
 
-def _rotation_angle(R: np.ndarray) -> float:
-    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+def _pose_error(T: np.ndarray, T_target: np.ndarray) -> tuple[float, float]:
+    """Position [m] and rotation-angle [rad] distance between two 4x4 poses (scalar math: this
+    runs once or twice per waypoint, where numpy's per-call overhead dominates)."""
+    d = T[:3, 3] - T_target[:3, 3]
+    # trace(R^T R_target) is the element-wise dot product of the two rotation blocks.
+    cos = 0.5 * (float(np.vdot(T[:3, :3], T_target[:3, :3])) - 1.0)
+    return math.sqrt(float(d @ d)), math.acos(min(1.0, max(-1.0, cos)))
 
 
 class ArmIK:
@@ -152,11 +158,9 @@ class ArmIK:
         self._task.T_world_frame = T_ee
         self._posture.set_joints(dict(zip(self.spec.joint_names, self._q().tolist(), strict=True)))
         s = self.settings
-        err_p = err_o = np.inf
+        err_p = err_o = math.inf
         for it in range(iterations + 1):
-            T = self.robot.get_T_world_frame(self.spec.ee_frame)
-            err_p = float(np.linalg.norm(T[:3, 3] - T_ee[:3, 3]))
-            err_o = _rotation_angle(T[:3, :3].T @ T_ee[:3, :3])
+            err_p, err_o = _pose_error(self.robot.get_T_world_frame(self.spec.ee_frame), T_ee)
             if (err_p <= s.position_tolerance_m and err_o <= s.orientation_tolerance_rad) or it == iterations:
                 return err_p, err_o, it
             self.solver.solve(True)
@@ -164,21 +168,25 @@ class ArmIK:
         return err_p, err_o, iterations
 
     def _solve_first(self, T_ee: np.ndarray, seed_q: np.ndarray) -> tuple[np.ndarray, float, float, int]:
+        # Cheapest first: a direct solve from the seed, then from each seeded random restart; the
+        # homotopy (a walk of small steps, ~20x the cost) only when no direct solve converges.
         s = self.settings
         rng = np.random.default_rng(s.seed)
-        best: tuple[np.ndarray, float, float, int] | None = None
         seeds = [seed_q] + [rng.uniform(self.spec.lower, self.spec.upper) for _ in range(s.restarts)]
-        for start in seeds:
-            self._activate(start)
-            err_p, err_o, it = self._converge(T_ee, s.first_waypoint_iterations)
-            if err_p > s.position_tolerance_m or err_o > s.orientation_tolerance_rad:
-                err_p, err_o, it = self._homotopy(start, T_ee)
-            if best is None or err_p + err_o < best[1] + best[2]:
-                best = (self._q(), err_p, err_o, it)
-            if err_p <= s.position_tolerance_m and err_o <= s.orientation_tolerance_rad:
-                break
+        best: tuple[np.ndarray, float, float, int] | None = None
+        for attempt in (self._direct, self._homotopy):
+            for start in seeds:
+                err_p, err_o, it = attempt(start, T_ee)
+                if err_p <= s.position_tolerance_m and err_o <= s.orientation_tolerance_rad:
+                    return self._q(), err_p, err_o, it
+                if best is None or err_p + err_o < best[1] + best[2]:
+                    best = (self._q(), err_p, err_o, it)
         assert best is not None
         return best
+
+    def _direct(self, start: np.ndarray, T_ee: np.ndarray) -> tuple[float, float, int]:
+        self._activate(start)
+        return self._converge(T_ee, self.settings.first_waypoint_iterations)
 
     def _homotopy(self, start: np.ndarray, T_ee: np.ndarray) -> tuple[float, float, int]:
         # Follow a straight TCP path from the seed's pose to the target (slerp on rotation): the
@@ -222,25 +230,35 @@ class ArmIK:
         q[0], res_p[0], res_o[0], iters[0] = self._solve_first(T_ee[0], start)
         self._check(0, targets[0], res_p[0], res_o[0])
         self._activate(q[0])
+        tol_p, tol_o = s.position_tolerance_m, s.orientation_tolerance_rad
         for i in range(1, n):
             res_p[i], res_o[i], iters[i] = self._converge(T_ee[i], s.max_iterations)
             q[i] = self._q()
-            self._check(i, targets[i], res_p[i], res_o[i])
-            step = np.abs(q[i] - q[i - 1])
-            j = int(np.argmax(step))
-            if step[j] > s.max_joint_step_rad:
-                raise UnreachablePose(
-                    self.arm,
-                    i,
-                    targets[i],
-                    float(res_p[i]),
-                    float(res_o[i]),
-                    reason=f"joint '{self.spec.joint_names[j]}' jumps {step[j]:.3f} rad "
-                    f"(bound {s.max_joint_step_rad} rad)",
-                )
+            if res_p[i] > tol_p or res_o[i] > tol_o:
+                self._check_jumps(q[:i], targets, res_p, res_o)
+                self._check(i, targets[i], res_p[i], res_o[i])
+        self._check_jumps(q, targets, res_p, res_o)
         for arr in (q, res_p, res_o, iters):
             arr.setflags(write=False)
         return ArmIKResult(q, res_p, res_o, iters)
+
+    def _check_jumps(self, q: np.ndarray, targets: np.ndarray, res_p: np.ndarray, res_o: np.ndarray) -> None:
+        # The first waypoint of q (m,n) [rad] whose largest joint step exceeds the bound raises.
+        step = np.abs(np.diff(q, axis=0))
+        over = np.flatnonzero(np.max(step, axis=1, initial=0.0) > self.settings.max_joint_step_rad)
+        if len(over) == 0:
+            return
+        i = int(over[0]) + 1
+        j = int(np.argmax(step[i - 1]))
+        raise UnreachablePose(
+            self.arm,
+            i,
+            targets[i],
+            float(res_p[i]),
+            float(res_o[i]),
+            reason=f"joint '{self.spec.joint_names[j]}' jumps {step[i - 1, j]:.3f} rad "
+            f"(bound {self.settings.max_joint_step_rad} rad)",
+        )
 
     def _check(self, index: int, target: np.ndarray, err_p: float, err_o: float) -> None:
         s = self.settings

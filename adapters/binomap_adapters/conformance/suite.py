@@ -7,15 +7,15 @@ import itertools
 
 import numpy as np
 import pytest
-from binomap_planners.collision import check_collisions
-from binomap_planners.ik import BimanualIK
-from binomap_planners.pipeline import PlannedMotion, WorldMotion, plan_joint_trajectory
 
 from binomap_adapters.base import RobotAdapter
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, PoseTrajectory
+from binomap_planners.collision import QUERY_RANGE_M, CollisionWorld, check_collisions, collision_world
+from binomap_planners.ik import BimanualIK
+from binomap_planners.pipeline import PlannedMotion, WorldMotion, plan_joint_trajectory
 
 FK_TOLERANCE_M = 1e-4
 REACH_TOLERANCE_M = 1e-3
@@ -23,6 +23,8 @@ REACH_TOLERANCE_RAD = np.radians(0.5)
 PATH_WAYPOINTS = 200
 VERTICAL_HEIGHTS_M = (0.03, 0.15)
 HORIZONTAL_HEIGHTS_M = (0.06, 0.15)
+HOME_ARM_GAP_M = 0.05
+"""Smallest distance between the two arms at home: the hands must be well apart [m]."""
 
 
 def hand_frame(v_x: np.ndarray, v_y: np.ndarray) -> np.ndarray:
@@ -158,6 +160,45 @@ def test_reachability_grid_vertical_and_horizontal_at_table_height(
                     failures.append(f"{arm} {name} ({x:+.2f}, {y:+.2f}, {z:.2f}): {err_p * 1e3:.2f} mm")
     assert count >= 100
     assert not failures, f"{len(failures)}/{count} grid poses unreachable:\n" + "\n".join(failures)
+
+
+def structural_self_distance(world: CollisionWorld, arm: Arm) -> float:
+    """Smallest distance [m] (capped at the query range) between two links of ``arm`` with at least
+    two of its joints between them, at the world's current configuration."""
+    c, body = world.client, world.bodies[arm]
+    n = c.getNumJoints(body)
+    parent = {j: c.getJointInfo(body, j)[16] for j in range(n)}
+    moving = set(world.joints[arm])
+
+    def joints_above(link: int) -> set[int]:
+        out = set()
+        while link >= 0:
+            out |= {link} & moving
+            link = parent[link]
+        return out
+
+    shaped = [j for j in range(-1, n) if c.getCollisionShapeData(body, j)]
+    dists = [
+        p[8]
+        for a, b in itertools.combinations(shaped, 2)
+        if len(joints_above(a) ^ joints_above(b)) >= 2
+        for p in c.getClosestPoints(body, body, QUERY_RANGE_M, linkIndexA=a, linkIndexB=b)
+    ]
+    return min(dists, default=QUERY_RANGE_M)
+
+
+def test_home_is_collision_free(robot: RobotAdapter) -> None:
+    world = collision_world(robot)
+    for arm in ARMS:
+        world.set_configuration(arm, robot.embodiment.arms[arm].home)
+    gap = world.distance(world.bodies["left"], world.bodies["right"])
+    assert gap >= HOME_ARM_GAP_M, f"the arms are {gap * 1e3:.1f} mm apart at home"
+    for arm in ARMS:
+        assert world.distance(world.bodies[arm], world.table) > 0.0, (
+            f"the {arm} arm touches the table at home"
+        )
+        d = structural_self_distance(world, arm)
+        assert d > 0.0, f"the {arm} arm collides with itself at home ({d * 1e3:.1f} mm)"
 
 
 def test_200_waypoint_path_maps_without_joint_jumps(

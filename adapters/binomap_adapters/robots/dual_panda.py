@@ -27,7 +27,9 @@ PANDA_TCP_M = 0.1034
 """Flange (panda_hand) to the fingertip centre of the closed fingers [m]."""
 
 JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
-HOME = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785)
+HOME = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
+"""Franka's "ready" pose: hand pointing down about 0.31 m in front of the base and 0.5 m above the
+table, at the workspace's outer edge; the two hands are about 0.39 m apart and collision-free [rad]."""
 
 
 def panda_arm() -> ArmSpec:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient  # type: ignore[import-untyped]
+from scipy.spatial.transform import Rotation
 
 from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog
 from binomap_adapters.base import BoxSpec, RobotAdapter
@@ -67,6 +68,8 @@ class SimBackend(ExecutionBackend):
         physics: scene physics settings.
         gui: open a GUI window instead of running headless.
     """
+
+    kind = "simulation"
 
     def __init__(
         self, adapter: RobotAdapter, physics: PhysicsSettings | None = None, gui: bool = False
@@ -163,7 +166,7 @@ class SimBackend(ExecutionBackend):
         body = self.robots[arm]
         for j, v in zip(self._joints[arm], q, strict=True):
             self.client.resetJointState(body, j, float(v))
-        self._command(arm, np.asarray(q, dtype=np.float64))
+        self._command(arm, np.asarray(q, dtype=np.float64).tolist())
 
     def set_gripper(self, arm: Arm, opening: float) -> None:
         """Command the jaws of ``arm`` to an opening fraction [-] (0 closed, 1 fully open)."""
@@ -177,13 +180,13 @@ class SimBackend(ExecutionBackend):
             forces=[self.physics.gripper_force_n] * len(targets),
         )
 
-    def _command(self, arm: Arm, q: np.ndarray) -> None:
+    def _command(self, arm: Arm, q: list[float]) -> None:
         n = len(q)
         self.client.setJointMotorControlArray(
             self.robots[arm],
             self._joints[arm],
             pybullet.POSITION_CONTROL,
-            targetPositions=q.tolist(),
+            targetPositions=q,
             forces=[self.physics.joint_force_n] * n,
             positionGains=[self.physics.position_gain] * n,
         )
@@ -218,9 +221,14 @@ class SimBackend(ExecutionBackend):
 
     def execute(self, trajectory: JointTrajectory) -> ExecutionLog:
         """Track ``trajectory`` with position control at the physics rate (targets linearly
-        interpolated between samples) and log joints, TCP poses and contacts at the sample times.
+        interpolated between samples) and log joints, TCP poses and contacts.
+
+        Joints and TCP poses are logged once per trajectory sample, from the first physics step
+        at or after the sample time (samples closer together than one step share that step).
+        Contacts are read after every step, so the peak force per body pair is exact.
 
         Raises:
+            UnsafeTrajectory: a safety check failed (see :meth:`ExecutionBackend.check`).
             SimulationError: the trajectory's joints do not match the robot.
         """
         emb = self.adapter.embodiment
@@ -229,19 +237,26 @@ class SimBackend(ExecutionBackend):
                 emb.arms[arm].joint_names
             ):
                 raise SimulationError(f"trajectory joints do not match the {arm} arm of '{emb.name}'")
+        c = self.client
         dt = self.physics.timestep_s
         t_rel = trajectory.times - trajectory.times[0]
         n_steps = int(np.ceil(t_rel[-1] / dt - 1e-9)) + 1
         step_t = np.minimum(np.arange(n_steps) * dt, t_rel[-1])
         cmd = {a: _interp(step_t, t_rel, trajectory.arms[a].positions) for a in ARMS}
-        log_at = np.unique(np.clip(np.searchsorted(step_t, t_rel), 0, n_steps - 1))
-        log_set = set(log_at.tolist())
+        cmd_lists = {a: cmd[a].tolist() for a in ARMS}
+        log_at = np.clip(np.searchsorted(step_t, t_rel), 0, n_steps - 1)
+        # Samples logged after each step: counts[k] of them at step k (usually 0 or 1).
+        counts = np.bincount(log_at, minlength=n_steps).tolist()
+        tcp_offset = {a: _pose_tuple(emb.arms[a].tcp_offset) for a in ARMS}
         t0 = self.time_s
         times: list[float] = []
-        joints: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
-        commanded: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
-        tcps: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
-        contacts: dict[tuple[str, str], list[float]] = {}
+        steps_logged: list[int] = []
+        joint_rows: dict[Arm, list[tuple[float, ...]]] = {a: [] for a in ARMS}
+        tcp_rows: dict[Arm, list[tuple[float, ...]]] = {a: [] for a in ARMS}
+        peaks: dict[tuple[str, str], list[float]] = {}
+        # Bound methods fetched once: BulletClient builds a new partial on every attribute access.
+        get_contacts, get_joints, get_link = c.getContactPoints, c.getJointStates, c.getLinkState
+        compose = c.multiplyTransforms
         self._stop = False
         stopped = False
         for k in range(n_steps):
@@ -249,41 +264,36 @@ class SimBackend(ExecutionBackend):
                 stopped = True
                 break
             for a in ARMS:
-                self._command(a, cmd[a][k])
+                self._command(a, cmd_lists[a][k])
             self.step()
-            self._record_contacts(contacts, self.time_s - t0)
-            if k in log_set:
-                times.append(self.time_s - t0)
+            t = self.time_s - t0
+            pts = get_contacts()
+            if pts:
+                _accumulate_peaks(peaks, pts, self.labels, t)
+            if counts[k]:
                 for a in ARMS:
-                    joints[a].append(self.joint_positions(a))
-                    commanded[a].append(cmd[a][k])
-                    pose = self.tcp_pose(a)
-                    tcps[a].append(np.concatenate([pose.position, pose.quaternion]))
+                    body = self.robots[a]
+                    row = tuple(s[0] for s in get_joints(body, self._joints[a]))
+                    link = get_link(body, self._ee[a], computeForwardKinematics=True)
+                    pos, quat = compose(link[4], link[5], *tcp_offset[a])
+                    for _ in range(counts[k]):
+                        joint_rows[a].append(row)
+                        tcp_rows[a].append((*pos, *quat))
+                for _ in range(counts[k]):
+                    times.append(t)
+                    steps_logged.append(k)
         if stopped:
             for a in ARMS:
-                self._command(a, self.joint_positions(a))
-        records = tuple(ContactRecord(k[0], k[1], v[0], v[1]) for k, v in sorted(contacts.items()))
+                self._command(a, self.joint_positions(a).tolist())
         n_arm = {a: emb.arms[a].dof for a in ARMS}
         return ExecutionLog(
             times=np.array(times),
-            joint_positions={a: np.array(joints[a]).reshape(-1, n_arm[a]) for a in ARMS},
-            commanded_positions={a: np.array(commanded[a]).reshape(-1, n_arm[a]) for a in ARMS},
-            tcp_poses={a: np.array(tcps[a]).reshape(-1, 7) for a in ARMS},
-            contacts=records,
+            joint_positions={a: np.array(joint_rows[a]).reshape(-1, n_arm[a]) for a in ARMS},
+            commanded_positions={a: cmd[a][steps_logged].reshape(-1, n_arm[a]) for a in ARMS},
+            tcp_poses={a: np.array(tcp_rows[a]).reshape(-1, 7) for a in ARMS},
+            contacts=tuple(ContactRecord(k[0], k[1], v[0], v[1]) for k, v in sorted(peaks.items())),
             stopped=stopped,
         )
-
-    def _record_contacts(self, contacts: dict[tuple[str, str], list[float]], t: float) -> None:
-        forces: dict[tuple[str, str], float] = {}
-        for cp in self.client.getContactPoints():
-            a, b = self.labels.get(cp[1], f"body_{cp[1]}"), self.labels.get(cp[2], f"body_{cp[2]}")
-            if a == b:
-                continue
-            key = (a, b) if a < b else (b, a)
-            forces[key] = forces.get(key, 0.0) + float(cp[9])
-        for key, f in forces.items():
-            entry = contacts.setdefault(key, [0.0, t])
-            entry[0] = max(entry[0], f)
 
     # ------------------------------------------------------------------ rendering
     def render(
@@ -321,3 +331,29 @@ class SimBackend(ExecutionBackend):
 def _interp(t: np.ndarray, tp: np.ndarray, values: np.ndarray) -> np.ndarray:
     out: np.ndarray = np.column_stack([np.interp(t, tp, values[:, j]) for j in range(values.shape[1])])
     return out
+
+
+def _pose_tuple(T: np.ndarray) -> tuple[list[float], list[float]]:
+    """A 4x4 transform [m] as PyBullet's (position, quaternion xyzw) lists."""
+    return T[:3, 3].tolist(), Rotation.from_matrix(T[:3, :3]).as_quat().tolist()
+
+
+def _accumulate_peaks(
+    peaks: dict[tuple[str, str], list[float]], points: tuple, labels: dict[int, str], t: float
+) -> None:
+    """Sum one step's normal forces [N] per labelled body pair; keep each pair's peak force [N] and
+    first contact time ``t`` [s] in ``peaks`` (pairs with one label are ignored)."""
+    step: dict[tuple[str, str], float] = {}
+    for cp in points:
+        a = labels.get(cp[1]) or f"body_{cp[1]}"
+        b = labels.get(cp[2]) or f"body_{cp[2]}"
+        if a == b:
+            continue
+        key = (a, b) if a < b else (b, a)
+        step[key] = step.get(key, 0.0) + cp[9]
+    for key, force in step.items():
+        entry = peaks.get(key)
+        if entry is None:
+            peaks[key] = [force, t]
+        elif force > entry[0]:
+            entry[0] = force
