@@ -105,14 +105,16 @@ def characteristic_dimension(
 ) -> float:
     """Eq. 5: the longest extent of the cloud parallel to ``direction`` (made horizontal) [m].
 
-    The points are cut into strips ``bin_width_m`` wide across the direction; the answer is the
-    longest span along the direction within one strip, i.e. the longest chord parallel to it.
+    The points are cut into strips ``bin_width_m`` wide across the direction, counted from the
+    cloud's own extreme (so the result does not depend on where the object stands); the answer is
+    the longest span along the direction within one strip, i.e. the longest chord parallel to it.
     """
     arr = check_cloud(points, what, min_points=2)
     d = _horizontal_unit(direction)
     perp = np.array([-d[1], d[0], 0.0])
     along = arr @ d
-    strip = np.floor(arr @ perp / bin_width_m).astype(np.int64)
+    across = arr @ perp
+    strip = np.floor((across - across.min()) / bin_width_m).astype(np.int64)
     order = np.argsort(strip, kind="stable")
     _, starts = np.unique(strip[order], return_index=True)
     hi = np.maximum.reduceat(along[order], starts)

@@ -119,6 +119,16 @@ def _bounded_scale(scale: float, gaps: np.ndarray, factor: float, s: ContactSett
     return bounded, bounded != scale
 
 
+def scale_about(base: np.ndarray, moving: np.ndarray, scale: float) -> np.ndarray:
+    """Eq. 4: ``base + scale * (moving - base)`` for (T,3) positions [m] and a scale s [-].
+
+    With ``base`` the support arm this is the paper's update of the primary arm; with ``base`` the
+    arms' midpoint it is the symmetric rule. ``scale == 1`` returns ``moving`` unchanged.
+    """
+    out: np.ndarray = base + scale * (moving - base)
+    return out
+
+
 def make_candidate(
     primitive: BimanualPrimitive, cloud: np.ndarray, distance_m: float, rule: Rule, s: ContactSettings
 ) -> Candidate:
@@ -154,7 +164,7 @@ def make_candidate(
         support = left[0] if primary == "right" else right[0]
         scale, clamped = _bounded_scale(float(np.linalg.norm(moved - support)) / span, gaps, 1.0, s)
         base = left if primary == "right" else right
-        new = base + scale * (primitive.arm(primary).positions - base)  # Eq. 4
+        new = scale_about(base, primitive.arm(primary).positions, scale)
         traj = _with_positions(primitive.arm(primary), new)
         update = {"right": traj} if primary == "right" else {"left": traj}
         return Candidate(primitive.model_copy(update=update), scale, clamped)
@@ -164,8 +174,8 @@ def make_candidate(
     return Candidate(
         primitive.model_copy(
             update={
-                "left": _with_positions(primitive.left, mid + scale * (left - mid)),
-                "right": _with_positions(primitive.right, mid + scale * (right - mid)),
+                "left": _with_positions(primitive.left, scale_about(mid, left, scale)),
+                "right": _with_positions(primitive.right, scale_about(mid, right, scale)),
             }
         ),
         scale,
