@@ -1,6 +1,11 @@
-"""Benchmark: stages 1-2 (load + extract + refine, no verification) on a 200-frame synthetic demo.
+"""Benchmarks of stages 1-2.
 
-Target: < 1 s. Run: ``.venv/bin/python benchmarks/bench_stages.py [--width 640 --height 480]``.
+- load + extract + refine (no verification) on a 200-frame synthetic demo; target < 1 s;
+- with ``--accuracy``: raw (stage 1) and refined (stage 2 smoothing) RMSE against the ground truth
+  of the synthetic demonstrator, per registered task pair with a nominal motion, over seeds;
+- with ``--learn PAIR``: one full ``binomap learn`` with simulated verification; target < 60 s.
+
+Run: ``.venv/bin/python benchmarks/bench_stages.py [--width 640 --height 480] [--accuracy] [--learn wrapping-ball]``.
 """
 
 from __future__ import annotations
@@ -23,7 +28,14 @@ def main() -> None:
     parser.add_argument("--width", type=int, default=640)
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--accuracy", action="store_true", help="raw vs refined RMSE per task pair")
+    parser.add_argument("--seeds", type=int, default=3, help="seeds per pair for --accuracy")
+    parser.add_argument("--learn", metavar="PAIR", help="time one full learn with the sim verifier")
     args = parser.parse_args()
+    if args.accuracy:
+        accuracy(args.seeds)
+    if args.learn:
+        time_learn(args.learn)
     with tempfile.TemporaryDirectory() as tmp:
         demo = build_demo(Path(tmp) / "demo", n_frames=args.frames, width=args.width, height=args.height)
         best: dict[str, float] = {}
@@ -50,6 +62,67 @@ def main() -> None:
                 "best_of": args.repeats,
                 "seconds": {k: round(v, 4) for k, v in best.items()},
                 "target_total_s": 1.0,
+            }
+        )
+    )
+
+
+def accuracy(seeds: int) -> None:
+    """Print raw and refined RMSE against the synthetic ground truth per pair and seed."""
+    from binomap_core import plugins
+    from binomap_core.demo.ground_truth import trajectory_errors
+    from binomap_core.demo.synth import synthesize
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for pair in plugins.registry("nominal_motion").names():
+            for seed in range(seeds):
+                t0 = time.perf_counter()
+                synth = synthesize(pair, Path(tmp) / f"{pair}-{seed}", seed=seed)
+                t1 = time.perf_counter()
+                coarse = extract(load_demo(synth.folder))
+                refined = refine(coarse).refined
+                arms = ("left", "right")
+                raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in arms})
+                ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in arms})
+                print(
+                    json.dumps(
+                        {
+                            "pair": pair,
+                            "seed": seed,
+                            "frames": len(coarse.frame_times),
+                            "synth_s": round(t1 - t0, 2),
+                            "raw": {k: round(v, 4) for k, v in raw.as_dict().items()},
+                            "refined": {k: round(v, 4) for k, v in ref.as_dict().items()},
+                        }
+                    )
+                )
+
+
+def time_learn(pair: str) -> None:
+    """Print the wall time of one synth + learn with the sim verifier (k_max of the skill)."""
+    from binomap_core import plugins
+    from binomap_core.demo.synth import synthesize
+    from binomap_core.stages.learn import learn
+
+    with tempfile.TemporaryDirectory() as tmp:
+        synth = synthesize(pair, Path(tmp) / pair, seed=0)
+        verifier = plugins.get("contact_verifier", "sim")
+        t0 = time.perf_counter()
+        result = learn(synth.folder, verifier)
+        wall = time.perf_counter() - t0
+        verifier.close()
+    steps = result.adjustment.steps
+    print(
+        json.dumps(
+            {
+                "learn": pair,
+                "wall_s": round(wall, 2),
+                "target_s": 60.0,
+                "iterations": len(steps),
+                "success": result.adjustment.success,
+                "reasons": [s.reason for s in steps],
+                "timings_s": {k: round(v, 3) for k, v in result.report["timings_s"].items()},
+                "ground_truth": result.report.get("ground_truth"),
             }
         )
     )

@@ -9,7 +9,8 @@ from binomap_core.plugins import hookimpl
 
 @hookimpl
 def binomap_contact_verifiers() -> list[Any]:
-    """The operator-judged verifier for real robots."""
+    """The operator-judged verifier for real robots and the PyBullet one (the default)."""
     from binomap_core.verifiers import ManualVerifier
+    from binomap_core.verifiers_sim import SimVerifier
 
-    return [ManualVerifier()]
+    return [ManualVerifier(), SimVerifier()]

@@ -15,11 +15,11 @@ from binomap_core.models.base import VersionedFile
 FILE_KINDS: dict[str, str] = {
     "primitive": "binomap_core.models:BimanualPrimitive",
     "joint_trajectory": "binomap_core.models:JointTrajectory",
+    "scene": "binomap_core.scenes.model:SceneFile",
     "coarse_trajectory": "binomap_core.stages.trajectories:CoarseTrajectory",
     "refined_trajectory": "binomap_core.stages.trajectories:RefinedTrajectory",
     "demo": "binomap_core.demo.models:DemoMeta",
     "hand_keypoints": "binomap_core.demo.models:HandKeypoints",
-    "scene": "binomap_core.scenes.model:SceneFile",
 }
 """File kind -> ``module:Model`` of its pydantic model (a :class:`VersionedFile`)."""
 

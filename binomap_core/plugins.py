@@ -31,10 +31,13 @@ all; ``none`` loads only the built-ins."""
 
 BUILTIN_PLUGINS: tuple[str, ...] = (
     "binomap_core.builtin",
-    "binomap_adapters.plugin",
-    "binomap_core.demo.plugin",
     "binomap_core.objects.plugin",
     "binomap_core.perception.plugin",
+    "binomap_adapters.plugin",
+    "binomap_core.demo.plugin",
+    "binomap_core.tasks.plugin",
+    "binomap_core.nominal.plugin",
+    "binomap_skills.plugin",
 )
 """Modules of the built-in plugins, registered through the same manager as third-party ones."""
 

@@ -42,11 +42,11 @@ def test_builtins_register_through_the_manager() -> None:
 
 
 def test_unknown_name_lists_available_and_suggests() -> None:
-    reg = _registry("skill", _plugin("binomap_skills", Thing("pivoting"), Thing("poking")))
+    reg = _registry("skill", _plugin("binomap_skills", Thing("flipping"), Thing("folding")))
     with pytest.raises(UnknownPluginError) as info:
-        reg.get("pivotting")
+        reg.get("flippin")
     message = str(info.value)
-    assert "pivoting, poking" in message and "did you mean 'pivoting'" in message
+    assert "flipping, folding" in message and "did you mean 'flipping'" in message
 
 
 def test_duplicate_name_is_an_error() -> None:

@@ -80,6 +80,9 @@ class ArmSpec:
             its y axis the jaws' closing axis.
         home: (n,) home configuration [rad], inside the limits.
         gripper: the opening control.
+        finger_half_extents_m: (3,) half extents, along the TCP's x, y and z axes, of the box
+            around the closed fingers that touches objects in non-prehensile work [m]; the
+            distance from the TCP to the contact surface in a direction is this box's support.
     """
 
     joint_names: tuple[str, ...]
@@ -92,6 +95,7 @@ class ArmSpec:
     tcp_offset: np.ndarray
     home: np.ndarray
     gripper: GripperSpec
+    finger_half_extents_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -100,6 +104,10 @@ class ArmSpec:
         for name in ("lower", "upper", "max_velocity", "max_acceleration", "max_jerk", "home"):
             object.__setattr__(self, name, frozen_array(getattr(self, name), (n,), name))
         object.__setattr__(self, "tcp_offset", frozen_array(self.tcp_offset, (4, 4), "tcp_offset"))
+        extents = frozen_array(self.finger_half_extents_m, (3,), "finger_half_extents_m")
+        if np.any(extents < 0.0):
+            raise ValueError("finger_half_extents_m must be non-negative")
+        object.__setattr__(self, "finger_half_extents_m", extents)
         if np.any(self.lower >= self.upper):
             raise ValueError("every lower position limit must be below its upper limit")
         for name in ("max_velocity", "max_acceleration", "max_jerk"):
@@ -241,3 +249,19 @@ class RobotAdapter(ABC):
     ) -> np.ndarray:
         """Inverse of :meth:`hand_to_tcp_world` [m]."""
         return self.embodiment.task_frame.tcp_world_to_hand(tcp_poses_world, T_task_object_origin)
+
+    def contact_surface_offset(self, arm: Arm, R_task_hand: np.ndarray, direction_task: np.ndarray) -> float:
+        """Distance from the TCP to the closed fingers' surface facing ``direction_task`` [m].
+
+        Args:
+            arm: the arm.
+            R_task_hand: 3x3 orientation of Algorithm 1's hand frame in the task frame.
+            direction_task: (3,) direction in the task frame (need not be unit) [-].
+        """
+        d = np.asarray(direction_task, dtype=np.float64)
+        norm = float(np.linalg.norm(d))
+        if norm == 0.0:
+            raise ValueError("direction_task must be non-zero")
+        R_task_tcp = np.asarray(R_task_hand) @ self.embodiment.task_frame.R_hand_tcp
+        u = R_task_tcp.T @ (d / norm)
+        return float(np.abs(u) @ self.embodiment.arms[arm].finger_half_extents_m)

@@ -1,4 +1,4 @@
-"""Subcommands of stages 1-2: ``extract``, ``import-trajectory`` and ``refine``."""
+"""Subcommands of stages 1-2: ``extract``, ``import-trajectory``, ``refine`` and ``learn``."""
 
 from __future__ import annotations
 
@@ -7,9 +7,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from binomap_core.cli.common import CommandResult, add_output_options
+from binomap_core import plugins
+from binomap_core.cli.common import CommandResult, add_output_options, progress
+from binomap_core.errors import InputError, OutputExistsError
 from binomap_core.io import load_model, save_model, write_json
+from binomap_core.models import BimanualPrimitive
 from binomap_core.stages.trajectories import CoarseTrajectory
+from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
 
 def _coarse_summary(coarse: CoarseTrajectory) -> dict[str, Any]:
@@ -90,8 +94,79 @@ def _refine(args: argparse.Namespace) -> CommandResult:
     return CommandResult(report, "\n".join(lines), write_out=write_out)
 
 
+class _Progress(ContactVerifier):
+    """Advances a progress bar around another verifier's calls."""
+
+    def __init__(self, inner: ContactVerifier, total: int) -> None:
+        self.name = inner.name
+        self.inner = inner
+        self.bar = iter(progress(range(total), total=total, desc=f"contact adjustment ({inner.name})"))
+
+    def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
+        """The inner verdict; one step of the bar."""
+        next(self.bar, None)
+        return self.inner.verify(candidate, context)
+
+
+def _learn(args: argparse.Namespace) -> CommandResult:
+    from binomap_core.cli.objects_cmd import parse_size
+    from binomap_core.stages.learn import LearnSettings, learn
+    from binomap_core.stages.plots import plot_refinement
+
+    if args.out is None:
+        raise InputError("binomap learn needs --out primitive.json", field="--out")
+    report_path: Path = args.report or args.out.with_suffix(".report.json")
+    plot_path = args.out.with_suffix(".png")
+    if not args.force:
+        for path in (args.out, report_path, plot_path):
+            if path.exists():
+                raise OutputExistsError(path)
+    hyper = {} if args.max_iterations is None else {"max_iterations": args.max_iterations}
+    inner: ContactVerifier = plugins.get("contact_verifier", args.verifier)
+    total = int(args.max_iterations or 10)
+    verifier = _Progress(inner, total)
+    try:
+        result = learn(
+            args.demo,
+            verifier,
+            robot=args.robot,
+            category=args.object,
+            size=None if args.size is None else parse_size(args.size),
+            settings=LearnSettings(hyperparameters=hyper, seed=args.seed),
+        )
+    finally:
+        close = getattr(inner, "close", None)
+        if callable(close):
+            close()
+    report = {
+        **result.report,
+        "files": {"primitive": str(args.out), "report": str(report_path), "plot": str(plot_path)},
+    }
+
+    def write_out(path: Path, force: bool) -> None:
+        save_model(result.primitive, path, force=force)
+        plot_refinement(result.coarse, result.refined.refined, plot_path, force=force, title=str(args.demo))
+        write_json(report_path, report, force=force)
+
+    steps = result.adjustment.steps
+    verdict = "succeeded" if result.adjustment.success else "did not succeed"
+    text = (
+        f"learned {result.primitive.skill} ({report['task_pair']}): contact adjustment {verdict} after "
+        f"{len(steps)} iteration(s) (d_k = {steps[-1].distance_m * 1000:.2f} mm, s_k = {steps[-1].scale:.3f}); "
+        f"{report['timings_s']['total']:.1f} s"
+    )
+    if "ground_truth" in report:
+        gt = report["ground_truth"]
+        text += (
+            f"\nvs ground truth: raw {gt['raw']['position_rmse_m'] * 1000:.1f} mm / "
+            f"{gt['raw']['orientation_rmse_deg']:.1f} deg, refined {gt['refined']['position_rmse_m'] * 1000:.1f} mm / "
+            f"{gt['refined']['orientation_rmse_deg']:.1f} deg"
+        )
+    return CommandResult(report, text, write_out=write_out, exit_code=0 if result.adjustment.success else 1)
+
+
 def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Add ``extract``, ``import-trajectory`` and ``refine``."""
+    """Add ``extract``, ``import-trajectory``, ``refine`` and ``learn``."""
     p = sub.add_parser("extract", help="stage 1: a demo folder -> coarse trajectory")
     p.add_argument("demo", type=Path, help="the demo folder (holding demo.json)")
     p.add_argument("--no-map-points", action="store_true", help="ablation: use the tracker's 3D, not depth")
@@ -114,3 +189,19 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument("--no-smooth-pose", action="store_true", help="ablation: no anchors / SLERP")
     add_output_options(p, "write the refined trajectory (JSON) here, and its plot beside it (.png)")
     p.set_defaults(handler=_refine)
+
+    p = sub.add_parser("learn", help="stages 1-2 and the contact adjustment: a demo folder -> primitive")
+    p.add_argument("demo", type=Path, help="the demo folder (holding demo.json)")
+    p.add_argument(
+        "--robot", default="dual_panda", help="robot embodiment the verifier runs (default: dual_panda)"
+    )
+    p.add_argument("--verifier", default="sim", help="contact verifier plugin: sim (default) or manual")
+    p.add_argument("--object", help="object category (default: the demo's object_category)")
+    p.add_argument("--size", help="instance name or k=v,... size parameters [m] (default: the demo's)")
+    p.add_argument(
+        "--max-iterations", type=int, help="k_max of the contact adjustment (default: the skill's)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the verifier's trials (default: 0)")
+    p.add_argument("--report", type=Path, help="the JSON report (default: beside --out, .report.json)")
+    add_output_options(p, "write the primitive (JSON) here, and the refinement plot beside it (.png)")
+    p.set_defaults(handler=_learn)

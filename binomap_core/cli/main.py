@@ -20,7 +20,12 @@ COMMAND_MODULES: tuple[str, ...] = (
     "binomap_core.cli.info",
     "binomap_core.cli.robot_cmds",
     "binomap_core.cli.learn_cmds",
+    "binomap_core.cli.demo_cmd",
     "binomap_core.cli.objects_cmd",
+    "binomap_core.cli.adapt_cmd",
+    "binomap_core.cli.nominal_cmd",
+    "binomap_core.cli.execute_cmd",
+    "binomap_core.cli.bench_cmd",
 )
 """Modules that contribute subcommands, in help order."""
 

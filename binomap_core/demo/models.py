@@ -73,6 +73,13 @@ class DemoMeta(VersionedFile):
         t_s, t_e: optional first and last contact frame [frame index], inclusive.
         ground_truth_file: a synthetic demo's ground truth, for measurement only; the pipeline
             never reads it.
+        object_category: the manipulated object's category, if known (a registered category name;
+            the ``sim`` verifier spawns it).
+        object_size: the object instance's size parameters [m], if known.
+        object_placement: where the object stands during the demo, if known: ``x``, ``y`` [m] and
+            ``yaw`` [rad] in the task frame. A simulated robot uses it to see o_base with its own
+            cameras and to recreate the scene for verification, as a real robot looks at the real
+            object left at the demonstration location.
     """
 
     KIND = "demo"
@@ -91,6 +98,9 @@ class DemoMeta(VersionedFile):
     t_s: int | None = Field(default=None, ge=0)
     t_e: int | None = Field(default=None, ge=0)
     ground_truth_file: str | None = None
+    object_category: str | None = None
+    object_size: dict[str, float] = Field(default_factory=dict)
+    object_placement: dict[Literal["x", "y", "yaw"], float] | None = None
 
     @field_validator("active_hands")
     @classmethod

@@ -243,6 +243,7 @@ def adjust_contact(
                     "d1_m": s.d1_m,
                     "gamma": s.gamma,
                     "max_iterations": s.max_iterations,
+                    "surface_offset_m": s.surface_offset_m,
                 },
             },
         }

@@ -75,13 +75,16 @@ def orientation_inliers(rotations: Rotation, max_deviation_rad: float, half_wind
         raise ValueError("max_deviation_rad must be positive and half_window at least 1")
     q = rotations.as_quat()
     n = len(q)
-    angles = quaternion_angles(q[:, None, :], q[None, :, :])
-    dev = np.zeros(n)
-    for i in range(n):
-        lo, hi = max(0, i - half_window), min(n, i + half_window + 1)
-        block = angles[lo:hi, lo:hi]
-        medoid = lo + int(np.argmin(block.sum(axis=1)))
-        dev[i] = angles[i, medoid]
+    offsets = np.arange(-half_window, half_window + 1)
+    idx = np.arange(n)[:, None] + offsets[None, :]  # (n, w): each frame's window, in time order
+    valid = (idx >= 0) & (idx < n)
+    idx = np.clip(idx, 0, n - 1)
+    block = q[idx]  # (n, w, 4)
+    angles = quaternion_angles(block[:, :, None, :], block[:, None, :, :])  # (n, w, w)
+    sums = np.where(valid[:, None, :], angles, 0.0).sum(axis=2)
+    sums[~valid] = np.inf
+    medoid = idx[np.arange(n), np.argmin(sums, axis=1)]
+    dev = quaternion_angles(q, q[medoid])
     inliers: np.ndarray = dev <= max_deviation_rad
     return inliers
 

@@ -25,6 +25,9 @@ BASE_ABOVE_TABLE_M = 0.10
 """Height of the bases above the table top [m]."""
 PANDA_TCP_M = 0.1034
 """Flange (panda_hand) to the fingertip centre of the closed fingers [m]."""
+FINGER_HALF_EXTENTS_M = (0.010, 0.021, 0.0)
+"""Half extents of the closed fingers' contact box along TCP x, y, z [m], measured by ray casts
+against the closed fingers in PyBullet (near the tip)."""
 
 JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 HOME = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
@@ -51,6 +54,7 @@ def panda_arm() -> ArmSpec:
             opened=np.array([0.04, 0.04]),
             max_opening_m=0.08,
         ),
+        finger_half_extents_m=np.array(FINGER_HALF_EXTENTS_M),
     )
 
 

@@ -26,6 +26,9 @@ BASE_ABOVE_TABLE_M = 0.05
 """Height of the arm bases above the table top [m]."""
 XARM_TCP_M = 0.172
 """Flange to the centre between the closed fingertips of the xArm gripper [m]."""
+FINGER_HALF_EXTENTS_M = (0.015, 0.017, 0.0)
+"""Half extents of the closed fingers' contact box along TCP x, y, z [m], measured by ray casts
+against the closed fingers in PyBullet (near the tip)."""
 
 JOINTS = tuple(f"joint{i}" for i in range(1, 7))
 GRIPPER = (
@@ -55,6 +58,7 @@ def xarm6_arm() -> ArmSpec:
         gripper=GripperSpec(
             joint_names=GRIPPER, closed=np.full(6, 0.85), opened=np.zeros(6), max_opening_m=0.085
         ),
+        finger_half_extents_m=np.array(FINGER_HALF_EXTENTS_M),
     )
 
 

@@ -1,0 +1,92 @@
+"""Feasibility of the nominal motions: every task pair x 20 seeded placements on ``dual_panda`` and
+the two cross-embodiment pairs (bowl, inverted basket) on ``dual_xarm6``.
+
+Run: ``.venv/bin/python benchmarks/bench_nominal.py [--trials N] [--seed K] [--out FILE] [--frames DIR]``.
+Prints the feasibility table (markdown); ``--out`` writes every series (the ``binomap nominal``
+result keys) as JSON; ``--frames`` re-runs the first successful trial of each pair with video and
+saves four PNG frames of it as ``DIR/<pair>-<robot>-<k>.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+from binomap_core import plugins
+from binomap_core.execution.runner import RolloutRunner, TrialSpec
+from binomap_core.execution.trials import SeriesResult, run_series
+from binomap_core.io import write_json
+from binomap_core.nominal import TrialPlacement, get_nominal_motion
+from binomap_core.objects import get_category
+
+CROSS_EMBODIMENT = ("pivoting-bowl", "wrapping-basket")
+
+
+FRAMES = 4
+"""PNG frames saved per successful pair [-]."""
+
+
+def series(robot: str, pairs: list[str], trials: int, seed: int, frames: Path | None) -> list[SeriesResult]:
+    runner = RolloutRunner(plugins.get("robot", robot))
+    out = []
+    try:
+        for name in pairs:
+            pair = plugins.get("task_pair", name)
+            base = get_category(pair.category).resolve_size("base")
+            result = run_series(runner, pair, get_nominal_motion(name), [base], seed, trials)
+            out.append(result)
+            if frames is not None:
+                save_frames(runner, result, frames)
+    finally:
+        runner.close()
+    return out
+
+
+def save_frames(runner: RolloutRunner, result: SeriesResult, directory: Path) -> None:
+    """Re-run the first successful trial with video and keep :data:`FRAMES` evenly spaced frames."""
+    import imageio.v3 as iio
+    import numpy as np
+
+    success = next((r for r in result.results if r.success), None)
+    if success is None:
+        return
+    placement = TrialPlacement(success.placement["x"], success.placement["y"], success.placement["yaw"])
+    motion = get_nominal_motion(result.pair.name).build(success.size, placement)
+    with tempfile.TemporaryDirectory() as tmp:
+        video = Path(tmp) / "trial.mp4"
+        runner.run(TrialSpec(result.pair, success.size, placement, motion, success.seed), video)
+        clip = iio.imread(video)
+    directory.mkdir(parents=True, exist_ok=True)
+    for k, i in enumerate(np.linspace(0, len(clip) - 1, FRAMES).astype(int)):
+        iio.imwrite(directory / f"{result.pair.name}-{result.robot}-{k}.png", clip[i])
+
+
+def row(s: SeriesResult) -> str:
+    n = len(s.results)
+    reasons = ", ".join(f"{reason} ({count})" for reason, count in s.failure_tally()[:3]) or "-"
+    return (
+        f"| {s.pair.name} | {s.robot} | {s.successes}/{n} | {100 * s.success_rate:.0f} % | "
+        f"{s.wall_s / n:.2f} | {reasons} |"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path)
+    parser.add_argument("--frames", type=Path)
+    args = parser.parse_args()
+    results = series("dual_panda", plugins.registry("task_pair").names(), args.trials, args.seed, args.frames)
+    results += series("dual_xarm6", list(CROSS_EMBODIMENT), args.trials, args.seed, args.frames)
+    print("| pair | robot | successes | rate | wall s / trial | main failure reasons |")
+    print("|---|---|---|---|---|---|")
+    for s in results:
+        print(row(s), flush=True)
+    if args.out is not None:
+        write_json(args.out, {"series": [s.to_dict() for s in results]}, force=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,187 @@
+"""The skills benchmark table: every task pair learned from a synthetic demonstration and run in
+physics with ``binomap bench``.
+
+Rows: the 8 pairs at instance level on dual_panda (30 trials), at category level (10 per unseen
+instance), the ``adjust_contact`` ablation on pivoting-bowl and wrapping-basket, and the transfer of
+those two to dual_xarm6. Each pair's primitive is learned once on dual_panda (and once per ablation)
+and saved in ``--dir``/primitives; every row of the pair runs that same file (``binomap bench
+--primitive``), so the dual_xarm6 rows run the dual_panda primitive unchanged. Each row's result (the ``binomap bench`` JSON, per-trial wall times included)
+is written atomically to ``--dir`` as soon as it completes; rows already there are skipped, so an
+interrupted run resumes. The markdown table is built from whatever rows exist.
+
+Run: ``.venv/bin/python benchmarks/bench_skills.py [--only PAIR_OR_ROW ...] [--trials N] [--workers W]``
+(``--trials`` overrides every row's trial count, e.g. 5 for first figures; ``--table`` only prints).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from binomap_core.cli.main import main as binomap
+from binomap_core.errors import BinomapError
+
+PAIRS = (
+    "poking-cup", "poking-mug", "pivoting-bowl", "pivoting-box", "pivoting-bottle",
+    "pushing-heavy_basket", "wrapping-ball", "wrapping-basket",
+)  # fmt: skip
+TRANSFERRED = ("pivoting-bowl", "wrapping-basket")
+DEFAULT_DIR = Path(__file__).resolve().parent / "results" / "skills"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One ``binomap bench`` run: the pair, robot, level, trials (per size at category level) and ablation."""
+
+    pair: str
+    robot: str = "dual_panda"
+    level: str = "instance"
+    trials: int = 30
+    ablate: str | None = None
+
+    @property
+    def name(self) -> str:
+        """``<pair>`` plus what differs from the instance-level row on dual_panda."""
+        tags = [t for t in (self.level if self.level != "instance" else "", self.robot if self.robot != "dual_panda" else "",
+                            f"ablate-{self.ablate}" if self.ablate else "") if t]  # fmt: skip
+        return "@".join([self.pair, *tags])
+
+    @property
+    def primitive_name(self) -> str:
+        """File name of the row's learned primitive (shared by the rows of one pair and ablation)."""
+        return self.pair + (f"@ablate-{self.ablate}" if self.ablate else "") + ".json"
+
+    def argv(self, trials: int, seed: int, workers: int, primitive: Path, out: Path) -> list[str]:
+        """The ``binomap bench`` arguments of the row."""
+        skill, category = self.pair.split("-", 1)
+        return ["bench", "--skill", skill, "--object", category, "--robot", self.robot, "--level", self.level,
+                "--trials", str(trials), "--seed", str(seed), "--workers", str(workers), "--primitive", str(primitive),
+                "--out", str(out), "--force"]  # fmt: skip
+
+
+def learned(row: Row, folder: Path, seed: int, fresh: set[str] | None = None) -> Path:
+    """The row's primitive file, learned on dual_panda from a synthetic demo if not there yet, or if
+    ``fresh`` is given and does not hold it yet (then it is relearned once and added)."""
+    from binomap_core.benchmark.learning import learn_for_bench
+    from binomap_core.io import save_model
+
+    path = folder / "primitives" / row.primitive_name
+    stale = fresh is not None and row.primitive_name not in fresh
+    if stale or not path.is_file():
+        skill, category = row.pair.split("-", 1)
+        tic = time.perf_counter()
+        primitive = learn_for_bench(skill, category, "dual_panda", seed, row.ablate)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_model(primitive, path, force=True)
+        if fresh is not None:
+            fresh.add(row.primitive_name)
+        sys.stderr.write(f"== learned {path.name} in {time.perf_counter() - tic:.1f} s\n")
+    return path
+
+
+def rows() -> list[Row]:
+    """Every row of the table, in table order."""
+    out = [Row(p) for p in PAIRS]
+    out += [Row(p, level="category", trials=10) for p in PAIRS]
+    out += [Row(p, ablate="adjust_contact") for p in TRANSFERRED]
+    out += [Row(p, robot="dual_xarm6") for p in TRANSFERRED]
+    return out
+
+
+def selected(all_rows: list[Row], only: list[str]) -> list[Row]:
+    """The rows named in ``only`` (a row name, or a pair name for all its rows); all without ``only``."""
+    if not only:
+        return all_rows
+    picked = [r for r in all_rows if r.name in only or r.pair in only]
+    unknown = [o for o in only if not any(o in (r.name, r.pair) for r in all_rows)]
+    if unknown:
+        raise SystemExit(f"unknown rows: {', '.join(unknown)} (rows: {', '.join(r.name for r in all_rows)})")
+    return picked
+
+
+def table(results: dict[str, dict[str, Any]]) -> str:
+    """The markdown table of the rows in ``results`` (row name -> bench JSON), with the averages."""
+    lines = [
+        "| row | robot | level | trials | successes | rate | wall per trial mean / max [s] | failures |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in results.items():
+        walls = [t["wall_s"] for t in r["per_trial"]]
+        reasons: dict[str, int] = {}
+        for t in r["per_trial"]:
+            if not t["success"]:
+                key = t["failure_reason"].split(" (", 1)[0]
+                reasons[key] = reasons.get(key, 0) + 1
+        fails = ", ".join(f"{k} x{v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1])) or "-"
+        lines.append(
+            f"| {name} | {r['robot']} | {r['level']} | {r['trials']} | {r['successes']} | "
+            f"{100 * r['success_rate']:.1f} % | {statistics.mean(walls):.2f} / {max(walls):.2f} | {fails} |"
+        )
+    for label, keep in (
+        ("instance average (dual_panda)", lambda n: "@" not in n),
+        ("category average (dual_panda)", lambda n: n.endswith("@category")),
+    ):
+        rates = [r["success_rate"] for n, r in results.items() if keep(n)]
+        if rates:
+            lines.append(
+                f"| **{label}** | | | {len(rates)} pairs | | {100 * statistics.mean(rates):.1f} % | | |"
+            )
+    return "\n".join(lines)
+
+
+def load_results(folder: Path, wanted: list[Row]) -> dict[str, dict[str, Any]]:
+    """The row results present in ``folder``, in table order."""
+    out = {}
+    for r in wanted:
+        path = folder / f"{r.name}.json"
+        if path.is_file():
+            out[r.name] = json.loads(path.read_text())
+    return out
+
+
+def run() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", action="append", default=[], help="a row or pair name; repeatable")
+    parser.add_argument("--trials", type=int, help="trials of every row (default: the row's own)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--dir", type=Path, default=DEFAULT_DIR, help="where row results are written")
+    parser.add_argument(
+        "--redo", action="store_true", help="relearn the primitives and run rows even if their result exists"
+    )
+    parser.add_argument("--table", action="store_true", help="only print the table of existing rows")
+    args = parser.parse_args()
+    wanted = selected(rows(), args.only)
+    args.dir.mkdir(parents=True, exist_ok=True)
+    failed = []
+    fresh: set[str] | None = set() if args.redo else None
+    if not args.table:
+        for r in wanted:
+            out = args.dir / f"{r.name}.json"
+            if out.is_file() and not args.redo:
+                continue
+            trials = args.trials or r.trials
+            sys.stderr.write(f"== {r.name}: {trials} trials\n")
+            try:
+                primitive = learned(r, args.dir, args.seed, fresh)
+            except BinomapError as exc:
+                sys.stderr.write(f"== {r.name}: learning failed: {exc}\n")
+                failed.append(r.name)
+                continue
+            if binomap(r.argv(trials, args.seed, args.workers, primitive, out)) != 0:
+                failed.append(r.name)
+    results = load_results(args.dir, wanted)
+    print(table(results))
+    if failed:
+        print(f"rows that did not run: {', '.join(failed)}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(run())

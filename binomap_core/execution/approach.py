@@ -1,0 +1,268 @@
+"""Approach and retreat around a primitive, all on one timeline for both arms (TCP poses).
+
+Approach: from the current configuration to the via pose above the pre-contact pose along a
+joint-space line (the via configuration is solved by IK with restarts, so a pre-contact pose that
+needs another wrist branch than home is still reached without a wrist flip half-way), expressed as
+the TCP poses of that line; then descend to the pre-contact pose. Retreat: back off along the
+approach axis, then rise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from binomap_adapters.base import RobotAdapter
+from binomap_core.errors import UnreachablePose
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, PoseTrajectory
+from binomap_core.nominal.keyframes import PEAK_SPEED_RATIO, HandKey, KeyTimeline, minimum_jerk
+from binomap_planners.ik import ArmIK, BimanualIK
+from binomap_planners.pipeline import WorldMotion
+
+
+@dataclass(frozen=True)
+class ApproachSettings:
+    """Approach and retreat geometry and speed.
+
+    Fields:
+        above_m: height of the via pose above the pre-contact pose [m].
+        back_off_m: retreat distance along the approach axis, away from the object [m].
+        rise_m: retreat rise after backing off [m].
+        speed_m_s: TCP speed of approach and retreat [m/s].
+        turn_rad_s: TCP turn rate [rad/s].
+        min_segment_s: shortest segment [s].
+        joint_step_rad: largest joint change between samples of the joint-space approach [rad].
+        branch_candidates: random IK seeds tried for the via configuration besides the start [-].
+        one_arm_at_a_time: the joint-space approach moves one arm after the other (the one with
+            the shorter move first), so that two swinging arms cannot meet.
+        limit_margin_rad: joint-limit margin along the motion that a via configuration should keep [rad].
+        symmetric_gripper: also try every arm's motion with the TCP turned half a turn about its
+            approach axis (the same grasp for a symmetric two-finger gripper) and keep the one with
+            more joint-limit margin.
+        seed: seed of those IK seeds.
+    """
+
+    above_m: float = 0.12
+    back_off_m: float = 0.04
+    rise_m: float = 0.10
+    speed_m_s: float = 0.15
+    turn_rad_s: float = 1.0
+    min_segment_s: float = 0.25
+    joint_step_rad: float = 0.06
+    branch_candidates: int = 12
+    one_arm_at_a_time: bool = True
+    limit_margin_rad: float = 0.15
+    symmetric_gripper: bool = True
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if min(self.above_m, self.back_off_m, self.rise_m) < 0.0:
+            raise ValueError("approach distances must be non-negative")
+        if min(self.speed_m_s, self.turn_rad_s, self.min_segment_s) <= 0.0:
+            raise ValueError("approach speeds and min_segment_s must be positive")
+
+
+def _key(T: np.ndarray) -> HandKey:
+    return HandKey(T[:3, 3], Rotation.from_matrix(T[:3, :3]))
+
+
+def _step_duration(a: dict[Arm, HandKey], b: dict[Arm, HandKey], s: ApproachSettings) -> float:
+    longest = 1e-3
+    for arm in ARMS:
+        dist = float(np.linalg.norm(b[arm].position - a[arm].position)) / s.speed_m_s
+        turn = float((a[arm].rotation.inv() * b[arm].rotation).magnitude()) / s.turn_rad_s
+        longest = max(longest, dist, turn)
+    return longest
+
+
+def _duration(a: dict[Arm, HandKey], b: dict[Arm, HandKey], s: ApproachSettings) -> float:
+    return max(s.min_segment_s, _step_duration(a, b, s))
+
+
+def _go(line: KeyTimeline, keys: dict[Arm, HandKey], s: ApproachSettings) -> None:
+    line.to(_duration(line.last, keys, s), keys["left"], keys["right"])
+
+
+def full_motion(
+    adapter: RobotAdapter,
+    ik: BimanualIK,
+    start_q: dict[Arm, np.ndarray],
+    primitive: BimanualPrimitive,
+    settings: ApproachSettings | None = None,
+) -> WorldMotion:
+    """Approach from the joint positions ``start_q`` (arm -> (n,) [rad]), the primitive, then the
+    retreat, as world TCP trajectories on one timeline.
+
+    Raises:
+        UnreachablePose: no IK branch reaches the via pose above the pre-contact pose and follows the
+            motion from there.
+    """
+    s = settings or ApproachSettings()
+    frame = adapter.embodiment.task_frame
+    T_world_task = frame.task_to_world()
+    to_tcp = np.eye(4)
+    to_tcp[:3, :3] = frame.R_hand_tcp
+    prim = {a: T_world_task @ primitive.arm(a).matrices() @ to_tcp for a in ARMS}
+    up = T_world_task[:3, 2]
+    via = {a: prim[a][0].copy() for a in ARMS}
+    for a in ARMS:
+        via[a][:3, 3] += s.above_m * up
+    descent = KeyTimeline(_key(via["left"]), _key(via["right"]))
+    _go(descent, {a: _key(prim[a][0]) for a in ARMS}, s)
+    t_descent, m_descent = descent.dense()
+    last = {a: _key(prim[a][-1]) for a in ARMS}
+    back = {a: last[a].moved(-s.back_off_m * last[a].rotation.as_matrix()[:, 2]) for a in ARMS}
+    tail = KeyTimeline(last["left"], last["right"])
+    _go(tail, back, s)
+    _go(tail, {a: back[a].moved(s.rise_m * up) for a in ARMS}, s)
+    t_tail, m_tail = tail.dense()
+    goal: dict[Arm, np.ndarray] = {}
+    for a in ARMS:
+        whole = np.concatenate([m_descent[a], prim[a][1:], m_tail[a][1:]])
+        flip, goal[a] = _best_entry(ik.arms[a], start_q[a], whole, s)
+        m_descent[a] = m_descent[a] @ flip
+        prim[a] = prim[a] @ flip
+        m_tail[a] = m_tail[a] @ flip
+    line = _joint_line(ik, start_q, goal, s)
+    times = _line_times(line, s)
+    _append(line, times, t_descent, m_descent)
+    t_prim = primitive.times - primitive.times[0]
+    for i in range(1, len(t_prim)):
+        times.append(times[-1] + float(t_prim[i] - t_prim[i - 1]))
+        for a in ARMS:
+            line[a].append(prim[a][i])
+    _append(line, times, t_tail, m_tail)
+    t = np.array(times)
+    arms = {a: PoseTrajectory.from_matrices(t, np.stack(line[a])) for a in ARMS}
+    return WorldMotion(arms["left"], arms["right"])
+
+
+def _append(
+    line: dict[Arm, list[np.ndarray]], times: list[float], t_new: np.ndarray, poses: dict[Arm, np.ndarray]
+) -> None:
+    """Append ``poses`` (arm -> (K,4,4)) after their first sample (the current end), with their steps
+    of ``t_new`` (K,) [s]."""
+    for k in range(1, len(t_new)):
+        times.append(times[-1] + float(t_new[k] - t_new[k - 1]))
+        for a in ARMS:
+            line[a].append(poses[a][k])
+
+
+FLIP = np.diag([-1.0, -1.0, 1.0, 1.0])
+"""A half turn of the TCP about its approach axis: the same grasp for a symmetric two-finger gripper."""
+
+
+def _best_entry(
+    arm: ArmIK, start_q: np.ndarray, path: np.ndarray, s: ApproachSettings
+) -> tuple[np.ndarray, np.ndarray]:
+    """The TCP flip (identity or :data:`FLIP`, 4x4, applied on the right of every pose) and the via
+    configuration (n,) [rad] with the largest joint-limit margin along ``path`` (K,4,4) [m].
+
+    Raises:
+        UnreachablePose: neither flip can follow the path.
+    """
+    flips = [np.eye(4), FLIP] if s.symmetric_gripper else [np.eye(4)]
+    best: tuple[float, np.ndarray, np.ndarray] | None = None
+    error: UnreachablePose | None = None
+    for flip in flips:
+        try:
+            margin, q = via_configuration(arm, start_q, path @ flip, s)
+        except UnreachablePose as exc:
+            error = error or exc
+            continue
+        if best is None or margin > best[0]:
+            best = (margin, flip, q)
+    if best is None:
+        assert error is not None
+        raise error
+    return best[1], best[2]
+
+
+def via_configuration(
+    arm: ArmIK, start_q: np.ndarray, path: np.ndarray, s: ApproachSettings
+) -> tuple[float, np.ndarray]:
+    """The configuration (n,) [rad] at the first of the world TCP poses ``path`` (K,4,4) [m] from which
+    the IK follows the joint-space line from ``start_q`` and then the whole path, with its margin [rad]
+    to the joint limits (returned first),
+    among IK solutions seeded from ``start_q`` (n,) [rad] and random seeds; of those whose margin is
+    at least ``limit_margin_rad``, the one nearest ``start_q`` (the least swing). A pose that is
+    reachable on several wrist branches is so entered on one that reaches the rest of the motion.
+
+    Raises:
+        UnreachablePose: no candidate follows the path (the error of the first that failed).
+    """
+    rng = np.random.default_rng(s.seed)
+    spec = arm.spec
+    seeds = [start_q, *(rng.uniform(spec.lower, spec.upper) for _ in range(s.branch_candidates))]
+    candidates: list[np.ndarray] = []
+    error: UnreachablePose | None = None
+    for seed in seeds:
+        try:
+            q = arm.solve_path(path[:1], seed_q=seed).q[0]
+        except UnreachablePose as exc:
+            error = error or exc
+            continue
+        if not any(np.allclose(q, c, atol=1e-2) for c in candidates):
+            candidates.append(q)
+    followed: list[tuple[float, float, np.ndarray]] = []
+    for q in candidates:
+        entry = np.stack([arm.fk(p) for p in _line_configurations(start_q, q, s)])
+        try:
+            qs = arm.solve_path(np.concatenate([entry, path[1:]]), seed_q=start_q).q
+        except UnreachablePose as exc:
+            error = error or exc
+            continue
+        margin = float(np.min(np.minimum(qs - spec.lower, spec.upper - qs)))
+        followed.append((margin, float(np.max(np.abs(q - start_q))), q))
+    if not followed:
+        assert error is not None
+        raise error
+    roomy = [f for f in followed if f[0] >= s.limit_margin_rad]
+    if roomy:
+        margin, _, q = min(roomy, key=lambda f: f[1])
+    else:
+        margin, _, q = max(followed, key=lambda f: f[0])
+    return margin, q
+
+
+def _joint_line(
+    ik: BimanualIK, start_q: dict[Arm, np.ndarray], goal: dict[Arm, np.ndarray], s: ApproachSettings
+) -> dict[Arm, list[np.ndarray]]:
+    """TCP poses (world, 4x4) along the joint-space line from ``start_q`` to ``goal`` [rad], sampled
+    finely enough for the IK to follow it."""
+    lines = {a: _line_configurations(start_q[a], goal[a], s) for a in ARMS}
+    if s.one_arm_at_a_time:
+        first, second = sorted(ARMS, key=lambda a: len(lines[a]))
+        lines = {
+            first: lines[first] + [goal[first]] * len(lines[second]),
+            second: [start_q[second]] * len(lines[first]) + lines[second],
+        }
+    else:
+        n = max(len(v) for v in lines.values())
+        lines = {a: _line_configurations(start_q[a], goal[a], s, n - 1) for a in ARMS}
+    return {a: [ik.arms[a].fk(q) for q in lines[a]] for a in ARMS}
+
+
+def _line_configurations(
+    start: np.ndarray, goal: np.ndarray, s: ApproachSettings, steps: int | None = None
+) -> list[np.ndarray]:
+    """Configurations [rad] along the joint-space line from ``start`` to ``goal`` (one arm), in
+    ``steps`` steps (by default as many as :attr:`ApproachSettings.joint_step_rad` needs)."""
+    if steps is None:
+        steps = max(
+            2, int(np.ceil(PEAK_SPEED_RATIO * float(np.max(np.abs(goal - start))) / s.joint_step_rad))
+        )
+    return [start + v * (goal - start) for v in minimum_jerk(np.linspace(0.0, 1.0, steps + 1))]
+
+
+def _line_times(line: dict[Arm, list[np.ndarray]], s: ApproachSettings) -> list[float]:
+    """Times [s] of the poses of ``line``, evenly spaced (its samples follow the minimum-jerk law), the
+    fastest step at the approach speed and turn rate."""
+    n = len(line["left"]) - 1
+    fastest = max(
+        _step_duration({a: _key(line[a][k - 1]) for a in ARMS}, {a: _key(line[a][k]) for a in ARMS}, s)
+        for k in range(1, n + 1)
+    )
+    return [k * fastest for k in range(n + 1)]

@@ -1,0 +1,221 @@
+"""The rollout runner: one trial of a task pair with a task-space bimanual motion, judged by physics.
+
+A trial builds the scene (robot, table, the object in its initial state, settled), plans the
+approach, the primitive and the retreat on one timeline through :func:`plan_joint_trajectory`,
+executes it by position control (the object is moved by contact only), settles, and judges the
+pair's predicate on the settled state.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from binomap_adapters.base import RobotAdapter
+from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
+from binomap_core.errors import UnreachablePose, UnsafeTrajectory
+from binomap_core.execution.approach import ApproachSettings, full_motion
+from binomap_core.execution.results import ObjectPose, TrialResult
+from binomap_core.execution.stepping import execute_in_chunks
+from binomap_core.execution.video import FrameRecorder, VideoSettings
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose
+from binomap_core.nominal.model import TrialPlacement
+from binomap_core.objects import get_category, link_pose
+from binomap_core.scenes.predicates import on_table, settle, stacked_on
+from binomap_core.tasks.model import REST_DURATION_S, SettledState, TaskPair
+from binomap_planners.collision import CollisionSettings
+from binomap_planners.ik import BimanualIK, IKSettings
+from binomap_planners.pipeline import plan_joint_trajectory
+from binomap_planners.timing import TimingError
+
+IK_SETTINGS = IKSettings(position_tolerance_m=5e-4, orientation_tolerance_rad=5e-3)
+"""IK tolerances of rollouts: 0.5 mm and 0.3 deg are far below the contact tolerances [m, rad]."""
+ARM_GAP_M = 0.005
+"""Smallest arm-arm distance the plan keeps: the backend's safety layer refuses closer [m]."""
+OBJECT_LABEL = "object"
+"""Contact label of the task's object in the backend's logs."""
+
+
+@dataclass(frozen=True)
+class RunnerSettings:
+    """Settling and checking of a trial.
+
+    Fields:
+        initial_settle_s: longest settling of the object before the motion [s].
+        final_settle_s: longest settling after the motion, the rest duration included [s].
+        collision: the pre-execution collision check (arm-arm, arm-table).
+        check_collisions: run that check (off only to watch what a colliding motion would do).
+        approach: approach and retreat.
+    """
+
+    initial_settle_s: float = 2.0
+    final_settle_s: float = 5.0
+    collision: CollisionSettings = field(default_factory=lambda: CollisionSettings(min_arm_gap_m=ARM_GAP_M))
+    check_collisions: bool = True
+    approach: ApproachSettings = field(default_factory=ApproachSettings)
+
+    def __post_init__(self) -> None:
+        if self.initial_settle_s <= 0.0 or self.final_settle_s < REST_DURATION_S:
+            raise ValueError("settling times must be positive and the final one at least the rest duration")
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """One trial: the pair, the object instance size [m], its placement, the motion and the seed."""
+
+    pair: TaskPair
+    size: Mapping[str, float]
+    placement: TrialPlacement
+    motion: BimanualPrimitive
+    seed: int = 0
+
+
+class RolloutRunner:
+    """Runs trials on one robot adapter; backends (one per physics setting) and IK are reused.
+
+    Args:
+        adapter: the robot.
+        settings: settling, collision check and approach settings.
+        video: frame settings; frames are rendered only when a trial asks for a video.
+    """
+
+    def __init__(
+        self,
+        adapter: RobotAdapter,
+        settings: RunnerSettings | None = None,
+        video: VideoSettings | None = None,
+    ) -> None:
+        self.adapter = adapter
+        self.settings = settings or RunnerSettings()
+        self.video = video or VideoSettings()
+        self.ik = BimanualIK(adapter, IK_SETTINGS)
+        self._backends: dict[tuple[float, int], SimBackend] = {}
+
+    def backend(self, pair: TaskPair) -> SimBackend:
+        """The backend with the pair's physics settings (built once)."""
+        key = (pair.timestep_s, pair.solver_iterations)
+        if key not in self._backends:
+            physics = PhysicsSettings(timestep_s=pair.timestep_s, solver_iterations=pair.solver_iterations)
+            self._backends[key] = SimBackend(self.adapter, physics)
+        return self._backends[key]
+
+    def close(self) -> None:
+        """Disconnect every backend."""
+        for b in self._backends.values():
+            b.close()
+        self._backends.clear()
+
+    def run(self, spec: TrialSpec, video_path: Path | None = None) -> TrialResult:
+        """Run one trial; planning failures are failed trials with their reason, never exceptions."""
+        tic = time.perf_counter()
+        backend = self.backend(spec.pair)
+        backend.reset(spec.seed)
+        scene = _spawn(backend, spec)
+        cid = backend.client._client
+        bodies = [scene.body, *scene.companions]
+        settle(cid, bodies, backend.physics.timestep_s, 0.2, self.settings.initial_settle_s)
+        T_task_world = np.linalg.inv(self.adapter.task_to_world())
+        initial = link_pose(cid, scene.body)
+        recorder = FrameRecorder(backend, self.video) if video_path is not None else None
+        reason, peak = self._execute(backend, spec, recorder)
+        if reason:
+            final = link_pose(cid, scene.body)
+        else:
+            done = settle(
+                cid, bodies, backend.physics.timestep_s, REST_DURATION_S, self.settings.final_settle_s
+            )
+            final = link_pose(cid, scene.body)
+            state = SettledState(
+                initial_pose=T_task_world @ initial,
+                final_pose=T_task_world @ final,
+                at_rest=done.at_rest,
+                on_table=on_table(cid, scene.body, scene.table),
+                touching_grippers=_touching(backend, scene.body),
+                peak_force_n=peak,
+                companions_final=tuple(T_task_world @ link_pose(cid, c) for c in scene.companions),
+                companions_supported=tuple(stacked_on(cid, c, scene.body) for c in scene.companions),
+            )
+            verdict = spec.pair.judge(state)
+            reason = "" if verdict.success else verdict.reason
+        if recorder is not None and video_path is not None:
+            recorder.capture()
+            recorder.write(video_path)
+        return TrialResult(
+            seed=spec.seed,
+            placement={"x": spec.placement.x, "y": spec.placement.y, "yaw": spec.placement.yaw},
+            size=dict(spec.size),
+            success=not reason,
+            failure_reason=reason,
+            wall_s=time.perf_counter() - tic,
+            initial_object_pose=ObjectPose.from_matrix(initial),
+            final_object_pose=ObjectPose.from_matrix(final),
+            peak_force_n=peak,
+        )
+
+    def _execute(
+        self, backend: SimBackend, spec: TrialSpec, recorder: FrameRecorder | None
+    ) -> tuple[str, float]:
+        start = {a: backend.joint_positions(a) for a in ARMS}
+        try:
+            motion = full_motion(self.adapter, self.ik, start, spec.motion, self.settings.approach)
+            planned = plan_joint_trajectory(
+                self.adapter,
+                motion,
+                ik=self.ik,
+                collisions=self.settings.collision,
+                check=self.settings.check_collisions,
+            )
+        except UnreachablePose as exc:
+            return f"unreachable ({exc.arm} arm)", 0.0
+        except UnsafeTrajectory as exc:
+            return f"unsafe plan ({exc.check})", 0.0
+        except TimingError:
+            return "timing failed", 0.0
+        frame_period = self.video.frame_period_s if recorder is not None else None
+        try:
+            log = execute_in_chunks(backend, planned.trajectory, frame_period, recorder)
+        except UnsafeTrajectory as exc:
+            return f"unsafe plan ({exc.check})", 0.0
+        peak = max(
+            (
+                c.peak_normal_force_n
+                for c in log
+                if OBJECT_LABEL in (c.body_a, c.body_b) and _is_arm(c.body_a, c.body_b)
+            ),
+            default=0.0,
+        )
+        return "", peak
+
+
+@dataclass(frozen=True)
+class _Scene:
+    body: int
+    companions: tuple[int, ...]
+    table: int
+
+
+def _spawn(backend: SimBackend, spec: TrialSpec) -> _Scene:
+    category = get_category(spec.pair.category)
+    T = backend.adapter.task_to_world(spec.placement.matrix())
+    pose = Pose.from_matrix(T)
+    spawned = category.spawn_object(
+        backend.client._client, dict(spec.size), pose, state=spec.pair.initial_state
+    )
+    backend.labels[spawned.body_id] = OBJECT_LABEL
+    for i, c in enumerate(spawned.companion_ids):
+        backend.labels[c] = f"load{i}"
+    table = next(b for b, label in backend.labels.items() if label == "table")
+    return _Scene(spawned.body_id, spawned.companion_ids, table)
+
+
+def _is_arm(a: str, b: str) -> bool:
+    return any(label.endswith("_arm") for label in (a, b))
+
+
+def _touching(backend: SimBackend, body: int) -> tuple[Arm, ...]:
+    c = backend.client
+    return tuple(arm for arm in ARMS if c.getContactPoints(bodyA=body, bodyB=backend.robots[arm]))

@@ -1,0 +1,712 @@
+"""Stage 3, adaptation (paper Sec. III-C end and III-D, Eq. 5): a learned primitive made fit for a new
+placement and a new instance of its object category.
+
+- **Instance level** (:func:`adapt_instance`): o_new is compared with o_base (the primitive's
+  ``base_cloud``) by ICP; every waypoint of both arms is moved by (dx, dy) and, when the skill says
+  the object's yaw matters (box, bottle, basket, mug), rotated by the yaw about o_base's centroid.
+  Bodies of revolution (cup, bowl, ball) get dx, dy only.
+- **Category level** (:func:`adapt_category`): the horizontal slice of o_new at the initial
+  contact height gives the characteristic dimension along the inter-arm direction
+  p^L_ts - p^R_ts; δ_size is its difference from o_base's (Eq. 5). It is applied once,
+  non-iteratively, through the skill's size rule (:data:`SizeRule`). The contact *height* follows
+  the new object: every waypoint's height above the table (task z) is scaled by the height ratio
+  H_new / H_base, so a contact at a fraction of the base object's height lands at the same fraction
+  of the new one's, and no waypoint is pushed below the table top (a shift could be).
+- :func:`adapt` does both, instance first, then category.
+
+Every function works in the primitive's task frame (table top at z = 0). The new object is given
+as a cloud (N,3) [m] in that frame, or as an :class:`ObjectGeometry` (dx, dy from its centroid, no
+yaw: a geometry has no orientation). What was applied is stored in
+``provenance.stage_settings["adapt"]``; the adapted primitive's ``base_object`` / ``base_cloud``
+describe the object it is now fit for.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Literal, Protocol
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from binomap_core.errors import InputError
+from binomap_core.geometry.cloud import (
+    SLICE_THICKNESS_M,
+    bounds,
+    characteristic_dimension,
+    check_cloud,
+    horizontal_slice,
+    measure_geometry,
+    planar_displacement,
+)
+from binomap_core.models import Arm, BimanualPrimitive, ObjectGeometry, PoseTrajectory
+from binomap_core.models.primitive import HyperValue
+from binomap_core.scenes.model import SceneFile
+
+ObjectInput = np.ndarray | ObjectGeometry
+"""The new object o_new: a cloud (N,3) in the task frame [m] or its measured geometry."""
+
+Level = Literal["instance", "category", "both"]
+LEVELS: tuple[Level, ...] = ("instance", "category", "both")
+
+ADAPT_KEY = "adapt"
+"""Key of stage 3's record in ``provenance.stage_settings``."""
+
+
+class SizeRule(StrEnum):
+    """How δ_size modulates the verified primitive (the skill's parameterisation rule).
+
+    - ``primary_scale``: Eq. 4 with s = (span + δ) / span: the primary arm's trajectory is scaled
+      relative to the support arm; the support arm's motion keeps its shape and is shifted by δ/2
+      away from the object's centre, so that both contacts follow the new surface.
+    - ``symmetric``: both arms move apart (or together) by δ/2 each along the inter-arm
+      direction at every waypoint; the midpoint is unchanged.
+    - ``approach_shift``: the primary arm is translated by -δ/2 along its approach direction
+      (towards the object's centre): a larger object's surface is δ/2 nearer.
+    """
+
+    PRIMARY_SCALE = "primary_scale"
+    SYMMETRIC = "symmetric"
+    APPROACH_SHIFT = "approach_shift"
+
+
+@dataclass(frozen=True)
+class AdaptSettings:
+    """Settings of stage 3.
+
+    Fields:
+        slice_thickness_m: thickness of the Eq. 5 slice [m].
+        icp_yaw_candidates: initial yaws tried by ICP [-].
+        icp_max_distance_m: ICP correspondence distance [m].
+        min_gap_m: smallest inter-arm distance along the inter-arm direction a size rule may leave
+            at any waypoint (it never closes a gap below this) [m].
+        max_scale_change: |s - 1| of ``primary_scale`` is clamped to this [-].
+        max_height_ratio_change: |H_new / H_base - 1| is clamped to this [-].
+    """
+
+    slice_thickness_m: float = SLICE_THICKNESS_M
+    icp_yaw_candidates: int = 8
+    icp_max_distance_m: float = 0.01
+    min_gap_m: float = 0.03
+    max_scale_change: float = 0.5
+    max_height_ratio_change: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.slice_thickness_m <= 0.0 or self.icp_max_distance_m <= 0.0 or self.icp_yaw_candidates < 1:
+            raise ValueError(
+                "slice_thickness_m and icp_max_distance_m must be positive, icp_yaw_candidates >= 1"
+            )
+        if self.min_gap_m < 0.0:
+            raise ValueError("min_gap_m must be non-negative")
+        if not 0.0 < self.max_scale_change < 1.0 or not 0.0 < self.max_height_ratio_change < 1.0:
+            raise ValueError("max_scale_change and max_height_ratio_change must be in (0, 1)")
+
+
+# ------------------------------------------------------------------------------------ placement
+@dataclass(frozen=True)
+class PlanarMotion:
+    """A rigid motion on the table: rotation by ``yaw`` [rad] about the vertical through
+    ``centre_xy`` [m], then translation by (``dx``, ``dy``) [m]."""
+
+    dx: float
+    dy: float
+    yaw: float
+    centre_xy: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not all(math.isfinite(v) for v in (self.dx, self.dy, self.yaw, *self.centre_xy)):
+            raise ValueError("a planar motion must be finite")
+
+    def matrix(self) -> np.ndarray:
+        """The 4x4 transform [m]: x -> R (x - c) + c + d."""
+        c = np.array([*self.centre_xy, 0.0])
+        R = Rotation.from_euler("z", self.yaw).as_matrix()
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = c - R @ c + np.array([self.dx, self.dy, 0.0])
+        return T
+
+    def inverse(self) -> PlanarMotion:
+        """The motion that undoes this one (about the moved centre)."""
+        cx, cy = self.centre_xy
+        return PlanarMotion(-self.dx, -self.dy, -self.yaw, (cx + self.dx, cy + self.dy))
+
+
+def _transform_trajectory(traj: PoseTrajectory, T: np.ndarray) -> PoseTrajectory:
+    R = Rotation.from_matrix(T[:3, :3])
+    return PoseTrajectory(
+        times=traj.times,
+        positions=traj.positions @ T[:3, :3].T + T[:3, 3],
+        quaternions=(R * traj.rotations()).as_quat(),
+    )
+
+
+def move_primitive(primitive: BimanualPrimitive, motion: PlanarMotion) -> BimanualPrimitive:
+    """Both arms' waypoints (positions and orientations), o_base and its geometry moved by ``motion``.
+
+    The geometry's centroid and measuring direction move with it; its extents are kept.
+    """
+    T = motion.matrix()
+    geo = primitive.base_object
+    base_object = geo.model_copy(
+        update={"centroid": T[:3, :3] @ geo.centroid + T[:3, 3], "direction": T[:3, :3] @ geo.direction}
+    )
+    cloud = primitive.base_cloud
+    return primitive.model_copy(
+        update={
+            "left": _transform_trajectory(primitive.left, T),
+            "right": _transform_trajectory(primitive.right, T),
+            "base_object": base_object,
+            "base_cloud": None if cloud is None else cloud @ T[:3, :3].T + T[:3, 3],
+        }
+    )
+
+
+@dataclass(frozen=True)
+class PlacementEstimate:
+    """How o_new lies relative to o_base: the ``motion``, the ``method`` (``icp``, ``icp_footprint``,
+    ``footprint`` or ``centroid``),
+    ICP's ``fitness`` [-] (1.0 for ``centroid``) and the ``prescale`` [-] applied to o_base first."""
+
+    motion: PlanarMotion
+    method: str
+    fitness: float
+    prescale: float = 1.0
+
+
+def _base_centroid(primitive: BimanualPrimitive) -> np.ndarray:
+    if primitive.base_cloud is not None:
+        return np.asarray(bounds(primitive.base_cloud, 0.0, "o_base").centre)
+    return np.asarray(primitive.base_object.centroid)
+
+
+def _clamped_ratio(ratio: float, settings: AdaptSettings) -> float:
+    return min(max(ratio, 1.0 - settings.max_height_ratio_change), 1.0 + settings.max_height_ratio_change)
+
+
+def estimate_placement(
+    primitive: BimanualPrimitive,
+    o_new: ObjectInput,
+    with_yaw: bool,
+    settings: AdaptSettings,
+    prescale: bool = False,
+) -> PlacementEstimate:
+    """dx, dy [m] (and yaw [rad] if ``with_yaw``) of o_new relative to o_base.
+
+    With a cloud and a ``base_cloud``, ICP (:func:`planar_displacement`) decides. With ``prescale``
+    (the new object may be another size) o_base is first scaled about its footprint centre by the
+    height ratio H_new / H_base, so that ICP matches surfaces of similar size, and ICP gives only
+    the yaw: dx, dy move the footprint centre (the middle of the bounding box in the yawed object
+    frame) onto o_new's, since a rigid fit of two different sizes may align one face instead of
+    the middle; a body of revolution then needs no ICP at all (``footprint``). Without two clouds
+    the centroids decide, which cannot see a yaw.
+
+    Raises:
+        InputError: ``with_yaw`` but o_base or o_new is not a cloud.
+        PerceptionError: ICP found no alignment, or a cloud is empty or degenerate.
+    """
+    base = primitive.base_cloud
+    if isinstance(o_new, ObjectGeometry) or base is None:
+        if with_yaw:
+            missing = "the primitive has no base_cloud (o_base)" if base is None else "o_new is a geometry"
+            raise InputError(f"the yaw of a '{primitive.skill}' object needs two clouds: {missing}")
+        c0 = _base_centroid(primitive)
+        c1 = o_new.centroid if isinstance(o_new, ObjectGeometry) else bounds(o_new, 0.0, "o_new").centre
+        d = np.asarray(c1) - c0
+        motion = PlanarMotion(float(d[0]), float(d[1]), 0.0, (float(c0[0]), float(c0[1])))
+        return PlacementEstimate(motion, "centroid", 1.0)
+    new = check_cloud(o_new, "o_new")
+    footprint = bounds(base, 0.0, "o_base").centre * [1.0, 1.0, 0.0]
+    if prescale and not with_yaw:
+        # Another instance of a body of revolution: only the footprint centres matter.
+        d = bounds(new, 0.0, "o_new").centre - footprint
+        motion = PlanarMotion(float(d[0]), float(d[1]), 0.0, (float(footprint[0]), float(footprint[1])))
+        return PlacementEstimate(motion, "footprint", 1.0)
+    ratio = _clamped_ratio(_top(new, "o_new") / _top(base, "o_base"), settings) if prescale else 1.0
+    source = footprint + ratio * (np.asarray(base) - footprint)
+    found = planar_displacement(
+        source,
+        new,
+        yaw_candidates=settings.icp_yaw_candidates if with_yaw else 1,
+        max_distance_m=settings.icp_max_distance_m,
+    )
+    yaw = found.yaw if with_yaw else 0.0
+    if not prescale:
+        c0 = source.mean(axis=0)
+        return PlacementEstimate(
+            PlanarMotion(found.dx, found.dy, yaw, (float(c0[0]), float(c0[1]))), "icp", found.fitness
+        )
+    # Another instance: ICP gives the yaw; the footprint centres, in the object's yawed frame, the move.
+    R = Rotation.from_euler("z", yaw)
+    c1 = R.apply(bounds(R.inv().apply(new), 0.0, "o_new").centre)
+    motion = PlanarMotion(
+        float(c1[0] - footprint[0]),
+        float(c1[1] - footprint[1]),
+        yaw,
+        (float(footprint[0]), float(footprint[1])),
+    )
+    return PlacementEstimate(motion, "icp_footprint", found.fitness, ratio)
+
+
+# ----------------------------------------------------------------------------------------- size
+@dataclass(frozen=True)
+class Resized:
+    """The outcome of a size rule: the ``primitive``, the rule's name (a :class:`SizeRule` or a
+    skill's own), the inter-arm scale s at t_s it amounts to [-], the δ_size actually applied [m]
+    and whether a bound clamped it."""
+
+    primitive: BimanualPrimitive
+    rule: str
+    scale: float
+    applied_delta_m: float
+    clamped: bool
+
+
+def horizontal_unit(vector: np.ndarray) -> np.ndarray:
+    """``vector`` (3,) with its z dropped, normalised [-].
+
+    Raises:
+        InputError: the vector is (nearly) vertical.
+    """
+    v = np.array(vector, dtype=np.float64)
+    v[2] = 0.0
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        raise InputError(
+            "the measuring direction has no horizontal component (the arms start one above the other)"
+        )
+    return v / n
+
+
+def inter_arm_direction(primitive: BimanualPrimitive) -> np.ndarray:
+    """Eq. 5's direction p^L_ts - p^R_ts at the first waypoint, made horizontal (3,) [-]."""
+    return horizontal_unit(primitive.left.positions[0] - primitive.right.positions[0])
+
+
+def approach_direction(primitive: BimanualPrimitive, arm: Arm) -> np.ndarray:
+    """Horizontal unit from ``arm``'s first waypoint towards o_base's centroid (3,) [-]."""
+    return horizontal_unit(_base_centroid(primitive) - primitive.arm(arm).positions[0])
+
+
+def _with_positions(traj: PoseTrajectory, positions: np.ndarray) -> PoseTrajectory:
+    return PoseTrajectory(times=traj.times, positions=positions, quaternions=traj.quaternions)
+
+
+def _gaps(primitive: BimanualPrimitive, u: np.ndarray) -> np.ndarray:
+    return np.asarray((primitive.left.positions - primitive.right.positions) @ u)
+
+
+def scale_primary(
+    primitive: BimanualPrimitive, delta_m: float, direction: np.ndarray, settings: AdaptSettings
+) -> Resized:
+    """:data:`SizeRule.PRIMARY_SCALE` for δ_size ``delta_m`` [m] along ``direction`` (L - R) [-].
+
+    Raises:
+        InputError: the primitive has no primary arm, or its arms start at one point.
+    """
+    if primitive.primary_arm is None:
+        raise InputError("the primary_scale rule needs primitive.primary_arm")
+    primary: Arm = primitive.primary_arm
+    support: Arm = "left" if primary == "right" else "right"
+    p_p, p_s = primitive.arm(primary).positions, primitive.arm(support).positions
+    span = float(np.linalg.norm(p_p[0] - p_s[0]))
+    if span < 1e-9:
+        raise InputError("the two arms start at the same point: the inter-arm distance is undefined")
+    outward = direction if support == "left" else -direction  # from the centre towards the support arm
+    lo, hi = 1.0 - settings.max_scale_change, 1.0 + settings.max_scale_change
+    gaps = np.abs(_gaps(primitive, direction))
+    if delta_m < 0.0 and float(gaps.min()) > settings.min_gap_m:
+        lo = max(lo, settings.min_gap_m / float(gaps.min()))
+    wanted = (span + delta_m) / span
+    scale = min(max(wanted, lo), hi)
+    applied = (scale - 1.0) * span
+    shift = 0.5 * applied * outward
+    new_s = p_s + shift
+    new_p = new_s + scale * (p_p - p_s)  # Eq. 4 about the (shifted) support arm
+    update: dict[str, PoseTrajectory] = {
+        support: _with_positions(primitive.arm(support), new_s),
+        primary: _with_positions(primitive.arm(primary), new_p),
+    }
+    return Resized(
+        primitive.model_copy(update=update), SizeRule.PRIMARY_SCALE, scale, applied, scale != wanted
+    )
+
+
+def shift_symmetric(
+    primitive: BimanualPrimitive, delta_m: float, direction: np.ndarray, settings: AdaptSettings
+) -> Resized:
+    """:data:`SizeRule.SYMMETRIC` for δ_size ``delta_m`` [m] along ``direction`` (L - R) [-]."""
+    gaps = _gaps(primitive, direction)
+    lower = min(0.0, settings.min_gap_m - float(gaps.min()))
+    applied = max(delta_m, lower)
+    offset = 0.5 * applied * direction
+    span = float(np.linalg.norm(primitive.left.positions[0] - primitive.right.positions[0]))
+    moved = primitive.model_copy(
+        update={
+            "left": _with_positions(primitive.left, primitive.left.positions + offset),
+            "right": _with_positions(primitive.right, primitive.right.positions - offset),
+        }
+    )
+    scale = float(np.linalg.norm(moved.left.positions[0] - moved.right.positions[0])) / max(span, 1e-12)
+    return Resized(moved, SizeRule.SYMMETRIC, scale, applied, applied != delta_m)
+
+
+def shift_approach(primitive: BimanualPrimitive, delta_m: float, direction: np.ndarray) -> Resized:
+    """:data:`SizeRule.APPROACH_SHIFT` for δ_size ``delta_m`` [m]; ``direction`` is the primary arm's
+    approach direction (towards the object) [-].
+
+    Raises:
+        InputError: the primitive has no primary arm.
+    """
+    if primitive.primary_arm is None:
+        raise InputError("the approach_shift rule needs primitive.primary_arm")
+    arm: Arm = primitive.primary_arm
+    traj = primitive.arm(arm)
+    moved = _with_positions(traj, traj.positions - 0.5 * delta_m * direction)
+    return Resized(primitive.model_copy(update={arm: moved}), SizeRule.APPROACH_SHIFT, 1.0, delta_m, False)
+
+
+def apply_size_rule(
+    rule: SizeRule,
+    primitive: BimanualPrimitive,
+    delta_m: float,
+    direction: np.ndarray,
+    settings: AdaptSettings,
+) -> Resized:
+    """Apply one of the built-in size rules (see :class:`SizeRule`)."""
+    if rule is SizeRule.PRIMARY_SCALE:
+        return scale_primary(primitive, delta_m, direction, settings)
+    if rule is SizeRule.SYMMETRIC:
+        return shift_symmetric(primitive, delta_m, direction, settings)
+    return shift_approach(primitive, delta_m, direction)
+
+
+def scale_heights(primitive: BimanualPrimitive, ratio: float) -> BimanualPrimitive:
+    """Every waypoint's height above the table (task z) multiplied by ``ratio`` [-]."""
+    factor = np.array([1.0, 1.0, ratio])
+    return primitive.model_copy(
+        update={
+            "left": _with_positions(primitive.left, primitive.left.positions * factor),
+            "right": _with_positions(primitive.right, primitive.right.positions * factor),
+        }
+    )
+
+
+class SkillRules(Protocol):
+    """What stage 3 asks of a skill (implemented by :class:`binomap_skills.base.Skill`)."""
+
+    name: str
+
+    def yaw_matters(self, category: str | None) -> bool:
+        """Whether the yaw of an object of ``category`` on the table matters to the skill."""
+        ...
+
+    def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
+        """The horizontal unit direction (3,) the characteristic dimension is measured along [-]."""
+        ...
+
+    def resize(
+        self,
+        primitive: BimanualPrimitive,
+        delta_size_m: float,
+        direction: np.ndarray,
+        settings: AdaptSettings,
+    ) -> Resized:
+        """The parameterisation rule: the primitive modulated by δ_size [m] (Eq. 5), applied once."""
+        ...
+
+    def adapt_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> AdaptSettings:
+        """Stage 3's settings from the skill's hyperparameters (``overrides`` win)."""
+        ...
+
+    def check_constraints(self, primitive: BimanualPrimitive) -> list[str]:
+        """Violations of the skill's motion pattern by ``primitive`` (empty when it conforms)."""
+        ...
+
+
+def resolve_skill(primitive: BimanualPrimitive, skill: SkillRules | str | None) -> SkillRules:
+    """``skill`` itself, the registered skill of that name, or the primitive's own skill.
+
+    Raises:
+        UnknownPluginError: no such skill; the message lists the registered ones.
+    """
+    if skill is None or isinstance(skill, str):
+        from binomap_core import plugins
+
+        found: SkillRules = plugins.get("skill", skill or primitive.skill)
+        return found
+    return skill
+
+
+def _record(primitive: BimanualPrimitive, values: dict[str, float | int | str | bool]) -> BimanualPrimitive:
+    settings = dict(primitive.provenance.stage_settings)
+    settings[ADAPT_KEY] = {**settings.get(ADAPT_KEY, {}), **values}
+    return primitive.model_copy(
+        update={"provenance": primitive.provenance.model_copy(update={"stage_settings": settings})}
+    )
+
+
+# ------------------------------------------------------------------------------------ the stage
+def adapt_instance(
+    primitive: BimanualPrimitive,
+    o_new: ObjectInput,
+    skill: SkillRules | str | None = None,
+    settings: AdaptSettings | None = None,
+    prescale: bool = False,
+) -> BimanualPrimitive:
+    """Instance level: the primitive moved by o_new's (dx, dy[, yaw]) relative to o_base.
+
+    Args:
+        primitive: the learned (or already adapted) primitive; its ``base_cloud`` is o_base.
+        o_new: the object at its new placement, cloud (N,3) or geometry, task frame [m].
+        skill: the skill's rules, a skill name, or None for the primitive's own skill.
+        settings: ICP settings (default: the skill's).
+        prescale: o_new may be another instance: match o_base scaled by the height ratio.
+
+    Raises:
+        InputError: the yaw matters and a cloud is missing.
+        PerceptionError: an empty or degenerate cloud, or no ICP alignment.
+        UnknownPluginError: an unknown skill name.
+    """
+    rules = resolve_skill(primitive, skill)
+    s = settings or rules.adapt_settings(primitive.hyperparameters)
+    with_yaw = rules.yaw_matters(primitive.base_object.category)
+    est = estimate_placement(primitive, o_new, with_yaw, s, prescale)
+    moved = move_primitive(primitive, est.motion)
+    return _record(
+        moved,
+        {
+            "skill": rules.name,
+            "placement": "translate_yaw" if with_yaw else "translate",
+            "placement_method": est.method,
+            "icp_fitness": est.fitness,
+            "icp_prescale": est.prescale,
+            "dx_m": est.motion.dx,
+            "dy_m": est.motion.dy,
+            "yaw_rad": est.motion.yaw,
+            "centre_x_m": est.motion.centre_xy[0],
+            "centre_y_m": est.motion.centre_xy[1],
+        },
+    )
+
+
+@dataclass(frozen=True)
+class SizeMeasure:
+    """Eq. 5 on both objects: characteristic dimensions D [m], slice heights [m], heights H [m]."""
+
+    base_dimension_m: float
+    new_dimension_m: float
+    base_slice_m: float
+    new_slice_m: float
+    base_height_m: float
+    new_height_m: float
+
+    @property
+    def delta_size_m(self) -> float:
+        """δ_size = D_new - D_base [m]."""
+        return self.new_dimension_m - self.base_dimension_m
+
+    @property
+    def height_ratio(self) -> float:
+        """H_new / H_base [-]."""
+        return self.new_height_m / self.base_height_m
+
+
+def _top(obj: ObjectInput, what: str) -> float:
+    if isinstance(obj, ObjectGeometry):
+        return float(obj.centroid[2] + 0.5 * obj.extents[2])
+    return float(bounds(obj, 0.0, what).upper[2])
+
+
+def measure_size(
+    primitive: BimanualPrimitive, o_new: ObjectInput, direction: np.ndarray, settings: AdaptSettings
+) -> SizeMeasure:
+    """Eq. 5: the characteristic dimension of o_base (on its slice) and of o_new (on the slice at the
+    same fraction of its height), along ``direction`` [-].
+
+    Raises:
+        PerceptionError: a cloud is empty, or a slice holds too few points.
+        InputError: the base object's height is not positive.
+    """
+    geo = primitive.base_object
+    base = primitive.base_cloud
+    h_base = _top(geo if base is None else base, "o_base")
+    if h_base <= 0.0:
+        raise InputError(f"the base object's height is {h_base:.4f} m: it must lie above the table")
+    h_new = _top(o_new, "o_new")
+    base_slice = geo.slice_height_m
+    new_slice = base_slice * h_new / h_base
+    if base is None:
+        d_base = geo.characteristic_dimension_m
+    else:
+        d_base = characteristic_dimension(
+            horizontal_slice(base, base_slice, settings.slice_thickness_m, "o_base"), direction
+        )
+    if isinstance(o_new, ObjectGeometry):
+        d_new = o_new.characteristic_dimension_m
+    else:
+        d_new = characteristic_dimension(
+            horizontal_slice(o_new, new_slice, settings.slice_thickness_m, "o_new"), direction
+        )
+    return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new)
+
+
+def _verified(primitive: BimanualPrimitive) -> tuple[float, float]:
+    """The verified d_k̂ [m] and s_k̂ [-] of stage 2 (NaN-free: 0 and 1 when there was no adjustment)."""
+    ok = [st for st in primitive.provenance.contact_adjustment if st.success]
+    return (ok[-1].distance_m, ok[-1].scale) if ok else (0.0, 1.0)
+
+
+def adapt_category(
+    primitive: BimanualPrimitive,
+    o_new: ObjectInput,
+    skill: SkillRules | str | None = None,
+    settings: AdaptSettings | None = None,
+) -> BimanualPrimitive:
+    """Category level: δ_size of Eq. 5 applied once through the skill's size rule, and the contact
+    height made to follow the new object (heights scaled by H_new / H_base, clamped by
+    ``settings.max_height_ratio_change``).
+
+    The result's ``base_object`` is o_new's geometry (measured on its slice) and its ``base_cloud``
+    o_new (when a cloud), so that it can itself be adapted again.
+
+    Raises:
+        PerceptionError: a cloud is empty, or a slice holds too few points.
+        InputError: the skill's rule needs what the primitive lacks (a primary arm).
+        UnknownPluginError: an unknown skill name.
+    """
+    rules = resolve_skill(primitive, skill)
+    s = settings or rules.adapt_settings(primitive.hyperparameters)
+    direction = rules.measuring_direction(primitive)
+    size = measure_size(primitive, o_new, direction, s)
+    ratio = _clamped_ratio(size.height_ratio, s)
+    resized = rules.resize(primitive, size.delta_size_m, direction, s)
+    out = scale_heights(resized.primitive, ratio)
+    geo = primitive.base_object
+    if isinstance(o_new, ObjectGeometry):
+        new_geo, new_cloud = o_new, None
+    else:
+        new_geo = measure_geometry(o_new, direction, size.new_slice_m, s.slice_thickness_m, 0.0, geo.category)
+        new_cloud = check_cloud(o_new, "o_new")
+    out = out.model_copy(update={"base_object": new_geo, "base_cloud": new_cloud})
+    d_hat, s_hat = _verified(primitive)
+    return _record(
+        out,
+        {
+            "skill": rules.name,
+            "size_rule": str(resized.rule),
+            "delta_size_m": size.delta_size_m,
+            "applied_delta_m": resized.applied_delta_m,
+            "size_clamped": resized.clamped,
+            "scale": resized.scale,
+            "verified_distance_m": d_hat,
+            "verified_scale": s_hat,
+            "total_scale": s_hat * resized.scale,
+            "base_dimension_m": size.base_dimension_m,
+            "new_dimension_m": size.new_dimension_m,
+            "base_slice_m": size.base_slice_m,
+            "new_slice_m": size.new_slice_m,
+            "height_ratio": ratio,
+        },
+    )
+
+
+def adapt(
+    primitive: BimanualPrimitive,
+    o_new: ObjectInput,
+    skill: SkillRules | str | None = None,
+    settings: AdaptSettings | None = None,
+    level: Level = "both",
+) -> BimanualPrimitive:
+    """Stage 3: :func:`adapt_instance`, then :func:`adapt_category` (``level="both"``), or one of them.
+
+    Raises:
+        InputError: an unknown level, or what the two levels raise.
+    """
+    if level not in LEVELS:
+        raise InputError(f"unknown adaptation level '{level}' (levels: {', '.join(LEVELS)})")
+    rules = resolve_skill(primitive, skill)
+    s = settings or rules.adapt_settings(primitive.hyperparameters)
+    stale = {k: v for k, v in primitive.provenance.stage_settings.items() if k != ADAPT_KEY}
+    out = primitive.model_copy(
+        update={"provenance": primitive.provenance.model_copy(update={"stage_settings": stale})}
+    )
+    if level in ("instance", "both"):
+        out = adapt_instance(out, o_new, rules, s, prescale=level == "both")
+    if level in ("category", "both"):
+        out = adapt_category(out, o_new, rules, s)
+    return _record(out, {"level": level})
+
+
+# ---------------------------------------------------------------------------------- from a scene
+@dataclass(frozen=True)
+class SceneCloud:
+    """An object perceived in a scene: its ``name``, ``category``, the ``cloud`` (N,3) in the scene's
+    task frame [m] and ``T_world_task``, the 4x4 pose of that frame in the scene's world [m]."""
+
+    name: str
+    category: str
+    cloud: np.ndarray
+    T_world_task: np.ndarray
+
+
+def scene_task_frame(scene: SceneFile) -> np.ndarray:
+    """The task frame of a scene (4x4, world) [m]: the placement region's centre on the table top,
+    world axes (the frame of the task pairs' poses)."""
+    T = np.eye(4)
+    T[:2, 3] = scene.placement_region.centre_xy
+    T[2, 3] = scene.table.top_height_m
+    return T
+
+
+def perceive_scene_object(
+    scene: SceneFile,
+    object_name: str | None = None,
+    backend: str = "sim",
+    seed: int = 0,
+    settle_s: float = 2.0,
+) -> SceneCloud:
+    """Build ``scene`` headless (table and objects), let it settle, render its cameras and segment
+    ``object_name`` (default: the first object) with perception ``backend``: ``sim`` queries the
+    object by name, ``geometric`` takes the largest cluster on the table.
+
+    Raises:
+        InputError: the scene has no such object (the message lists them).
+        PerceptionError: the object is not seen.
+        UnknownPluginError: an unknown backend.
+    """
+    import pybullet as p
+
+    from binomap_core.perception import PerceptionRequest, get_backend
+    from binomap_core.scenes.predicates import settle
+    from binomap_core.scenes.world import build_scene
+    from binomap_core.sensing import render_all
+
+    if not scene.objects:
+        raise InputError("the scene has no objects", field="objects")
+    names = [o.name for o in scene.objects]
+    name = object_name or names[0]
+    if name not in names:
+        raise InputError(f"the scene has no object '{name}' (objects: {', '.join(names)})", field="objects")
+    perceiver = get_backend(backend)
+    client = p.connect(p.DIRECT)
+    try:
+        bodies = build_scene(client, scene)
+        ids = [i for o in bodies.objects.values() for i in (o.body_id, *o.companion_ids)]
+        settle(client, ids, scene.physics.timestep_s, 0.25, settle_s)
+        frames = render_all(client, scene.resolved_cameras(), None, seed)
+    finally:
+        p.disconnect(client)
+    request = PerceptionRequest(
+        frames,
+        name if backend == "sim" else "largest",
+        labels={n: o.body_id for n, o in bodies.objects.items()},
+        table_height_m=scene.table.top_height_m,
+    )
+    world = perceiver.perceive(request).cloud
+    T = scene_task_frame(scene)
+    category = scene.objects[names.index(name)].category
+    return SceneCloud(name, category, np.asarray(world - T[:3, 3]), T)

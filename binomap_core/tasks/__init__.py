@@ -1,0 +1,25 @@
+"""Registered object-task pairs: skill, object category, initial state and success predicate."""
+
+from binomap_core.tasks.model import PlacementRange, SettledState, TaskPair, find_task_pair, get_task_pair
+from binomap_core.tasks.predicates import (
+    FaceGoal,
+    Goal,
+    PushGoal,
+    TargetGoal,
+    UprightGoal,
+    judge_common,
+)
+
+__all__ = [
+    "FaceGoal",
+    "Goal",
+    "PlacementRange",
+    "PushGoal",
+    "SettledState",
+    "TargetGoal",
+    "TaskPair",
+    "UprightGoal",
+    "find_task_pair",
+    "get_task_pair",
+    "judge_common",
+]

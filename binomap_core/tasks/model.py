@@ -1,0 +1,148 @@
+"""The task-pair model and the settled physics state its predicate judges.
+
+Units: metres, radians, seconds, newtons. Poses are 4x4 link-frame transforms in the task frame of
+the placement region's centre (PyBullet's centre-of-mass frame already undone).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from binomap_core.errors import UnknownPluginError
+from binomap_core.models import Arm, SkillCategory
+from binomap_core.objects.category import OBJECT_STATES
+from binomap_core.tasks.predicates import Goal, judge_common
+from binomap_core.verifiers import Verdict
+
+DEFAULT_FORCE_BOUND_N = 250.0
+"""Peak object-gripper contact force above which a trial fails as over-compression [N]. The nominal
+motions peak at 5-60 N; a jammed hand showed 290 N (DESIGN.md)."""
+REST_DURATION_S = 1.0
+"""How long the object (and its companions) must stay still after the motion [s]."""
+
+
+@dataclass(frozen=True, eq=False)
+class SettledState:
+    """What a predicate judges: the physics state after the motion and the settling.
+
+    Fields:
+        initial_pose: 4x4 link pose of the object before the motion, task frame [m].
+        final_pose: 4x4 link pose after settling, task frame [m].
+        at_rest: the object (and companions) stayed still for :data:`REST_DURATION_S`.
+        on_table: the object rests on the table and on nothing else.
+        touching_grippers: arms still touching the object at the end.
+        peak_force_n: largest summed contact force between the object and an arm [N].
+        companions_final: 4x4 link poses of companion bodies (a basket's load), task frame [m].
+        companions_supported: per companion, whether the object supports it from below.
+    """
+
+    initial_pose: np.ndarray
+    final_pose: np.ndarray
+    at_rest: bool
+    on_table: bool
+    touching_grippers: tuple[Arm, ...] = ()
+    peak_force_n: float = 0.0
+    companions_final: tuple[np.ndarray, ...] = ()
+    companions_supported: tuple[bool, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in ("initial_pose", "final_pose"):
+            T = np.asarray(getattr(self, name), dtype=np.float64)
+            if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+                raise ValueError(f"{name} must be a finite 4x4 transform")
+            object.__setattr__(self, name, T)
+        if len(self.companions_final) != len(self.companions_supported):
+            raise ValueError("companions_final and companions_supported must have the same length")
+        if not (math.isfinite(self.peak_force_n) and self.peak_force_n >= 0.0):
+            raise ValueError("peak_force_n must be finite and non-negative")
+
+
+@dataclass(frozen=True)
+class PlacementRange:
+    """Seeded placements of the object: uniform x, y offsets within +-``half_x_m``, +-``half_y_m`` of
+    the task-frame origin [m] and yaw within +-``half_yaw_rad`` [rad]."""
+
+    half_x_m: float = 0.03
+    half_y_m: float = 0.03
+    half_yaw_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        if min(self.half_x_m, self.half_y_m, self.half_yaw_rad) < 0.0:
+            raise ValueError("placement half ranges must be non-negative")
+
+
+@dataclass(frozen=True)
+class TaskPair:
+    """One object-task pair, defined once and referenced by skills, nominal motions and benchmarks.
+
+    Fields:
+        name: unique id, ``<skill>-<category>``.
+        skill: the skill name (poking, pivoting, pushing, wrapping).
+        skill_category: the skill's category (single arm, primary/support, cooperative).
+        primary_arm: the arm that manipulates (``None`` for cooperative skills).
+        category: the object category name.
+        initial_state: the object's initial state (one of the category states).
+        goal: the pair's own success predicate.
+        placements: the randomised placement range of trials.
+        description: one line for people.
+        max_force_n: over-compression bound on the object-arm contact force [N].
+        timestep_s: physics step of the scene [s].
+        solver_iterations: constraint-solver iterations of the scene [-].
+    """
+
+    name: str
+    skill: str
+    skill_category: SkillCategory
+    primary_arm: Arm | None
+    category: str
+    initial_state: str
+    goal: Goal
+    placements: PlacementRange = field(default_factory=PlacementRange)
+    description: str = ""
+    max_force_n: float = DEFAULT_FORCE_BOUND_N
+    timestep_s: float = 1.0 / 240.0
+    solver_iterations: int = 150
+
+    def __post_init__(self) -> None:
+        if self.name != f"{self.skill}-{self.category}":
+            raise ValueError(f"task pair name must be '<skill>-<category>', got '{self.name}'")
+        if self.initial_state not in OBJECT_STATES:
+            raise ValueError(
+                f"unknown initial state '{self.initial_state}' (states: {', '.join(OBJECT_STATES)})"
+            )
+        if (self.skill_category is SkillCategory.COOPERATIVE) != (self.primary_arm is None):
+            raise ValueError("cooperative pairs have no primary arm; the others need one")
+        if self.max_force_n <= 0.0 or self.timestep_s <= 0.0 or self.solver_iterations < 1:
+            raise ValueError("max_force_n and timestep_s must be positive, solver_iterations >= 1")
+
+    def judge(self, state: SettledState) -> Verdict:
+        """The common conditions (force bound, at rest, on the table, released), then the goal."""
+        common = judge_common(state, self.max_force_n)
+        return common if not common.success else self.goal.judge(state)
+
+
+def get_task_pair(name: str) -> TaskPair:
+    """The registered task pair ``name`` (raises UnknownPluginError listing the others)."""
+    from binomap_core import plugins
+
+    pair: TaskPair = plugins.get("task_pair", name)
+    return pair
+
+
+def find_task_pair(skill: str, category: str) -> TaskPair:
+    """The registered task pair of ``skill`` on object ``category``.
+
+    Raises:
+        UnknownPluginError: no such pair; the message lists the registered ones.
+    """
+    from binomap_core import plugins
+
+    reg = plugins.registry("task_pair")
+    for entry in reg:
+        if entry.obj.skill == skill and entry.obj.category == category:
+            found: TaskPair = entry.obj
+            return found
+    raise UnknownPluginError("task pair", f"{skill}-{category}", reg.names())

@@ -1,0 +1,112 @@
+"""The paper's eight object-task pairs (its Table A), each defined once."""
+
+from __future__ import annotations
+
+import math
+
+from binomap_core.models import SkillCategory
+from binomap_core.tasks.model import PlacementRange, TaskPair
+from binomap_core.tasks.predicates import FaceGoal, PushGoal, TargetGoal, UprightGoal
+
+PUSH_DISTANCE_M = 0.10
+"""How far the heavy basket is pushed, along its own length axis (task +x at zero yaw) [m]."""
+BALL_TRAVEL_M = 0.10
+"""How far the ball is carried, along task +x [m]."""
+YAWED = PlacementRange(half_yaw_rad=math.radians(15.0))
+"""Placements of objects whose yaw matters: +-3 cm and +-15 deg."""
+
+
+def task_pairs() -> list[TaskPair]:
+    """The eight built-in task pairs."""
+    single, primary, coop = SkillCategory.SINGLE_ARM, SkillCategory.PRIMARY_SUPPORT, SkillCategory.COOPERATIVE
+    return [
+        TaskPair(
+            "poking-cup",
+            "poking",
+            single,
+            "right",
+            "cup",
+            "toppled",
+            UprightGoal(),
+            YAWED,
+            "upright a toppled plastic cup by hooking the inner wall through the mouth",
+        ),
+        TaskPair(
+            "poking-mug",
+            "poking",
+            single,
+            "right",
+            "mug",
+            "toppled",
+            UprightGoal(),
+            YAWED,
+            "upright a toppled ceramic mug with a handle",
+        ),
+        TaskPair(
+            "pivoting-bowl",
+            "pivoting",
+            primary,
+            "right",
+            "bowl",
+            "inverted",
+            UprightGoal(),
+            PlacementRange(),
+            "flip an upside-down bowl upright",
+        ),
+        TaskPair(
+            "pivoting-box",
+            "pivoting",
+            primary,
+            "right",
+            "box",
+            "face_down",
+            FaceGoal(),
+            YAWED,
+            "raise a thin box lying flat to standing on a narrow face",
+        ),
+        TaskPair(
+            "pivoting-bottle",
+            "pivoting",
+            primary,
+            "right",
+            "bottle",
+            "lying",
+            UprightGoal(),
+            YAWED,
+            "help a lying bottle up onto its base",
+        ),
+        TaskPair(
+            "pushing-heavy_basket",
+            "pushing",
+            coop,
+            None,
+            "heavy_basket",
+            "upright",
+            PushGoal((PUSH_DISTANCE_M, 0.0)),
+            YAWED,
+            "push a heavy basket with a loose load a set distance without tipping the load",
+            solver_iterations=50,
+        ),
+        TaskPair(
+            "wrapping-ball",
+            "wrapping",
+            coop,
+            None,
+            "ball",
+            "upright",
+            TargetGoal((BALL_TRAVEL_M, 0.0)),
+            PlacementRange(),
+            "move a smooth ball by supporting it from both sides and below",
+        ),
+        TaskPair(
+            "wrapping-basket",
+            "wrapping",
+            coop,
+            None,
+            "basket",
+            "inverted",
+            UprightGoal(),
+            YAWED,
+            "reorient a face-down basket to face-up",
+        ),
+    ]

@@ -1,0 +1,164 @@
+"""Success predicates of the task pairs, judged on a settled physics state.
+
+Every failure reason is a short string whose first words name the failure (``not upright``,
+``over-compression``); a measured value may follow in brackets.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from binomap_core.scenes.predicates import plane_motion, tilt_deg
+from binomap_core.verifiers import Verdict
+
+if TYPE_CHECKING:
+    from binomap_core.tasks.model import SettledState
+
+ORIENTATION_TOLERANCE_DEG = 20.0
+"""Tolerance of the orientation goals [deg]."""
+POSITION_TOLERANCE_M = 0.02
+"""Tolerance of the displacement goals [m]."""
+
+
+def judge_common(state: SettledState, max_force_n: float) -> Verdict:
+    """The conditions every pair shares: peak force within ``max_force_n`` [N], at rest, on the
+    table and released by both hands."""
+    if state.peak_force_n > max_force_n:
+        return Verdict(False, f"over-compression ({state.peak_force_n:.0f} N)")
+    if not state.at_rest:
+        return Verdict(False, "not at rest")
+    if not state.on_table:
+        return Verdict(False, "not on the table")
+    if state.touching_grippers:
+        return Verdict(False, f"not released ({'+'.join(state.touching_grippers)})")
+    return Verdict(True)
+
+
+def reason_key(reason: str) -> str:
+    """The failure reason without its measured value (for tallies)."""
+    return reason.split(" (", 1)[0]
+
+
+class Goal(ABC):
+    """The pair-specific part of a success predicate."""
+
+    @abstractmethod
+    def judge(self, state: SettledState) -> Verdict:
+        """Whether ``state`` reaches the goal, with a short reason if not."""
+
+    @abstractmethod
+    def describe(self) -> str:
+        """One line for people."""
+
+
+@dataclass(frozen=True)
+class UprightGoal(Goal):
+    """The body's up axis within ``tolerance_deg`` [deg] of world up."""
+
+    tolerance_deg: float = ORIENTATION_TOLERANCE_DEG
+
+    def judge(self, state: SettledState) -> Verdict:
+        """Upright within the tolerance."""
+        tilt = tilt_deg(state.final_pose)
+        if tilt > self.tolerance_deg:
+            return Verdict(False, f"not upright ({tilt:.0f} deg)")
+        return Verdict(True)
+
+    def describe(self) -> str:
+        """One line for people."""
+        return f"upright within {self.tolerance_deg:g} deg"
+
+
+@dataclass(frozen=True)
+class FaceGoal(Goal):
+    """Standing on a narrow face: one of the body axes ``standing_axes`` (0 x, 1 y, 2 z) within
+    ``tolerance_deg`` [deg] of world up or down (a box lies on its large x faces)."""
+
+    standing_axes: tuple[int, ...] = (1, 2)
+    tolerance_deg: float = ORIENTATION_TOLERANCE_DEG
+
+    def __post_init__(self) -> None:
+        if not self.standing_axes or any(a not in (0, 1, 2) for a in self.standing_axes):
+            raise ValueError("standing_axes must be a non-empty subset of (0, 1, 2)")
+
+    def judge(self, state: SettledState) -> Verdict:
+        """On one of the narrow faces within the tolerance."""
+        R = state.final_pose[:3, :3]
+        angles = [math.degrees(math.acos(min(1.0, abs(float(R[2, a]))))) for a in self.standing_axes]
+        best = min(angles)
+        if best > self.tolerance_deg:
+            return Verdict(False, f"not on a narrow face ({best:.0f} deg)")
+        return Verdict(True)
+
+    def describe(self) -> str:
+        """One line for people."""
+        return f"standing on a narrow face within {self.tolerance_deg:g} deg"
+
+
+@dataclass(frozen=True)
+class TargetGoal(Goal):
+    """Moved by ``displacement_m`` (dx, dy) within ``tolerance_m`` [m]; the displacement is in the task
+    frame, or with ``in_object_frame`` along the object's own initial x and y axes (projected on the
+    table)."""
+
+    displacement_m: tuple[float, float]
+    tolerance_m: float = POSITION_TOLERANCE_M
+    in_object_frame: bool = False
+
+    def judge(self, state: SettledState) -> Verdict:
+        """The link origin's in-plane displacement within the tolerance of the target."""
+        motion = plane_motion(state.initial_pose, state.final_pose)
+        dx, dy = self.displacement_m
+        if self.in_object_frame:
+            x_axis = state.initial_pose[:3, 0]
+            yaw = math.atan2(x_axis[1], x_axis[0])
+            dx, dy = dx * math.cos(yaw) - dy * math.sin(yaw), dx * math.sin(yaw) + dy * math.cos(yaw)
+        error = math.hypot(motion.dx - dx, motion.dy - dy)
+        if error > self.tolerance_m:
+            return Verdict(False, f"off target ({100 * error:.1f} cm)")
+        return Verdict(True)
+
+    def describe(self) -> str:
+        """One line for people."""
+        dx, dy = self.displacement_m
+        return f"moved by ({dx:g}, {dy:g}) m within {100 * self.tolerance_m:g} cm"
+
+
+@dataclass(frozen=True)
+class PushGoal(Goal):
+    """Pushed by ``displacement_m`` (dx, dy) [m] along the object's own initial axes within
+    ``tolerance_m`` [m], yaw changed by at most
+    ``max_yaw_deg`` [deg], and every companion (the load) still inside: supported by the object
+    from below (a load that fell out rests on the table) and upright within ``load_tilt_deg`` [deg]."""
+
+    displacement_m: tuple[float, float]
+    tolerance_m: float = POSITION_TOLERANCE_M
+    max_yaw_deg: float = 10.0
+    load_tilt_deg: float = ORIENTATION_TOLERANCE_DEG
+
+    def judge(self, state: SettledState) -> Verdict:
+        """Distance, yaw, then the load."""
+        target = TargetGoal(self.displacement_m, self.tolerance_m, in_object_frame=True).judge(state)
+        if not target.success:
+            return target
+        yaw = math.degrees(abs(plane_motion(state.initial_pose, state.final_pose).yaw))
+        if yaw > self.max_yaw_deg:
+            return Verdict(False, f"yawed ({yaw:.0f} deg)")
+        for T, supported in zip(state.companions_final, state.companions_supported, strict=True):
+            if not supported:
+                return Verdict(False, "load out of the basket")
+            tilt = tilt_deg(T)
+            if tilt > self.load_tilt_deg:
+                return Verdict(False, f"load tipped ({tilt:.0f} deg)")
+        return Verdict(True)
+
+    def describe(self) -> str:
+        """One line for people."""
+        dx, dy = self.displacement_m
+        return (
+            f"pushed by ({dx:g}, {dy:g}) m within {100 * self.tolerance_m:g} cm, yaw change <= "
+            f"{self.max_yaw_deg:g} deg, load inside and upright"
+        )

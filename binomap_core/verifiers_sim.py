@@ -1,0 +1,162 @@
+"""The ``sim`` contact verifier: run a candidate in PyBullet on the base object and judge it by physics.
+
+The candidate is a primitive over the contact window ``[t_s, t_e]``: it starts in contact. The
+verifier leads each working arm in from a pre-contact pose ``clearance_m`` outwards (horizontally,
+away from the base object's centroid) and leads it out the same way and up at the end, then runs
+the trial through :class:`~binomap_core.execution.runner.RolloutRunner` with the task pair's
+object in its initial state and the pair's success predicate. The object's size comes from
+``base_object.size`` (the category's base instance when empty) and its placement from the
+primitive's provenance (``stage_settings["base_placement"]``: x, y [m], yaw [rad]) or, without
+it, from the base object's centroid at yaw 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from binomap_core import plugins
+from binomap_core.errors import InputError
+from binomap_core.models import ARMS, BimanualPrimitive, PoseTrajectory
+from binomap_core.nominal.keyframes import minimum_jerk
+from binomap_core.nominal.model import TrialPlacement
+from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
+
+if TYPE_CHECKING:
+    from binomap_core.execution.runner import RolloutRunner
+
+IDLE_TRAVEL_M = 0.01
+"""An arm that travels less than this over the primitive is idle and gets no lead [m]."""
+
+
+@dataclass(frozen=True)
+class LeadSettings:
+    """The lead-in and lead-out added around a candidate.
+
+    Fields:
+        clearance_m: horizontal distance of the pre-contact and release poses from contact [m].
+        rise_m: rise of the release pose [m].
+        lead_in_s, lead_out_s: durations [s].
+        samples: samples per lead segment [-].
+    """
+
+    clearance_m: float = 0.03
+    rise_m: float = 0.03
+    lead_in_s: float = 0.8
+    lead_out_s: float = 0.6
+    samples: int = 8
+
+    def __post_init__(self) -> None:
+        if min(self.clearance_m, self.rise_m) < 0.0 or min(self.lead_in_s, self.lead_out_s) <= 0.0:
+            raise ValueError("clearances must be non-negative and lead durations positive")
+        if self.samples < 1:
+            raise ValueError("samples must be >= 1")
+
+
+def _outwards(point: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    d = np.asarray(point - centre, dtype=np.float64)
+    d[2] = 0.0
+    n = float(np.linalg.norm(d))
+    return d / n if n > 1e-9 else np.zeros(3)
+
+
+def with_lead(primitive: BimanualPrimitive, settings: LeadSettings | None = None) -> BimanualPrimitive:
+    """``primitive`` with a lead-in from pre-contact and a lead-out to release, on one timeline.
+
+    Idle arms hold their first / last pose during the leads.
+    """
+    s = settings or LeadSettings()
+    centre = primitive.base_object.centroid
+    times = primitive.times - primitive.times[0]
+    u = np.linspace(0.0, 1.0, s.samples + 1)[:-1]
+    w_in = 1.0 - minimum_jerk(u)  # weight of the clearance offset, 1 -> 0
+    w_out = minimum_jerk(np.linspace(0.0, 1.0, s.samples + 1)[1:])
+    t_in = u * s.lead_in_s
+    t_out = s.lead_in_s + times[-1] + np.linspace(0.0, 1.0, s.samples + 1)[1:] * s.lead_out_s
+    new_times = np.concatenate([t_in, s.lead_in_s + times, t_out])
+    arms: dict[str, PoseTrajectory] = {}
+    for arm in ARMS:
+        traj = primitive.arm(arm)
+        travel = float(np.linalg.norm(np.diff(traj.positions, axis=0), axis=1).sum())
+        first, last = traj.positions[0], traj.positions[-1]
+        lead = np.zeros(3) if travel < IDLE_TRAVEL_M else s.clearance_m * _outwards(first, centre)
+        leave = (
+            np.zeros(3)
+            if travel < IDLE_TRAVEL_M
+            else s.clearance_m * _outwards(last, centre) + np.array([0.0, 0.0, s.rise_m])
+        )
+        positions = np.concatenate(
+            [first + np.outer(w_in, lead), traj.positions, last + np.outer(w_out, leave)]
+        )
+        quats = np.concatenate(
+            [
+                np.tile(traj.quaternions[0], (len(t_in), 1)),
+                traj.quaternions,
+                np.tile(traj.quaternions[-1], (len(t_out), 1)),
+            ]
+        )
+        arms[arm] = PoseTrajectory(times=new_times, positions=positions, quaternions=quats)
+    return primitive.model_copy(update=arms)
+
+
+def base_placement(primitive: BimanualPrimitive) -> TrialPlacement:
+    """Where the base object stood in the primitive's task frame (x, y [m], yaw [rad])."""
+    stored = primitive.provenance.stage_settings.get("base_placement")
+    if stored is not None:
+        return TrialPlacement(float(stored["x"]), float(stored["y"]), float(stored["yaw"]))
+    c = primitive.base_object.centroid
+    return TrialPlacement(float(c[0]), float(c[1]), 0.0)
+
+
+class SimVerifier(ContactVerifier):
+    """Judges a candidate by one PyBullet rollout with the task pair's success predicate.
+
+    Runners (robot, backends, IK) are built once per robot and reused; call :meth:`close` to free
+    them.
+    """
+
+    name = "sim"
+
+    def __init__(self, lead: LeadSettings | None = None) -> None:
+        self.lead = lead or LeadSettings()
+        self._runners: dict[str, RolloutRunner] = {}
+
+    def _runner(self, robot: str) -> RolloutRunner:
+        from binomap_core.execution.runner import RolloutRunner
+
+        if robot not in self._runners:
+            self._runners[robot] = RolloutRunner(plugins.get("robot", robot))
+        return self._runners[robot]
+
+    def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
+        """Run ``with_lead(candidate)`` on ``context.robot`` with ``context.task_pair``'s predicate.
+
+        Raises:
+            InputError: the primitive's base object names no category.
+            UnknownPluginError: no such task pair, robot or object category.
+        """
+        from binomap_core.execution.runner import TrialSpec
+        from binomap_core.objects import get_category
+        from binomap_core.tasks.model import get_task_pair
+
+        pair = get_task_pair(context.task_pair)
+        category = candidate.base_object.category or pair.category
+        if category != pair.category:
+            raise InputError(
+                f"the primitive's base object is a {category}, task pair '{pair.name}' needs a {pair.category}",
+                field="base_object.category",
+            )
+        size = get_category(category).resolve_size(dict(candidate.base_object.size)).size
+        spec = TrialSpec(pair, size, base_placement(candidate), with_lead(candidate, self.lead), context.seed)
+        result = self._runner(context.robot).run(spec)
+        if result.success:
+            return Verdict(True, f"success (peak force {result.peak_force_n:.0f} N)")
+        return Verdict(False, result.failure_reason)
+
+    def close(self) -> None:
+        """Disconnect the physics backends of every runner."""
+        for runner in self._runners.values():
+            runner.close()
+        self._runners.clear()

@@ -1,0 +1,1 @@
+"""A third-party binomap skill: tilt a standing thin box onto its large face."""

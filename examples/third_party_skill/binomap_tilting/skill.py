@@ -1,0 +1,64 @@
+"""The ``tilting`` skill: one arm pushes a standing box's top edge until it tips onto its large face."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import ClassVar
+
+import numpy as np
+
+from binomap_core.models import BimanualPrimitive, SkillCategory
+from binomap_core.models.primitive import HyperValue
+from binomap_core.stages.adapt import AdaptSettings, Resized, approach_direction, shift_approach
+from binomap_skills.base import Skill
+
+
+class TiltingSkill(Skill):
+    """Single-arm tilting (right hand).
+
+    Parameterisation: the characteristic dimension is the box's thickness along the arm's approach.
+    A box δ thicker is met δ/2 earlier (the arm is shifted back by δ/2) and must be pushed farther
+    before it tips: the horizontal stroke is scaled by (D + δ) / D. Placement: dx, dy and yaw (a
+    box's orientation matters). Constraint: the stroke pushes towards the box.
+    """
+
+    name = "tilting"
+    description = "tilt a standing thin box onto its large face by pushing its top edge (one arm)"
+    category = SkillCategory.SINGLE_ARM
+    primary_arm = "right"
+    task_pairs = ("tilting-box",)
+    size_rule = "stroke_scale"
+    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"min_stroke_m": 0.02}
+
+    def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
+        """The pushing arm's horizontal approach direction (3,) [-]."""
+        return approach_direction(primitive, primitive.primary_arm or "right")
+
+    def resize(
+        self,
+        primitive: BimanualPrimitive,
+        delta_size_m: float,
+        direction: np.ndarray,
+        settings: AdaptSettings,
+    ) -> Resized:
+        """Shift back by δ/2 along the approach, then scale the horizontal stroke by (D + δ) / D."""
+        arm = primitive.primary_arm or "right"
+        shifted = shift_approach(primitive, delta_size_m, direction).primitive
+        ratio = 1.0 + delta_size_m / primitive.base_object.characteristic_dimension_m
+        traj = shifted.arm(arm)
+        stroke = traj.positions - traj.positions[0]
+        positions = traj.positions[0] + stroke * np.array([ratio, ratio, 1.0])
+        moved = traj.model_copy(update={"positions": positions})
+        return Resized(shifted.model_copy(update={arm: moved}), self.size_rule, ratio, delta_size_m, False)
+
+    def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
+        """The arm's stroke advances at least ``min_stroke_m`` [m] towards the box."""
+        arm = primitive.primary_arm or "right"
+        pos = primitive.arm(arm).positions
+        advance = float(((pos - pos[0]) @ self.measuring_direction(primitive)).max())
+        limit = float(self._values(primitive.hyperparameters)["min_stroke_m"])
+        return (
+            []
+            if advance >= limit
+            else [f"the stroke advances {advance * 1000:.0f} mm < {limit * 1000:.0f} mm"]
+        )

@@ -1,0 +1,318 @@
+"""Stage 3 (adaptation) on synthetic primitives and clouds: placement (dx, dy, yaw by ICP), Eq. 5's
+δ_size, the size rules, the height rule, the records in provenance, and the errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from binomap_core.errors import InputError, PerceptionError, UnknownPluginError
+from binomap_core.geometry.cloud import measure_geometry
+from binomap_core.models import BimanualPrimitive, PoseTrajectory
+from binomap_core.stages.adapt import (
+    ADAPT_KEY,
+    AdaptSettings,
+    PlanarMotion,
+    adapt,
+    adapt_category,
+    adapt_instance,
+    move_primitive,
+)
+
+BOWL_RADIUS_M = 0.06
+BOWL_SLICE_M = 0.6 * BOWL_RADIUS_M
+BOX_SIZE_M = (0.04, 0.14, 0.20)
+
+
+def bowl_cloud(radius: float = BOWL_RADIUS_M, centre_xy: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """An inverted hemispherical bowl's dome (N,3) on the table [m]: 1 deg by 0.5 mm samples."""
+    phi = np.radians(np.arange(0.0, 360.0, 1.0))
+    z = np.arange(0.0, radius, 0.0005)
+    zz, pp = np.meshgrid(z, phi)
+    rr = np.sqrt(radius**2 - zz**2)
+    pts = np.stack([rr * np.cos(pp) + centre_xy[0], rr * np.sin(pp) + centre_xy[1], zz], axis=-1)
+    return pts.reshape(-1, 3)
+
+
+def box_cloud(size: tuple[float, float, float] = BOX_SIZE_M, step: float = 0.004) -> np.ndarray:
+    """The surface of an upright box (thickness x, width y, height z), footprint centred [m]."""
+    X, Y, Z = size
+    xs, ys = (np.arange(-a / 2, a / 2 + 1e-9, step) for a in (X, Y))
+    zs = np.arange(0.0, Z + 1e-9, step)
+    faces = []
+    for x in (-X / 2, X / 2):
+        yy, zz = np.meshgrid(ys, zs)
+        faces.append(np.stack([np.full(yy.size, x), yy.ravel(), zz.ravel()], axis=1))
+    for y in (-Y / 2, Y / 2):
+        xx, zz = np.meshgrid(xs, zs)
+        faces.append(np.stack([xx.ravel(), np.full(xx.size, y), zz.ravel()], axis=1))
+    xx, yy = np.meshgrid(xs, ys)
+    faces.append(np.stack([xx.ravel(), yy.ravel(), np.full(xx.size, Z)], axis=1))
+    return np.vstack(faces)
+
+
+def _trajectory(positions: np.ndarray, twist_rad: float = 0.4) -> PoseTrajectory:
+    n = len(positions)
+    quats = Rotation.from_euler(
+        "xz", np.stack([np.linspace(0.0, twist_rad, n), np.full(n, 0.3)], axis=1)
+    ).as_quat()
+    return PoseTrajectory(times=np.linspace(0.0, 2.0, n), positions=positions, quaternions=quats)
+
+
+def synthetic_primitive(
+    skill: str,
+    cloud: np.ndarray,
+    category: str,
+    slice_height_m: float,
+    kind: str = "primary_support",
+    primary_arm: str | None = "right",
+    n: int = 30,
+) -> BimanualPrimitive:
+    """A primitive whose arms start 1 cm off o_base's slice on +-y and move in the x = const planes."""
+    geo = measure_geometry(cloud, np.array([0.0, 1.0, 0.0]), slice_height_m, category=category)
+    c = geo.centroid
+    half = 0.5 * geo.characteristic_dimension_m + 0.01
+    t = np.linspace(0.0, 1.0, n)
+    left = np.stack(
+        [np.full(n, c[0]), c[1] + half + 0.005 * np.sin(3 * t), slice_height_m + 0.01 * t], axis=1
+    )
+    right = np.stack([np.full(n, c[0]), c[1] - half + 0.03 * t, slice_height_m + 0.05 * t], axis=1)
+    return BimanualPrimitive(
+        skill=skill,
+        category=kind,
+        primary_arm=primary_arm,
+        left=_trajectory(left),
+        right=_trajectory(right, -0.4),
+        base_object=geo,
+        base_cloud=cloud,
+    )
+
+
+def bowl_primitive(skill: str = "pivoting") -> BimanualPrimitive:
+    kinds = {
+        "pivoting": ("primary_support", "right"),
+        "wrapping": ("cooperative", None),
+        "poking": ("single_arm", "right"),
+    }
+    kind, arm = kinds[skill]
+    return synthetic_primitive(skill, bowl_cloud(), "bowl", BOWL_SLICE_M, kind, arm)
+
+
+def assert_same_motion(a: BimanualPrimitive, b: BimanualPrimitive, tol: float) -> None:
+    for arm in ("left", "right"):
+        np.testing.assert_allclose(a.arm(arm).positions, b.arm(arm).positions, atol=tol, rtol=0)
+        np.testing.assert_allclose(
+            a.arm(arm).rotations().as_matrix(), b.arm(arm).rotations().as_matrix(), atol=tol, rtol=0
+        )
+
+
+def record(primitive: BimanualPrimitive) -> dict[str, float | int | str | bool]:
+    return primitive.provenance.stage_settings[ADAPT_KEY]
+
+
+# --------------------------------------------------------------------------------- placement
+@settings(max_examples=60, deadline=None)
+@given(
+    dx=st.floats(-0.3, 0.3),
+    dy=st.floats(-0.3, 0.3),
+    yaw=st.floats(-math.pi, math.pi),
+    cx=st.floats(-0.2, 0.2),
+    cy=st.floats(-0.2, 0.2),
+)
+def test_placement_then_its_inverse_is_the_identity(
+    dx: float, dy: float, yaw: float, cx: float, cy: float
+) -> None:
+    original = PRIMITIVE
+    motion = PlanarMotion(dx, dy, yaw, (cx, cy))
+    back = move_primitive(move_primitive(original, motion), motion.inverse())
+    assert_same_motion(back, original, 1e-9)
+    np.testing.assert_allclose(back.base_object.centroid, original.base_object.centroid, atol=1e-9, rtol=0)
+    np.testing.assert_allclose(back.base_object.direction, original.base_object.direction, atol=1e-9, rtol=0)
+    assert back.base_cloud is not None and original.base_cloud is not None
+    np.testing.assert_allclose(back.base_cloud, original.base_cloud, atol=1e-9, rtol=0)
+
+
+PRIMITIVE = synthetic_primitive("pivoting", box_cloud(), "box", 0.1)
+
+
+def test_moved_and_rotated_box_gives_dx_dy_yaw() -> None:
+    base = synthetic_primitive("pivoting", box_cloud(), "box", 0.1)
+    truth = PlanarMotion(0.025, -0.015, math.radians(12.0), (0.0, 0.0))
+    T = truth.matrix()
+    o_new = box_cloud() @ T[:3, :3].T + T[:3, 3]
+    out = adapt_instance(base, o_new)
+    rec = record(out)
+    assert rec["placement"] == "translate_yaw" and rec["placement_method"] == "icp"
+    centroid = np.asarray(base.base_cloud).mean(axis=0)
+    moved_centroid = T[:3, :3] @ centroid + T[:3, 3]
+    assert float(rec["dx_m"]) == pytest.approx(moved_centroid[0] - centroid[0], abs=1e-3)
+    assert float(rec["dy_m"]) == pytest.approx(moved_centroid[1] - centroid[1], abs=1e-3)
+    assert float(rec["yaw_rad"]) == pytest.approx(math.radians(12.0), abs=math.radians(0.5))
+    assert_same_motion(out, move_primitive(base, truth), 3e-3)
+
+
+def test_body_of_revolution_gets_no_yaw() -> None:
+    base = bowl_primitive()
+    rotated = Rotation.from_euler("z", 0.5).apply(bowl_cloud()) + np.array([0.02, 0.01, 0.0])
+    rec = record(adapt_instance(base, rotated))
+    assert rec["placement"] == "translate" and rec["yaw_rad"] == 0.0
+    assert float(rec["dx_m"]) == pytest.approx(0.02, abs=1e-3)
+    assert float(rec["dy_m"]) == pytest.approx(0.01, abs=1e-3)
+
+
+def test_yaw_needs_two_clouds() -> None:
+    no_cloud = PRIMITIVE.model_copy(update={"base_cloud": None})
+    with pytest.raises(InputError, match="needs two clouds"):
+        adapt_instance(no_cloud, box_cloud())
+
+
+def test_geometry_input_moves_by_the_centroids() -> None:
+    base = bowl_primitive().model_copy(update={"base_cloud": None})
+    moved = base.base_object.model_copy(
+        update={"centroid": base.base_object.centroid + np.array([0.03, -0.02, 0.0])}
+    )
+    out = adapt(base, moved)
+    rec = record(out)
+    assert rec["placement_method"] == "centroid" and rec["level"] == "both"
+    assert float(rec["dx_m"]) == pytest.approx(0.03) and float(rec["dy_m"]) == pytest.approx(-0.02)
+    assert float(rec["delta_size_m"]) == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(
+        out.left.positions, base.left.positions + np.array([0.03, -0.02, 0.0]), atol=1e-12
+    )
+
+
+# -------------------------------------------------------------------------------------- size
+def test_bowl_scaled_by_1_2_gives_delta_size_of_0_2_d() -> None:
+    base = bowl_primitive()
+    d = base.base_object.characteristic_dimension_m
+    out = adapt_category(base, 1.2 * bowl_cloud())
+    rec = record(out)
+    assert float(rec["delta_size_m"]) == pytest.approx(0.2 * d, abs=0.002)
+    assert float(rec["height_ratio"]) == pytest.approx(1.2, abs=0.01)
+    assert float(rec["new_slice_m"]) == pytest.approx(1.2 * BOWL_SLICE_M, abs=0.001)
+    assert rec["size_rule"] == "primary_scale" and rec["size_clamped"] is False
+    assert out.base_object.characteristic_dimension_m == pytest.approx(1.2 * d, abs=0.002)
+    assert out.base_cloud is not None and len(out.base_cloud) == len(bowl_cloud())
+
+
+def test_contact_height_follows_the_new_object() -> None:
+    base = bowl_primitive("wrapping")
+    out = adapt_category(base, 0.8 * bowl_cloud())
+    ratio = float(record(out)["height_ratio"])
+    assert ratio == pytest.approx(0.8, abs=0.01)
+    for arm in ("left", "right"):
+        np.testing.assert_allclose(
+            out.arm(arm).positions[:, 2], ratio * base.arm(arm).positions[:, 2], atol=1e-12
+        )
+
+
+def test_symmetric_rule_keeps_the_midpoint_and_widens_every_gap_by_delta() -> None:
+    base = bowl_primitive("wrapping")
+    out = adapt_category(base, 1.25 * bowl_cloud())
+    delta = float(record(out)["applied_delta_m"])
+    assert delta > 0.02
+    mid = 0.5 * (base.left.positions + base.right.positions)
+    mid_new = 0.5 * (out.left.positions + out.right.positions)
+    np.testing.assert_allclose(mid_new[:, :2], mid[:, :2], atol=1e-12)
+    gaps = (base.left.positions - base.right.positions)[:, 1]
+    new_gaps = (out.left.positions - out.right.positions)[:, 1]
+    np.testing.assert_allclose(new_gaps, gaps + delta, atol=1e-12)
+
+
+def test_pivoting_keeps_the_support_arm_and_scales_the_primary() -> None:
+    base = bowl_primitive("pivoting")
+    out = adapt_category(base, 1.2 * bowl_cloud(), settings=AdaptSettings(max_height_ratio_change=0.01))
+    rec = record(out)
+    s, delta = float(rec["scale"]), float(rec["applied_delta_m"])
+    ratio = float(rec["height_ratio"])
+    support_new, support = out.left.positions, base.left.positions
+    # The support arm's motion keeps its shape: a constant shift of delta/2 away from the centre.
+    offset = support_new - support * [1.0, 1.0, ratio]
+    np.testing.assert_allclose(offset, np.tile([0.0, 0.5 * delta, 0.0], (len(offset), 1)), atol=1e-12)
+    np.testing.assert_allclose(out.left.quaternions, base.left.quaternions, atol=0)
+    # The primary arm is Eq. 4 about the support arm (in the plane; heights scale by the ratio).
+    rel = (base.right.positions - base.left.positions) * s
+    expected = (base.left.positions + np.array([0.0, 0.5 * delta, 0.0]) + rel)[:, :2]
+    np.testing.assert_allclose(out.right.positions[:, :2], expected, atol=1e-12)
+    span = float(np.linalg.norm(base.right.positions[0] - base.left.positions[0]))
+    assert s == pytest.approx((span + float(rec["delta_size_m"])) / span)
+
+
+def test_poking_shifts_the_arm_along_its_approach() -> None:
+    base = bowl_primitive("poking")
+    out = adapt_category(base, 1.2 * bowl_cloud(), settings=AdaptSettings(max_height_ratio_change=0.01))
+    rec = record(out)
+    delta, ratio = float(rec["applied_delta_m"]), float(rec["height_ratio"])
+    assert rec["size_rule"] == "approach_shift" and delta == pytest.approx(
+        0.2 * base.base_object.characteristic_dimension_m, abs=0.002
+    )
+    approach = np.array([0.0, 1.0, 0.0])  # the right arm starts on -y of the bowl
+    np.testing.assert_allclose(
+        out.right.positions, base.right.positions * [1, 1, ratio] - 0.5 * delta * approach, atol=1e-12
+    )
+    np.testing.assert_allclose(out.left.positions, base.left.positions * [1, 1, ratio], atol=1e-12)
+
+
+def test_shrinking_never_closes_the_gap_below_the_bound() -> None:
+    base = bowl_primitive("wrapping")
+    bound = AdaptSettings(min_gap_m=0.07)
+    out = adapt_category(base, 0.5 * bowl_cloud(), settings=bound)
+    rec = record(out)
+    assert rec["size_clamped"] is True and float(rec["applied_delta_m"]) > float(rec["delta_size_m"])
+    gaps = (out.left.positions - out.right.positions)[:, 1]
+    assert float(gaps.min()) == pytest.approx(0.07, abs=1e-9)
+
+
+def test_moved_and_resized_object_combines_both_levels() -> None:
+    base = bowl_primitive("wrapping")
+    o_new = 1.1 * bowl_cloud() + [0.03, -0.02, 0.0]
+    out = adapt(base, o_new)
+    rec = record(out)
+    assert rec["level"] == "both" and "dx_m" in rec and "delta_size_m" in rec
+    assert float(rec["delta_size_m"]) == pytest.approx(
+        0.1 * base.base_object.characteristic_dimension_m, abs=0.002
+    )
+    mid0 = 0.5 * (base.left.positions[0] + base.right.positions[0])
+    mid1 = 0.5 * (out.left.positions[0] + out.right.positions[0])
+    np.testing.assert_allclose(mid1[:2] - mid0[:2], [0.03, -0.02], atol=2e-3)
+    assert out.base_object.centroid[:2] == pytest.approx([0.03, -0.02], abs=2e-3)
+
+
+# ------------------------------------------------------------------------------------ errors
+def test_empty_cloud_is_a_perception_error() -> None:
+    with pytest.raises(PerceptionError, match="points"):
+        adapt(bowl_primitive(), np.zeros((0, 3)))
+
+
+def test_slice_missing_the_new_object_is_a_perception_error() -> None:
+    flat = bowl_cloud()
+    flat = flat[flat[:, 2] < 0.005]
+    with pytest.raises(PerceptionError, match="slice"):
+        adapt_category(bowl_primitive(), np.vstack([flat, [[0.0, 0.0, 0.2]]]))
+
+
+def test_unknown_skill_lists_the_registered_ones() -> None:
+    with pytest.raises(UnknownPluginError, match="pivoting, poking, pushing, wrapping"):
+        adapt(bowl_primitive(), bowl_cloud(), skill="shoving")
+
+
+def test_unknown_level() -> None:
+    with pytest.raises(InputError, match="level"):
+        adapt(bowl_primitive(), bowl_cloud(), level="galaxy")  # type: ignore[arg-type]
+
+
+def test_moved_rotated_and_wider_box_combines_yaw_and_size() -> None:
+    base = synthetic_primitive("wrapping", box_cloud(step=0.002), "box", 0.1, "cooperative", None)
+    truth = PlanarMotion(0.02, 0.01, math.radians(10.0), (0.0, 0.0))
+    T = truth.matrix()
+    o_new = box_cloud((0.04, 0.16, 0.2), step=0.002) @ T[:3, :3].T + T[:3, 3]
+    rec = record(adapt(base, o_new))
+    assert rec["placement_method"] == "icp_footprint"
+    assert float(rec["yaw_rad"]) == pytest.approx(math.radians(10.0), abs=math.radians(1.0))
+    assert (float(rec["dx_m"]), float(rec["dy_m"])) == pytest.approx((0.02, 0.01), abs=2e-3)
+    assert float(rec["delta_size_m"]) == pytest.approx(0.02, abs=3e-3)

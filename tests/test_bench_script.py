@@ -1,0 +1,63 @@
+"""The skills benchmark script's rows, selection and table (no physics)."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_skills.py"
+
+
+@pytest.fixture(scope="module")
+def script() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("bench_skills", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_table_has_every_row_of_the_issue(script: ModuleType) -> None:
+    rows = script.rows()
+    names = [r.name for r in rows]
+    assert len(names) == len(set(names)) == 8 + 8 + 2 + 2
+    assert "pivoting-bowl@dual_xarm6" in names and "wrapping-basket@ablate-adjust_contact" in names
+    cross = next(r for r in rows if r.name == "wrapping-basket@dual_xarm6")
+    base = next(r for r in rows if r.name == "wrapping-basket")
+    assert cross.primitive_name == base.primitive_name  # the same learned file on both robots
+
+
+def test_rows_are_selected_by_row_or_pair_name(script: ModuleType) -> None:
+    rows = script.rows()
+    assert {r.name for r in script.selected(rows, ["pivoting-bowl"])} == {
+        "pivoting-bowl", "pivoting-bowl@category", "pivoting-bowl@ablate-adjust_contact", "pivoting-bowl@dual_xarm6",
+    }  # fmt: skip
+    assert [r.name for r in script.selected(rows, ["wrapping-ball@category"])] == ["wrapping-ball@category"]
+    with pytest.raises(SystemExit, match="unknown rows: bowling"):
+        script.selected(rows, ["bowling"])
+
+
+def _result(successes: list[bool], level: str = "instance") -> dict[str, Any]:
+    per_trial = [
+        {"success": s, "failure_reason": "" if s else "not upright (40 deg)", "wall_s": 2.0}
+        for s in successes
+    ]
+    return {"robot": "dual_panda", "level": level, "trials": len(successes), "successes": sum(successes),
+            "success_rate": sum(successes) / len(successes), "per_trial": per_trial}  # fmt: skip
+
+
+def test_the_table_averages_instance_and_category_rows_apart(script: ModuleType) -> None:
+    text = script.table({
+        "pivoting-bowl": _result([True, True, False, True]),
+        "wrapping-ball": _result([True, False]),
+        "wrapping-ball@category": _result([False, False, True], "category"),
+    })  # fmt: skip
+    assert "| pivoting-bowl | dual_panda | instance | 4 | 3 | 75.0 % | 2.00 / 2.00 | not upright x1 |" in text
+    assert "instance average (dual_panda)** | | | 2 pairs | | 62.5 %" in text
+    assert "category average (dual_panda)** | | | 1 pairs | | 33.3 %" in text

@@ -1,0 +1,121 @@
+"""The rollout runner end to end (one proven pair), its failure paths, seeds, results, video and CLI."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from binomap_core import plugins
+from binomap_core.cli.main import main
+from binomap_core.execution import RolloutRunner, TrialSpec
+from binomap_core.execution.trials import run_series, sample_placement, trial_seeds
+from binomap_core.execution.video import FrameRecorder, VideoSettings
+from binomap_core.nominal import TrialPlacement, get_nominal_motion
+from binomap_core.objects import get_category
+from binomap_core.tasks import get_task_pair
+
+PER_TRIAL_KEYS = {
+    "seed",
+    "placement",
+    "size",
+    "success",
+    "failure_reason",
+    "wall_s",
+    "initial_object_pose",
+    "final_object_pose",
+}
+
+
+@pytest.fixture(scope="session")
+def runner() -> RolloutRunner:
+    return RolloutRunner(plugins.get("robot", "dual_panda"))
+
+
+def test_ball_wrap_succeeds_end_to_end_and_reports_link_frame_poses(runner: RolloutRunner) -> None:
+    pair = get_task_pair("wrapping-ball")
+    size = get_category("ball").base
+    placement = TrialPlacement(0.01, -0.01, 0.0)
+    result = runner.run(
+        TrialSpec(pair, size, placement, get_nominal_motion(pair.name).build(size, placement), 3)
+    )
+    assert result.success, result.failure_reason
+    start, end = np.array(result.initial_object_pose.position), np.array(result.final_object_pose.position)
+    table_top = runner.adapter.embodiment.table.top_height_m
+    assert start[2] == pytest.approx(table_top, abs=2e-3)  # link frame at the footprint, not the COM
+    assert np.linalg.norm(end[:2] - start[:2] - [0.10, 0.0]) < 0.02
+    assert 0.0 < result.peak_force_n < pair.max_force_n
+    assert set(result.to_dict()) >= PER_TRIAL_KEYS
+
+
+def test_an_unreachable_motion_is_a_failed_trial_not_an_exception(runner: RolloutRunner) -> None:
+    pair = get_task_pair("wrapping-ball")
+    size = get_category("ball").base
+    far = get_nominal_motion(pair.name).build(size, TrialPlacement(0.9, 0.0, 0.0))
+    result = runner.run(TrialSpec(pair, size, TrialPlacement(0.0, 0.0, 0.0), far, 0))
+    assert not result.success and result.failure_reason.startswith("unreachable")
+    assert result.initial_object_pose == result.final_object_pose
+
+
+def test_trial_seeds_and_placements_are_deterministic_and_in_range() -> None:
+    assert trial_seeds(7, 5) == trial_seeds(7, 5) and trial_seeds(7, 5) != trial_seeds(8, 5)
+    assert len(set(trial_seeds(0, 20))) == 20
+    pair = get_task_pair("pivoting-box")
+    for seed in trial_seeds(1, 10):
+        pl = sample_placement(pair.placements, seed)
+        assert abs(pl.x) <= pair.placements.half_x_m and abs(pl.yaw) <= pair.placements.half_yaw_rad
+        assert pl == sample_placement(pair.placements, seed)
+    with pytest.raises(ValueError, match="trials"):
+        trial_seeds(0, 0)
+
+
+def test_series_result_has_the_bench_keys(runner: RolloutRunner) -> None:
+    pair = get_task_pair("wrapping-ball")
+    size = get_category("ball").resolve_size({"radius": 0.09})
+    series = run_series(runner, pair, get_nominal_motion(pair.name), [size], seed=0, trials=1)
+    data = series.to_dict()
+    assert {
+        "skill",
+        "object",
+        "robot",
+        "level",
+        "trials",
+        "successes",
+        "success_rate",
+        "wall_s",
+        "per_trial",
+    } <= set(data)
+    assert data["trials"] == 1 and data["level"] == "category" and len(data["per_trial"]) == 1
+
+
+def test_frame_recorder_writes_an_mp4(runner: RolloutRunner, tmp_path: Path) -> None:
+    backend = runner.backend(get_task_pair("wrapping-ball"))
+    recorder = FrameRecorder(backend, VideoSettings(width=64, height=48))
+    recorder.capture()
+    recorder.capture()
+    out = tmp_path / "trial.mp4"
+    recorder.write(out)
+    assert out.stat().st_size > 0
+    with pytest.raises(ValueError, match="16 px"):
+        VideoSettings(width=8)
+
+
+def test_cli_nominal_runs_a_pair_and_prints_the_bench_keys(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(
+        ["nominal", "--skill", "wrapping", "--object", "ball", "--trials", "1", "--seed", "2", "--json"]
+    )
+    data = json.loads(capsys.readouterr().out)
+    assert (
+        code == 0
+        and data["skill"] == "wrapping"
+        and data["object"] == "ball"
+        and data["robot"] == "dual_panda"
+    )
+    assert set(data["per_trial"][0]) >= PER_TRIAL_KEYS
+
+
+def test_cli_nominal_unknown_pair_is_an_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["nominal", "--skill", "wrapping", "--object", "teapot", "--trials", "1"]) == 2
+    assert "unknown task pair" in capsys.readouterr().err

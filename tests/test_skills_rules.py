@@ -1,0 +1,170 @@
+"""The four built-in skills: registration, declarations, hyperparameters, placement rules and the
+motion-pattern constraints."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from binomap_core import plugins
+from binomap_core.models import SkillCategory
+from binomap_core.stages.adapt import SizeRule
+from binomap_core.stages.contact import ContactSettings
+from binomap_skills.base import Skill, path_length, plane_residual
+from tests.test_adapt import bowl_primitive
+
+EXPECTED = {
+    "poking": (SkillCategory.SINGLE_ARM, "right", SizeRule.APPROACH_SHIFT),
+    "pivoting": (SkillCategory.PRIMARY_SUPPORT, "right", SizeRule.PRIMARY_SCALE),
+    "pushing": (SkillCategory.COOPERATIVE, None, SizeRule.SYMMETRIC),
+    "wrapping": (SkillCategory.COOPERATIVE, None, SizeRule.SYMMETRIC),
+}
+
+
+def skill(name: str) -> Skill:
+    found: Skill = plugins.get("skill", name)
+    return found
+
+
+def test_the_four_skills_are_registered_by_binomap() -> None:
+    reg = plugins.registry("skill")
+    assert reg.names() == sorted(EXPECTED)
+    for name, (category, arm, rule) in EXPECTED.items():
+        s = skill(name)
+        assert (s.category, s.primary_arm, s.size_rule) == (category, arm, rule)
+        assert reg.registration(name).distribution == "binomap"
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_task_pairs_are_registered_and_agree_with_the_skill(name: str) -> None:
+    s = skill(name)
+    assert s.task_pairs
+    for pair_name in s.task_pairs:
+        pair = plugins.get("task_pair", pair_name)
+        assert (pair.skill, pair.skill_category, pair.primary_arm) == (s.name, s.category, s.primary_arm)
+
+
+def test_every_task_pair_is_served_by_its_skill() -> None:
+    served = {p for name in EXPECTED for p in skill(name).task_pairs}
+    assert served == set(plugins.registry("task_pair").names())
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> None:
+    s = skill(name)
+    defaults = s.default_hyperparameters()
+    assert json.loads(json.dumps(defaults)) == defaults
+    assert s.contact_settings() == ContactSettings()
+    assert s.contact_settings({"gamma": 0.7}).gamma == 0.7
+    assert s.adapt_settings({"min_gap_m": 0.05}).min_gap_m == 0.05
+    assert s.contact_rule() == {"single_arm": "single_arm", "primary_support": "primary_support"}.get(
+        s.category.value, "symmetric"
+    )
+
+
+def test_a_bad_contact_rule_is_refused() -> None:
+    with pytest.raises(ValueError, match="unknown contact_rule"):
+        skill("pivoting").contact_rule({"contact_rule": "shove"})
+
+
+@pytest.mark.parametrize(
+    ("category", "matters"),
+    [
+        ("box", True),
+        ("bottle", True),
+        ("basket", True),
+        ("heavy_basket", True),
+        ("mug", True),
+        ("cup", False),
+        ("bowl", False),
+        ("ball", False),
+        (None, True),
+    ],
+)
+def test_yaw_matters_for_objects_whose_orientation_does(category: str | None, matters: bool) -> None:
+    assert skill("pivoting").yaw_matters(category) is matters
+
+
+def test_a_conforming_primitive_has_no_violations() -> None:
+    assert skill("pivoting").check_constraints(bowl_primitive("pivoting")) == []
+    assert skill("wrapping").check_constraints(bowl_primitive("wrapping")) == []
+
+
+def test_violations_name_what_is_wrong() -> None:
+    prim = bowl_primitive("pivoting")
+    wobbly = prim.right.positions + np.stack(
+        [np.zeros(30), np.zeros(30), 0.03 * np.sin(np.linspace(0, 9, 30))], 1
+    )
+    wobbly[:, 0] = 0.02 * np.cos(np.linspace(0, 7, 30))
+    bad = prim.model_copy(update={"right": prim.right.model_copy(update={"positions": wobbly})})
+    found = skill("wrapping").check_constraints(bad)
+    assert any("not 'wrapping'" in v for v in found)
+    assert any("category is primary_support" in v for v in found)
+    assert any("right arm is not coplanar" in v for v in found)
+
+
+def test_pivoting_support_must_not_outrun_the_primary() -> None:
+    prim = bowl_primitive("pivoting")
+    swapped = prim.model_copy(update={"left": prim.right, "right": prim.left})
+    assert any("support left arm travels" in v for v in skill("pivoting").motion_constraints(swapped))
+
+
+def test_poking_idle_arm_must_stay_parked() -> None:
+    prim = bowl_primitive("poking")
+    moving = prim.left.positions + np.linspace(0.0, 0.05, 30)[:, None] * [1.0, 0.0, 0.0]
+    busy = prim.model_copy(update={"left": prim.left.model_copy(update={"positions": moving})})
+    assert any("idle left arm" in v for v in skill("poking").motion_constraints(busy))
+    still = prim.left.model_copy(update={"positions": np.tile(prim.left.positions[0], (30, 1))})
+    assert skill("poking").motion_constraints(prim.model_copy(update={"left": still})) == []
+
+
+def test_pushing_arms_push_the_same_way() -> None:
+    prim = bowl_primitive("wrapping").model_copy(update={"skill": "pushing"})
+    forward = np.linspace(0.0, 0.1, 30)[:, None] * [1.0, 0.0, 0.0]
+    same = prim.model_copy(
+        update={
+            a: prim.arm(a).model_copy(update={"positions": prim.arm(a).positions[0] + forward})
+            for a in ("left", "right")
+        }
+    )
+    assert skill("pushing").motion_constraints(same) == []
+    apart = same.model_copy(
+        update={"right": prim.right.model_copy(update={"positions": prim.right.positions[0] - forward})}
+    )
+    assert any("180 deg apart" in v for v in skill("pushing").motion_constraints(apart))
+    idle = same.model_copy(
+        update={
+            "right": prim.right.model_copy(update={"positions": np.tile(prim.right.positions[0], (30, 1))})
+        }
+    )
+    assert any("both arms must push" in v for v in skill("pushing").motion_constraints(idle))
+
+
+def test_wrapping_arms_start_on_both_sides() -> None:
+    prim = bowl_primitive("wrapping")
+    swapped = prim.model_copy(update={"left": prim.right, "right": prim.left})
+    assert any("opposite sides" in v for v in skill("wrapping").motion_constraints(swapped))
+
+
+def test_geometry_helpers() -> None:
+    line = np.linspace(0.0, 1.0, 11)[:, None] * [3.0, 4.0, 0.0]
+    assert path_length(line) == pytest.approx(5.0)
+    assert plane_residual(line) == pytest.approx(0.0, abs=1e-12)
+    cube = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    assert plane_residual(cube) > 0.2
+
+
+def test_a_skill_must_be_consistent() -> None:
+    class Broken(Skill):
+        name = "broken"
+        category = SkillCategory.COOPERATIVE
+        primary_arm = "left"
+        size_rule = SizeRule.SYMMETRIC
+
+        def motion_constraints(self, primitive: object) -> list[str]:  # type: ignore[override]
+            return []
+
+    with pytest.raises(ValueError, match="cooperative skills have no primary arm"):
+        Broken()

@@ -1,0 +1,138 @@
+"""The synthetic demonstrator, the ``sim`` verifier and ``binomap learn`` (one physics run in the suite)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from binomap_core import plugins
+from binomap_core.cli.main import main
+from binomap_core.demo.ground_truth import trajectory_errors
+from binomap_core.demo.loader import load_demo
+from binomap_core.demo.synth import SynthResult, synthesize
+from binomap_core.io import load_model
+from binomap_core.models import BimanualPrimitive, PoseTrajectory
+from binomap_core.nominal.model import NominalMotion, TrialPlacement, get_nominal_motion
+from binomap_core.objects import get_category
+from binomap_core.stages.extract import extract
+from binomap_core.stages.refine import refine
+from binomap_core.verifiers_sim import SimVerifier, base_placement, with_lead
+
+PAIRS = ("wrapping-ball", "pivoting-bowl")
+
+
+@pytest.fixture(scope="session")
+def synth_demos(tmp_path_factory: pytest.TempPathFactory) -> dict[str, SynthResult]:
+    root = tmp_path_factory.mktemp("synth")
+    return {pair: synthesize(pair, root / pair, seed=1) for pair in PAIRS}
+
+
+@pytest.mark.parametrize("pair", PAIRS)
+def test_synth_extract_refine_meets_the_accuracy_targets(
+    synth_demos: dict[str, SynthResult], pair: str
+) -> None:
+    synth = synth_demos[pair]
+    coarse = extract(load_demo(synth.folder))
+    refined = refine(coarse).refined
+    raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in ("left", "right")})
+    ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in ("left", "right")})
+    assert ref.position_rmse_m <= 0.003 and ref.orientation_rmse_deg <= 5.0, (raw, ref)
+    assert 0.003 <= raw.position_rmse_m <= 0.015 and 5.0 <= raw.orientation_rmse_deg <= 15.0, raw
+    assert coarse.relabelled > 0  # the mislabels were undone by continuity
+
+
+def test_synth_writes_the_gap_and_noise_it_claims(synth_demos: dict[str, SynthResult]) -> None:
+    synth = synth_demos["wrapping-ball"]
+    demo = load_demo(synth.folder)
+    assert demo.meta.object_category == "ball" and demo.meta.has_masks
+    assert demo.meta.t_s == synth.truth.t_s and 0 < synth.truth.t_s < synth.truth.t_e < demo.meta.n_frames - 1
+    for gap in synth.truth.gaps.values():
+        assert 0.006 <= abs(gap.along_line_m) <= 0.015
+    # the human contact is off the robot's by the gap at first contact
+    nominal_start = synth.nominal.left.positions
+    truth = synth.truth.left
+    assert truth is not None
+    offset = np.linalg.norm(truth.positions - nominal_start[0], axis=1).min()
+    assert offset > 0.004
+    # tracker 3D is non-metric: the hand spans more than a real hand
+    hand = demo.hands.frames[0][0].joints_3d
+    assert np.ptp(hand, axis=0).max() > 0.25
+
+
+def test_synth_is_deterministic(synth_demos: dict[str, SynthResult], tmp_path: Path) -> None:
+    again = synthesize("wrapping-ball", tmp_path / "again", seed=1)
+    assert again.truth == synth_demos["wrapping-ball"].truth
+    assert (again.folder / "hands.json").read_bytes() == (
+        synth_demos["wrapping-ball"].folder / "hands.json"
+    ).read_bytes()
+
+
+def _poking_motion() -> NominalMotion:
+    """A stand-in single-arm motion (the right hand pushes at the cup, the left rests)."""
+    bowl = get_nominal_motion("pivoting-bowl")
+
+    def build(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
+        prim = bowl.build(get_category("bowl").base, placement)
+        left = prim.left
+        n = len(left.times)
+        still = PoseTrajectory(
+            times=left.times,
+            positions=np.tile(left.positions[0] + [0.0, 0.1, 0.0], (n, 1)),
+            quaternions=np.tile(left.quaternions[0], (n, 1)),
+        )
+        return prim.model_copy(
+            update={"left": still, "skill": "poking", "primary_arm": "right", "category": "single_arm"}
+        )
+
+    return NominalMotion("poking-cup", build)
+
+
+def test_idle_hand_of_a_single_arm_skill(tmp_path: Path) -> None:
+    synth = synthesize("poking-cup", tmp_path / "poke", seed=2, motion=_poking_motion())
+    demo = load_demo(synth.folder)
+    assert demo.meta.active_hands == ["right"]
+    assert synth.truth.gaps["left"].idle and synth.truth.left is None
+    assert max(len(f) for f in demo.hands.frames) == 2  # the idle hand is seen
+    coarse = extract(demo)
+    assert coarse.left is None and coarse.right is not None
+    refined = refine(coarse).refined
+    err = trajectory_errors(synth.truth, {"right": refined.right})
+    assert err.position_rmse_m <= 0.003 and err.orientation_rmse_deg <= 5.0
+
+
+def test_lead_in_and_out_wrap_the_candidate(synth_demos: dict[str, SynthResult]) -> None:
+    prim = synth_demos["wrapping-ball"].nominal
+    led = with_lead(prim)
+    n = len(led.times) - len(prim.times)
+    assert n > 0 and np.all(np.diff(led.times) > 0)
+    start = led.left.positions[0] - prim.left.positions[0]
+    assert np.linalg.norm(start) == pytest.approx(0.03, abs=1e-6) and start[1] > 0  # outwards (+y)
+    assert base_placement(prim).x == pytest.approx(0.0)
+    assert isinstance(plugins.get("contact_verifier", "sim"), SimVerifier)
+
+
+def test_learn_writes_primitive_report_and_plot(synth_demos: dict[str, SynthResult], tmp_path: Path) -> None:
+    out = tmp_path / "prim.json"
+    code = main(
+        ["learn", str(synth_demos["wrapping-ball"].folder), "--out", str(out), "--max-iterations", "2"]
+    )
+    assert code in (0, 1)  # 1: the adjustment ran but no candidate succeeded
+    prim = load_model(BimanualPrimitive, out)
+    assert prim.base_cloud is not None and len(prim.base_cloud) > 100
+    assert 1 <= len(prim.provenance.contact_adjustment) <= 2
+    report = json.loads(out.with_suffix(".report.json").read_text())
+    assert set(report["timings_s"]) >= {"stage1_extract", "stage2_smooth", "stage2_contact"}
+    assert report["ground_truth"]["refined"]["position_rmse_m"] <= 0.003
+    assert (
+        report["ground_truth"]["raw"]["position_rmse_m"]
+        > report["ground_truth"]["refined"]["position_rmse_m"]
+    )
+    assert [s["k"] for s in report["contact_adjustment"]] == list(
+        range(1, len(report["contact_adjustment"]) + 1)
+    )
+    assert out.with_suffix(".png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["learn", str(synth_demos["wrapping-ball"].folder), "--out", str(out)]) == 2  # no --force
