@@ -3,10 +3,14 @@
 
 from __future__ import annotations
 
+import ctypes
 import os
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+
+
+_LIBC = ctypes.CDLL(None)
 
 
 @contextmanager
@@ -20,5 +24,6 @@ def native_stdout_to_stderr() -> Iterator[None]:
         yield
     finally:
         sys.stdout.flush()
+        _LIBC.fflush(None)  # C's stdout buffer holds native prints until flushed: send them to stderr
         os.dup2(saved, 1)
         os.close(saved)

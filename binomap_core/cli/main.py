@@ -13,6 +13,7 @@ import traceback
 from collections.abc import Sequence
 
 from binomap_core import __version__
+from binomap_core.benchmark.streams import native_stdout_to_stderr
 from binomap_core.cli.common import emit
 from binomap_core.errors import BinomapError
 
@@ -58,7 +59,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     try:
-        return emit(args.handler(args), args)
+        with native_stdout_to_stderr():
+            result = args.handler(args)
+        return emit(result, args)
     except BinomapError as exc:
         if args.debug:
             traceback.print_exc()

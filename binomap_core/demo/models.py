@@ -56,6 +56,14 @@ class Camera(FrozenModel):
         return v
 
 
+class ObjectPlacement(FrozenModel):
+    """Where an object stands on the table: ``x``, ``y`` [m] and ``yaw`` [rad] in the task frame."""
+
+    x: float = Field(allow_inf_nan=False)
+    y: float = Field(allow_inf_nan=False)
+    yaw: float = Field(default=0.0, allow_inf_nan=False)
+
+
 class DemoMeta(VersionedFile):
     """``demo.json``: what was demonstrated and how it was recorded.
 
@@ -100,7 +108,7 @@ class DemoMeta(VersionedFile):
     ground_truth_file: str | None = None
     object_category: str | None = None
     object_size: dict[str, float] = Field(default_factory=dict)
-    object_placement: dict[Literal["x", "y", "yaw"], float] | None = None
+    object_placement: ObjectPlacement | None = None
 
     @field_validator("active_hands")
     @classmethod

@@ -35,7 +35,14 @@ from scipy.interpolate import PchipInterpolator
 from scipy.spatial.transform import Rotation, Slerp
 
 from binomap_core.demo.ground_truth import DemoGroundTruth, HandGap
-from binomap_core.demo.models import Camera, DemoMeta, HandKeypoints, HandObservation, Intrinsics
+from binomap_core.demo.models import (
+    Camera,
+    DemoMeta,
+    HandKeypoints,
+    HandObservation,
+    Intrinsics,
+    ObjectPlacement,
+)
 from binomap_core.demo.writer import write_demo
 from binomap_core.errors import InputError, OutputExistsError
 from binomap_core.io import save_model
@@ -465,7 +472,7 @@ def synthesize(
         ground_truth_file=GROUND_TRUTH_FILE,
         object_category=pair.category,
         object_size=resolved,
-        object_placement={"x": placement.x, "y": placement.y, "yaw": placement.yaw},
+        object_placement=ObjectPlacement(x=placement.x, y=placement.y, yaw=placement.yaw),
     )
     write_demo(root, meta, HandKeypoints(frames=frames), rgbs, depths, masks, force=True)
     save_model(truth, root / GROUND_TRUTH_FILE, force=True)

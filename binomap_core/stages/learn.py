@@ -20,6 +20,7 @@ import numpy as np
 from binomap_core import plugins
 from binomap_core.demo.ground_truth import DemoGroundTruth, trajectory_errors
 from binomap_core.demo.loader import DEMO_FILE, load_demo
+from binomap_core.demo.models import ObjectPlacement
 from binomap_core.errors import InputError
 from binomap_core.geometry.cloud import measure_geometry
 from binomap_core.io import load_model
@@ -175,7 +176,7 @@ def learn(
                     k: v for k, v in vars(s.extract).items() if isinstance(v, bool | int | float | str)
                 },
                 "refine": s.refine.as_hyperparameters(),
-                "base_placement": dict(placement)
+                "base_placement": placement.model_dump()
                 if placement is not None
                 else {"x": float(geometry.centroid[0]), "y": float(geometry.centroid[1]), "yaw": 0.0},
             },
@@ -224,7 +225,7 @@ def learn(
 
 
 def perceive_base_cloud(
-    category: str, size: Mapping[str, float], placement: Mapping[str, float], seed: int = 0
+    category: str, size: Mapping[str, float], placement: ObjectPlacement, seed: int = 0
 ) -> np.ndarray:
     """o_base as the robot's two fused default cameras see it (sim perception), task frame [m].
 
@@ -235,8 +236,8 @@ def perceive_base_cloud(
     cat = get_category(category)
     with TableWorld() as world:
         centre = np.asarray(world.table.centre_xy_m, dtype=np.float64)
-        at = (float(centre[0] + placement["x"]), float(centre[1] + placement["y"]))
-        spawned = world.spawn(cat, size, at, yaw_rad=float(placement["yaw"]))
+        at = (float(centre[0] + placement.x), float(centre[1] + placement.y))
+        spawned = world.spawn(cat, size, at, yaw_rad=placement.yaw)
         world.settle(spawned)
         cloud = world.object_cloud(spawned.body_id, world.cameras_for(cat, size, at), seed=seed)
         origin = np.array([centre[0], centre[1], world.table.top_height_m])

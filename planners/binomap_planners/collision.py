@@ -12,7 +12,7 @@ from functools import cache
 
 import numpy as np
 import pybullet
-from pybullet_utils.bullet_client import BulletClient  # type: ignore[import-untyped]
+from pybullet_utils.bullet_client import BulletClient
 
 from binomap_adapters.base import RobotAdapter
 from binomap_core.errors import UnsafeTrajectory

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet
-from pybullet_utils.bullet_client import BulletClient  # type: ignore[import-untyped]
+from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog
