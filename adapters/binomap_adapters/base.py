@@ -83,6 +83,8 @@ class ArmSpec:
         finger_half_extents_m: (3,) half extents, along the TCP's x, y and z axes, of the box
             around the closed fingers that touches objects in non-prehensile work [m]; the
             distance from the TCP to the contact surface in a direction is this box's support.
+        symmetric_jaws: the closed jaws look the same turned half about the approach axis, so a
+            planner may use either orientation for a non-prehensile contact.
     """
 
     joint_names: tuple[str, ...]
@@ -96,6 +98,7 @@ class ArmSpec:
     home: np.ndarray
     gripper: GripperSpec
     finger_half_extents_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    symmetric_jaws: bool = True
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)

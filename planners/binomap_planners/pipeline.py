@@ -5,12 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from binomap_adapters.base import RobotAdapter
 
+from binomap_adapters.base import RobotAdapter
+from binomap_core.errors import UnreachablePose
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, JointTrajectory, PoseTrajectory
 from binomap_planners.collision import CollisionSettings, check_collisions
 from binomap_planners.ik import ArmIKResult, BimanualIK, IKSettings
-from binomap_planners.timing import TimingSettings, time_joint_path
+from binomap_planners.timing import TimingError, TimingSettings, time_joint_path
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,13 +47,25 @@ class PlannedMotion:
     waypoint_times: np.ndarray
 
 
+HALF_TURN_ABOUT_APPROACH = np.diag([-1.0, -1.0, 1.0, 1.0])
+"""A half turn about the TCP's z (approach) axis: the same contact for symmetric closed jaws."""
+
+
 def tcp_targets(
-    adapter: RobotAdapter, motion: BimanualPrimitive | WorldMotion, object_origin: np.ndarray | None = None
+    adapter: RobotAdapter,
+    motion: BimanualPrimitive | WorldMotion,
+    object_origin: np.ndarray | None = None,
+    turned: frozenset[Arm] = frozenset(),
 ) -> dict[Arm, np.ndarray]:
-    """World TCP targets (N,4,4) [m] per arm: a primitive is mapped from its task/hand frames."""
+    """World TCP targets (N,4,4) [m] per arm: a primitive is mapped from its task/hand frames.
+
+    Arms in ``turned`` get every target turned half about its approach axis.
+    """
     if isinstance(motion, WorldMotion):
-        return {a: getattr(motion, a).matrices() for a in ARMS}
-    return {a: adapter.hand_to_tcp_world(motion.arm(a).matrices(), object_origin) for a in ARMS}
+        targets = {a: getattr(motion, a).matrices() for a in ARMS}
+    else:
+        targets = {a: adapter.hand_to_tcp_world(motion.arm(a).matrices(), object_origin) for a in ARMS}
+    return {a: targets[a] @ HALF_TURN_ABOUT_APPROACH if a in turned else targets[a] for a in ARMS}
 
 
 def plan_joint_trajectory(
@@ -76,6 +89,9 @@ def plan_joint_trajectory(
         collisions: collision-check settings.
         check: run the arm-arm / arm-table check before returning.
 
+    When an arm's path is unreachable or overshoots a joint limit and its jaws are symmetric, the
+    path is planned again with that arm's TCP turned half about its approach axis.
+
     Raises:
         UnreachablePose: a waypoint cannot be reached (names the arm and the waypoint).
         TimingError: ruckig refused a segment.
@@ -84,9 +100,25 @@ def plan_joint_trajectory(
     solver = ik if ik is not None else BimanualIK(adapter, IKSettings())
     if solver.adapter is not adapter:
         raise ValueError(f"the IK solver was built for '{solver.adapter.name}', not '{adapter.name}'")
-    targets = tcp_targets(adapter, motion, object_origin)
-    result = solver.solve(targets)
-    timed = time_joint_path(adapter, {a: result[a].q for a in ARMS}, motion.left.times, timing)
+    turned: frozenset[Arm] = frozenset()
+    while True:
+        targets = tcp_targets(adapter, motion, object_origin, turned)
+        try:
+            result = solver.solve(targets)
+            timed = time_joint_path(adapter, {a: result[a].q for a in ARMS}, motion.left.times, timing)
+            break
+        except (UnreachablePose, TimingError) as exc:
+            # A closed parallel-jaw gripper touches the same way turned half about its approach
+            # axis: that turn takes a wrist joint away from its limit. Try it once per arm.
+            failing = (exc.arm,) if isinstance(exc, UnreachablePose) else exc.arms
+            retry = {
+                a
+                for a in failing
+                if a in ARMS and a not in turned and adapter.embodiment.arms[a].symmetric_jaws
+            }
+            if not retry:
+                raise
+            turned = turned | retry
     if check:
         check_collisions(adapter, timed.trajectory, collisions)
     return PlannedMotion(timed.trajectory, targets, result, timed.waypoint_times)

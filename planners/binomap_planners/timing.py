@@ -14,18 +14,25 @@ from dataclasses import dataclass
 
 import numpy as np
 import ruckig
-from binomap_adapters.base import RobotAdapter
 
+from binomap_adapters.base import RobotAdapter
 from binomap_core.errors import BinomapError
 from binomap_core.models import ARMS, Arm, ArmJoints, JointTrajectory
 
 
 class TimingError(BinomapError):
-    """ruckig refused a segment (its result code is in the message)."""
+    """ruckig refused a segment (its result code is in the message).
 
-    def __init__(self, segment: int, result: str) -> None:
+    Fields:
+        segment: the failing segment (waypoint ``segment`` -> ``segment + 1``).
+        result: ruckig's result or the reason.
+        arms: the arms whose joints caused it, when known (a joint-limit overshoot).
+    """
+
+    def __init__(self, segment: int, result: str, arms: tuple[Arm, ...] = ()) -> None:
         self.segment = segment
         self.result = result
+        self.arms = arms
         super().__init__(
             f"timing failed at segment {segment} (waypoint {segment} -> {segment + 1}): {result}"
         )
@@ -161,7 +168,10 @@ def time_joint_path(
             if not over.any():
                 break
             if attempt == 1:
-                raise TimingError(i, f"position limits exceeded by joints {np.flatnonzero(over).tolist()}")
+                joints = np.flatnonzero(over)
+                dof_left = adapter.embodiment.arms["left"].dof
+                culprits = tuple(a for a in ARMS if np.any((joints < dof_left) == (a == "left")))
+                raise TimingError(i, f"position limits exceeded by joints {joints.tolist()}", culprits)
             # Overshoot near a limit: arrive at rest on the joints concerned instead.
             V[i + 1, over] = 0.0
             inp.target_velocity = V[i + 1].tolist()
