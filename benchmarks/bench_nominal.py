@@ -4,7 +4,8 @@ the two cross-embodiment pairs (bowl, inverted basket) on ``dual_xarm6``.
 Run: ``.venv/bin/python benchmarks/bench_nominal.py [--trials N] [--seed K] [--out FILE] [--frames DIR]``.
 Prints the feasibility table (markdown); ``--out`` writes every series (the ``binomap nominal``
 result keys) as JSON; ``--frames`` re-runs the first successful trial of each pair with video and
-saves four PNG frames of it as ``DIR/<pair>-<robot>-<k>.png``.
+saves four PNG frames of it as ``DIR/<pair>-<robot>-<k>.png``; ``--pairs`` restricts the run to
+some pairs (on both robots where they apply).
 """
 
 from __future__ import annotations
@@ -23,8 +24,9 @@ from binomap_core.objects import get_category
 CROSS_EMBODIMENT = ("pivoting-bowl", "wrapping-basket")
 
 
-FRAMES = 4
-"""PNG frames saved per successful pair [-]."""
+FRAME_AT = (0.45, 0.6, 0.75, 0.95)
+"""Where in a successful trial's clip the saved PNG frames are, as fractions of its length (the
+approach from home takes about the first half) [-]."""
 
 
 def series(robot: str, pairs: list[str], trials: int, seed: int, frames: Path | None) -> list[SeriesResult]:
@@ -35,6 +37,7 @@ def series(robot: str, pairs: list[str], trials: int, seed: int, frames: Path | 
             pair = plugins.get("task_pair", name)
             base = get_category(pair.category).resolve_size("base")
             result = run_series(runner, pair, get_nominal_motion(name), [base], seed, trials)
+            print(row(result), flush=True)
             out.append(result)
             if frames is not None:
                 save_frames(runner, result, frames)
@@ -44,7 +47,7 @@ def series(robot: str, pairs: list[str], trials: int, seed: int, frames: Path | 
 
 
 def save_frames(runner: RolloutRunner, result: SeriesResult, directory: Path) -> None:
-    """Re-run the first successful trial with video and keep :data:`FRAMES` evenly spaced frames."""
+    """Re-run the first successful trial with video and keep the frames at :data:`FRAME_AT`."""
     import imageio.v3 as iio
     import numpy as np
 
@@ -58,7 +61,7 @@ def save_frames(runner: RolloutRunner, result: SeriesResult, directory: Path) ->
         runner.run(TrialSpec(result.pair, success.size, placement, motion, success.seed), video)
         clip = iio.imread(video)
     directory.mkdir(parents=True, exist_ok=True)
-    for k, i in enumerate(np.linspace(0, len(clip) - 1, FRAMES).astype(int)):
+    for k, i in enumerate((np.array(FRAME_AT) * (len(clip) - 1)).astype(int)):
         iio.imwrite(directory / f"{result.pair.name}-{result.robot}-{k}.png", clip[i])
 
 
@@ -77,13 +80,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path)
     parser.add_argument("--frames", type=Path)
+    parser.add_argument("--pairs", nargs="+", help="only these task pairs (default: all)")
     args = parser.parse_args()
-    results = series("dual_panda", plugins.registry("task_pair").names(), args.trials, args.seed, args.frames)
-    results += series("dual_xarm6", list(CROSS_EMBODIMENT), args.trials, args.seed, args.frames)
     print("| pair | robot | successes | rate | wall s / trial | main failure reasons |")
-    print("|---|---|---|---|---|---|")
-    for s in results:
-        print(row(s), flush=True)
+    print("|---|---|---|---|---|---|", flush=True)
+    chosen = args.pairs or plugins.registry("task_pair").names()
+    results = series("dual_panda", chosen, args.trials, args.seed, args.frames)
+    cross = [name for name in CROSS_EMBODIMENT if name in chosen]
+    results += series("dual_xarm6", cross, args.trials, args.seed, args.frames)
     if args.out is not None:
         write_json(args.out, {"series": [s.to_dict() for s in results]}, force=True)
 

@@ -279,4 +279,3 @@ def load_model(model: type[M], path: str | Path) -> M:
         arrays = _load_sidecar(p, data["arrays_file"])
         data = _restore_arrays({k: v for k, v in data.items() if k != "arrays_file"}, arrays, p)
     return parse_model(model, data, p, node)
-

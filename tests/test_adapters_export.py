@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from binomap_adapters.export import to_ros2
 
+from binomap_adapters.export import to_ros2
 from binomap_core.cli import robot_cmds
 from binomap_core.errors import OutputExistsError
 from binomap_core.io import save_model

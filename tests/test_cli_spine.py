@@ -22,7 +22,9 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
 
 
 def test_version_through_the_console_script() -> None:
-    proc = subprocess.run([str(Path(sys.executable).parent / "binomap"), "--version"], capture_output=True, text=True)
+    proc = subprocess.run(
+        [str(Path(sys.executable).parent / "binomap"), "--version"], capture_output=True, text=True
+    )
     assert proc.returncode == 0 and proc.stdout.strip() == f"binomap {__version__}"
 
 
@@ -46,7 +48,9 @@ def test_schema_of_unknown_kind(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 2 and "did you mean 'primitive'" in err and err.count("\n") == 1
 
 
-def _corrupt(primitive: BimanualPrimitive, tmp_path: Path, field: tuple[str, str], index: int, value: object) -> Path:
+def _corrupt(
+    primitive: BimanualPrimitive, tmp_path: Path, field: tuple[str, str], index: int, value: object
+) -> Path:
     path = tmp_path / "p.json"
     save_model(primitive, path)
     data = json.loads(path.read_text())
@@ -64,7 +68,13 @@ def _corrupt(primitive: BimanualPrimitive, tmp_path: Path, field: tuple[str, str
     ],
 )
 def test_validate_names_field_and_index(
-    capsys: pytest.CaptureFixture[str], primitive: BimanualPrimitive, tmp_path: Path, field, index, value, expect
+    capsys: pytest.CaptureFixture[str],
+    primitive: BimanualPrimitive,
+    tmp_path: Path,
+    field,
+    index,
+    value,
+    expect,
 ) -> None:
     path = _corrupt(primitive, tmp_path, field, index, value)
     code, out, err = run(capsys, "validate", str(path))
@@ -73,7 +83,9 @@ def test_validate_names_field_and_index(
     assert err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_validate_good_file(capsys: pytest.CaptureFixture[str], primitive: BimanualPrimitive, tmp_path: Path) -> None:
+def test_validate_good_file(
+    capsys: pytest.CaptureFixture[str], primitive: BimanualPrimitive, tmp_path: Path
+) -> None:
     path = tmp_path / "p.json"
     save_model(primitive, path, sidecar=True)
     code, out, _ = run(capsys, "validate", str(path), "--json")
@@ -89,7 +101,9 @@ def test_validate_reports_yaml_line(capsys: pytest.CaptureFixture[str], tmp_path
 
 def test_validate_yaml_field_error_has_line(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     path = tmp_path / "p.yaml"
-    path.write_text("kind: joint_trajectory\nschema_version: 1\ntimes: [0.0, 0.1]\narms:\n  left:\n    joint_names: []\n")
+    path.write_text(
+        "kind: joint_trajectory\nschema_version: 1\ntimes: [0.0, 0.1]\narms:\n  left:\n    joint_names: []\n"
+    )
     code, _, err = run(capsys, "validate", str(path))
     assert code == 2 and f"{path}:6" in err and "arms.left.joint_names" in err
 
@@ -103,7 +117,9 @@ def test_validate_unknown_kind_and_missing_file(capsys: pytest.CaptureFixture[st
     assert code == 2 and "no such file" in err
 
 
-def test_out_writes_result_atomically_and_refuses_overwrite(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+def test_out_writes_result_atomically_and_refuses_overwrite(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     out = tmp_path / "plugins.json"
     assert run(capsys, "plugins", "--out", str(out))[0] == 0
     assert "plugins" in json.loads(out.read_text())

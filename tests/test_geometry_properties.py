@@ -99,7 +99,9 @@ def test_primary_support_candidate_keeps_the_support_arm(seed: int, shift: float
     t = np.linspace(0.0, 1.0, n)
     quats = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
     left = PoseTrajectory(times=t, positions=_random_path(rng, n) + np.array([0, 0.15, 0]), quaternions=quats)
-    right = PoseTrajectory(times=t, positions=_random_path(rng, n) - np.array([0, 0.15, 0]), quaternions=quats)
+    right = PoseTrajectory(
+        times=t, positions=_random_path(rng, n) - np.array([0, 0.15, 0]), quaternions=quats
+    )
     cloud = rng.uniform(-0.04, 0.04, (300, 3)) + 0.5 * (left.positions[0] + right.positions[0])
     geometry = ObjectGeometry(centroid=cloud.mean(0), extents=[0.08] * 3, characteristic_dimension_m=0.08,
                               direction=[0, 1, 0], slice_height_m=0.0)  # fmt: skip

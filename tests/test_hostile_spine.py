@@ -15,7 +15,9 @@ from binomap_core.models import ArmJoints, BimanualPrimitive, JointTrajectory
 from .conftest import make_trajectory
 from .hostile import check_loader, hostile_text
 
-EXAMPLES = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+EXAMPLES = settings(
+    max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 
 
 def _primitive_document(tmp: Path) -> dict:

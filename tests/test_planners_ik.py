@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from binomap_planners.ik import BimanualIK, IKSettings
 
 from binomap_core import plugins
 from binomap_core.errors import UnreachablePose
+from binomap_planners.ik import BimanualIK, IKSettings
 
 
 @pytest.fixture(scope="module")

@@ -7,14 +7,14 @@ import socket
 from pathlib import Path
 from typing import Any
 
-import binomap_adapters
-import binomap_planners
 import numpy as np
 import pytest
 import ruckig
-from binomap_planners import timing
 
+import binomap_adapters
+import binomap_planners
 from binomap_core import plugins
+from binomap_planners import timing
 
 CLOUD_ATTRIBUTE = "intermediate" + "_positions"
 

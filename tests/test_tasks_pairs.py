@@ -157,9 +157,21 @@ def test_push_distance_is_along_the_objects_own_axis() -> None:
     yaw = math.radians(12.0)
     start = pose(rotvec=(0.0, 0.0, yaw))
     end = pose(0.10 * math.cos(yaw), 0.10 * math.sin(yaw), (0.0, 0.0, yaw))
-    moved = SettledState(initial_pose=start, final_pose=end, at_rest=True, on_table=True,
-                         companions_final=(end,), companions_supported=(True,))
+    moved = SettledState(
+        initial_pose=start,
+        final_pose=end,
+        at_rest=True,
+        on_table=True,
+        companions_final=(end,),
+        companions_supported=(True,),
+    )
     assert goal.judge(moved).success
-    across = SettledState(initial_pose=start, final_pose=pose(0.10, 0.0, (0.0, 0.0, yaw)), at_rest=True,
-                          on_table=True, companions_final=(end,), companions_supported=(True,))
+    across = SettledState(
+        initial_pose=start,
+        final_pose=pose(0.10, 0.0, (0.0, 0.0, yaw)),
+        at_rest=True,
+        on_table=True,
+        companions_final=(end,),
+        companions_supported=(True,),
+    )
     assert reason_key(goal.judge(across).reason) == "off target"

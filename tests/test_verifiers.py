@@ -14,7 +14,9 @@ CONTEXT = VerificationContext(task_pair="pivoting_bowl", robot="dual_panda", ite
 
 
 @pytest.mark.parametrize(("answers", "success"), [("y\n", True), ("maybe\nno\n", False), ("YES\n", True)])
-def test_manual_verifier_reads_the_operator(primitive: BimanualPrimitive, answers: str, success: bool) -> None:
+def test_manual_verifier_reads_the_operator(
+    primitive: BimanualPrimitive, answers: str, success: bool
+) -> None:
     out = io.StringIO()
     verdict = ManualVerifier(io.StringIO(answers), out).verify(primitive, CONTEXT)
     assert verdict.success is success

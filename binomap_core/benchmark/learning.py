@@ -4,8 +4,8 @@ series starts from.
 
 Ablations switch one component off: ``map_points`` (stage 1 takes the tracker's 3D instead of
 lifting pixels with depth), ``smooth_points`` (no plane fit / B-spline), ``smooth_pose`` (no
-anchors / SLERP) and ``adjust_contact`` (no physics-verified iterations: the first candidate of
-Eq. 4, d_1 from the geometry alone, is taken without running it, see :class:`UnverifiedContact`).
+anchors / SLERP) and ``adjust_contact`` (no Eq. 4 at all: the smoothed primitive of stage 2 is
+executed as it is; learning runs with :class:`UnverifiedContact` so that no physics is spent).
 """
 
 from __future__ import annotations
@@ -75,7 +75,8 @@ def learn_for_bench(
         with tempfile.TemporaryDirectory(prefix="binomap-bench-demo-") as tmp:
             demo = Path(tmp) / "demo"
             synthesize(pair.name, demo, seed=seed, robot=robot)
-            return learn(demo, verifier, robot=robot, settings=settings).primitive
+            result = learn(demo, verifier, robot=robot, settings=settings)
+            return result.smoothed if ablate == "adjust_contact" else result.primitive
     finally:
         if isinstance(verifier, SimVerifier):
             verifier.close()

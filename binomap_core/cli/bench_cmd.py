@@ -18,7 +18,6 @@ def _bench(args: argparse.Namespace) -> CommandResult:
     from binomap_core.benchmark.learning import learn_for_bench
     from binomap_core.benchmark.plan import bench_sizes, plan_trials
     from binomap_core.benchmark.series import SeriesJob, run_bench
-    from binomap_core.benchmark.streams import native_stdout_to_stderr
     from binomap_core.cli.objects_cmd import parse_size
     from binomap_core.errors import InputError
     from binomap_core.io import load_model
@@ -40,16 +39,14 @@ def _bench(args: argparse.Namespace) -> CommandResult:
                 f"the primitive is a '{primitive.skill}' primitive, not '{pair.skill}'", path=args.primitive
             )
     else:
-        with native_stdout_to_stderr():
-            primitive = learn_for_bench(pair.skill, pair.category, args.robot, args.seed, args.ablate)
+        primitive = learn_for_bench(pair.skill, pair.category, args.robot, args.seed, args.ablate)
     learn_s = time.perf_counter() - tic
     job = SeriesJob(primitive, pair.name, args.robot, args.level, args.perception, args.video)
 
     def bar(items: Iterable[TrialResult], total: int) -> Iterable[TrialResult]:
         return progress(items, total, desc=f"{pair.name} {args.level} on {args.robot}")
 
-    with native_stdout_to_stderr():
-        series = run_bench(job, trials, args.workers, bar)
+    series = run_bench(job, trials, args.workers, bar)
     data = {
         **series.to_dict(),
         "seed": args.seed,

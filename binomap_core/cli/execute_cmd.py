@@ -18,7 +18,6 @@ def _execute(args: argparse.Namespace) -> CommandResult:
     from binomap_core import plugins
     from binomap_core.benchmark.episode import run_episode
     from binomap_core.benchmark.gui import GuiRunner
-    from binomap_core.benchmark.streams import native_stdout_to_stderr
     from binomap_core.execution.runner import RolloutRunner
     from binomap_core.io import load_model
     from binomap_core.models import BimanualPrimitive
@@ -30,10 +29,9 @@ def _execute(args: argparse.Namespace) -> CommandResult:
     adapter = plugins.get("robot", robot)
     runner = GuiRunner(adapter) if args.gui else RolloutRunner(adapter)
     try:
-        with native_stdout_to_stderr():
-            episode = run_episode(
-                runner, primitive, scene, args.object, args.perception, args.seed, "both", args.video
-            )
+        episode = run_episode(
+            runner, primitive, scene, args.object, args.perception, args.seed, "both", args.video
+        )
     finally:
         runner.close()
     result = episode.result

@@ -67,6 +67,7 @@ def _plugin_autoloaded() -> bool:
 
 def _conformance(args: argparse.Namespace) -> CommandResult:
     import pytest
+
     from binomap_adapters.conformance.pytest_plugin import OPTION, SUITE
 
     plugins.get("robot", args.name)  # an unknown name raises with the available ones

@@ -43,7 +43,7 @@ def _cup(category: str, size: Mapping[str, float], placement: TrialPlacement) ->
     line.to(0.3, PARK, hooked)
     for k in range(1, STEPS + 1):
         T = np.eye(4)
-        T[:3, :3] = Rotation.from_rotvec([TURN_RAD * k / STEPS, 0.0, 0.0]).as_matrix()
+        T[:3, :3] = Rotation.from_rotvec([-TURN_RAD * k / STEPS, 0.0, 0.0]).as_matrix()
         T[:3, 3] = edge - T[:3, :3] @ edge
         line.to(2.4 / STEPS, PARK, hooked.transformed(T))
     last = line.last["right"]

@@ -13,7 +13,7 @@ from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects.containers import RIM_WIDTH_M
 from binomap_core.tasks.pairs import PUSH_DISTANCE_M
 
-HAND_Y_M = 0.075
+HAND_Y_M = 0.085
 """Lateral position of each hand on the wall [m]."""
 FINGER_OUTER_M = 0.022
 """TCP to the outer face of the closed fingers along the closing axis [m] (Panda: 18-26 mm, tapered)."""
@@ -37,7 +37,11 @@ def heavy_basket(size: Mapping[str, float], placement: TrialPlacement) -> Bimanu
     down = np.array([0.0, 0.0, -1.0])
     rot = tcp_rotation(down, np.array([1.0, 0.0, 0.0]))
     start = {
-        a: HandKey(np.array([rim_x - FINGER_OUTER_M - GAP_M, SIDE[a] * HAND_Y_M, tip_z]) - FINGERTIP_BEYOND_TCP_M * down, rot)
+        a: HandKey(
+            np.array([rim_x - FINGER_OUTER_M - GAP_M, SIDE[a] * HAND_Y_M, tip_z])
+            - FINGERTIP_BEYOND_TCP_M * down,
+            rot,
+        )
         for a in ARMS
     }
     push = np.array([GAP_M + PUSH_DISTANCE_M + PRESS_M, 0.0, 0.0])

@@ -63,9 +63,14 @@ class LearnSettings:
 
 @dataclass(frozen=True)
 class LearnResult:
-    """What ``learn`` produced: the primitive, the intermediate trajectories and the report."""
+    """What ``learn`` produced: the primitive, the intermediate trajectories and the report.
+
+    ``smoothed`` is the primitive after stage 2's smoothing and before the contact adjustment
+    (what the ``adjust_contact`` ablation executes).
+    """
 
     primitive: BimanualPrimitive
+    smoothed: BimanualPrimitive
     coarse: CoarseTrajectory
     refined: RefineResult
     adjustment: AdjustmentResult
@@ -221,7 +226,7 @@ def learn(
             "raw": trajectory_errors(truth, {a: coarse.arm(a) for a in ARMS}).as_dict(),
             "refined": trajectory_errors(truth, {a: refined.refined.arm(a) for a in ARMS}).as_dict(),
         }
-    return LearnResult(adjustment.primitive, coarse, refined, adjustment, report)
+    return LearnResult(adjustment.primitive, base, coarse, refined, adjustment, report)
 
 
 def perceive_base_cloud(
