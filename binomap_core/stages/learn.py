@@ -25,6 +25,7 @@ from binomap_core.errors import InputError
 from binomap_core.geometry.cloud import measure_geometry
 from binomap_core.io import load_model
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, Provenance, SkillCategory
+from binomap_core.models.arrays import as_float_array
 from binomap_core.models.primitive import HyperValue
 from binomap_core.objects import get_category
 from binomap_core.perception.measure import TableWorld
@@ -186,7 +187,7 @@ def learn(
                 else {"x": float(geometry.centroid[0]), "y": float(geometry.centroid[1]), "yaw": 0.0},
             },
         ),
-    ).model_copy(update={"hyperparameters": hyper})
+    ).model_copy(update={"hyperparameters": hyper, "base_cloud": as_float_array(cloud)})
     tic = time.perf_counter()
     rule = skill.contact_rule(hyper)
     contact = skill.contact_settings(hyper)
