@@ -149,7 +149,7 @@ def learn(
     cloud = coarse.object_cloud
     placement = meta.object_placement
     if s.perceive_base and placement is not None:
-        cloud = perceive_base_cloud(category, resolved, placement, s.seed)
+        cloud = perceive_base_cloud(category, resolved, placement, pair.initial_state, s.seed)
     hyper = {**skill.default_hyperparameters(), **s.hyperparameters}
     arms = refined.refined.arms()
     starts = {a: refined.refined.arm(a).positions[0] for a in arms}  # type: ignore[union-attr]
@@ -231,11 +231,11 @@ def learn(
 
 
 def perceive_base_cloud(
-    category: str, size: Mapping[str, float], placement: ObjectPlacement, seed: int = 0
+    category: str, size: Mapping[str, float], placement: ObjectPlacement, state: str, seed: int = 0
 ) -> np.ndarray:
     """o_base as the robot's two fused default cameras see it (sim perception), task frame [m].
 
-    The instance is placed upright at the demo's ``placement`` (``x``, ``y`` [m], ``yaw`` [rad];
+    The instance is placed in its ``state`` (the task pair's initial state) at the demo's ``placement`` (``x``, ``y`` [m], ``yaw`` [rad];
     table top at z = 0), settled, rendered by both cameras and segmented. The demo's single view
     sees one side of the object only, which misplaces the far surfaces that Eq. 4 measures to.
     """
@@ -243,7 +243,7 @@ def perceive_base_cloud(
     with TableWorld() as world:
         centre = np.asarray(world.table.centre_xy_m, dtype=np.float64)
         at = (float(centre[0] + placement.x), float(centre[1] + placement.y))
-        spawned = world.spawn(cat, size, at, yaw_rad=placement.yaw)
+        spawned = world.spawn(cat, size, at, yaw_rad=placement.yaw, state=state)
         world.settle(spawned)
         cloud = world.object_cloud(spawned.body_id, world.cameras_for(cat, size, at), seed=seed)
         origin = np.array([centre[0], centre[1], world.table.top_height_m])
