@@ -32,18 +32,18 @@ $(TEST_STAMP): pyproject.toml | $(PY) system-deps
 	$(PIP) install --quiet -e '.[test,dev,vlm]'
 	@touch $@ $(STAMP)
 
-# The main job, headless in PyBullet: a synthetic human demonstration of wrapping a ball, learned
-# into a primitive (stages 1-2 with contact adjustment verified in simulation), then that primitive
-# and the nominal motion each run on seeded placements, judged by the physics state.
+# The main job, headless in PyBullet: a synthetic human demonstration of pushing a heavy basket,
+# learned into a primitive (stages 1-2 with the contact adjustment verified in simulation), then
+# that primitive and the pair's nominal motion each run on seeded placements, judged by physics.
 DEMO_OUT := out/demo
 demo: $(STAMP)
 	$(VENV)/bin/binomap doctor
-	$(VENV)/bin/binomap demo synth wrapping --object ball --seed 1 --out $(DEMO_OUT)/ball-demo --force
-	$(VENV)/bin/binomap learn $(DEMO_OUT)/ball-demo --out $(DEMO_OUT)/wrapping-ball.json --force || true
-	$(VENV)/bin/binomap show $(DEMO_OUT)/wrapping-ball.json --out $(DEMO_OUT)/wrapping-ball.png --force
-	$(VENV)/bin/binomap bench --skill wrapping --object ball --primitive $(DEMO_OUT)/wrapping-ball.json \
+	$(VENV)/bin/binomap demo synth pushing --object heavy_basket --seed 0 --out $(DEMO_OUT)/push-demo --force
+	$(VENV)/bin/binomap learn $(DEMO_OUT)/push-demo --out $(DEMO_OUT)/pushing.json --force
+	$(VENV)/bin/binomap show $(DEMO_OUT)/pushing.json --out $(DEMO_OUT)/pushing.png --force
+	$(VENV)/bin/binomap bench --skill pushing --object heavy_basket --primitive $(DEMO_OUT)/pushing.json \
 		--trials 3 --seed 0 --out $(DEMO_OUT)/bench-learned.json --force
-	$(VENV)/bin/binomap nominal --skill wrapping --object ball --trials 3 --seed 0 \
+	$(VENV)/bin/binomap nominal --skill pushing --object heavy_basket --trials 3 --seed 0 \
 		--out $(DEMO_OUT)/nominal.json --force
 	@echo "results in $(DEMO_OUT)/ (demo folder, primitive + report + plots, bench and nominal JSON)"
 

@@ -44,6 +44,7 @@ def atomic_open(path: str | Path, *, force: bool = False, binary: bool = False) 
         raise OutputExistsError(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.fchmod(fd, _default_mode(target))
     try:
         with os.fdopen(fd, "wb" if binary else "w", encoding=None if binary else "utf-8") as handle:
             yield handle
@@ -54,6 +55,16 @@ def atomic_open(path: str | Path, *, force: bool = False, binary: bool = False) 
         Path(tmp).unlink(missing_ok=True)
         raise
     _fsync_dir(target.parent)
+
+
+def _default_mode(target: Path) -> int:
+    """The mode a new file would get (0o666 less the umask), or the existing target's mode."""
+    try:
+        return target.stat().st_mode & 0o777
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
 
 
 def _fsync_dir(folder: Path) -> None:

@@ -80,3 +80,16 @@ def test_reading_hostile_paths(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="invalid JSON") as info:
         read_json(truncated)
     assert info.value.line == 1
+
+
+def test_new_files_get_the_usual_mode_and_overwrites_keep_theirs(tmp_path: Path) -> None:
+    umask = os.umask(0o022)
+    try:
+        path = tmp_path / "out.json"
+        write_json(path, {"v": 1})
+        assert path.stat().st_mode & 0o777 == 0o644
+        path.chmod(0o600)
+        write_json(path, {"v": 2}, force=True)
+        assert path.stat().st_mode & 0o777 == 0o600
+    finally:
+        os.umask(umask)

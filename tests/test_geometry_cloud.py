@@ -109,3 +109,13 @@ def test_planar_displacement_from_two_clouds(moved_clouds, name, state, yaw_defi
         period = math.pi if name in ("box", "basket") else 2 * math.pi  # two-fold symmetric shapes
         err = (d.yaw - MOVE[2] + 0.5 * period) % period - 0.5 * period
         assert abs(math.degrees(err)) <= 2.0, math.degrees(d.yaw)
+
+
+def test_voxel_downsample_keeps_the_extent_with_fewer_points() -> None:
+    from binomap_core.geometry.cloud import voxel_downsample
+
+    dense = np.random.default_rng(0).uniform(-0.05, 0.05, (20000, 3))
+    thin = voxel_downsample(dense, 0.01)
+    assert 1000 <= len(thin) <= 11**3  # a 10 cm cube in 1 cm voxels, with the grid offset
+    np.testing.assert_allclose(thin.min(axis=0), dense.min(axis=0), atol=0.006)
+    np.testing.assert_allclose(thin.max(axis=0), dense.max(axis=0), atol=0.006)

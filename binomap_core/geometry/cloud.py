@@ -100,6 +100,18 @@ def _horizontal_unit(direction: np.ndarray) -> np.ndarray:
     return d / n
 
 
+def voxel_downsample(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """The cloud (N,3) [m] thinned to one point (the mean) per ``voxel_m`` [m] cube (open3d)."""
+    import open3d as o3d
+
+    arr = check_cloud(points, "cloud", min_points=1)
+    if voxel_m <= 0.0:
+        raise ValueError("voxel_m must be positive")
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(arr)).voxel_down_sample(voxel_m)
+    out: np.ndarray = np.asarray(pc.points, dtype=np.float64)
+    return out
+
+
 def characteristic_dimension(
     points: np.ndarray, direction: np.ndarray, bin_width_m: float = CHORD_BIN_M, what: str = "slice"
 ) -> float:

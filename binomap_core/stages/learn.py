@@ -22,7 +22,7 @@ from binomap_core.demo.ground_truth import DemoGroundTruth, trajectory_errors
 from binomap_core.demo.loader import DEMO_FILE, load_demo
 from binomap_core.demo.models import ObjectPlacement
 from binomap_core.errors import InputError
-from binomap_core.geometry.cloud import measure_geometry
+from binomap_core.geometry.cloud import measure_geometry, voxel_downsample
 from binomap_core.io import load_model
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, Provenance, SkillCategory
 from binomap_core.models.arrays import as_float_array
@@ -39,6 +39,10 @@ from binomap_core.verifiers import ContactVerifier
 IDLE_OFFSET_M = 0.15
 """An absent arm (single-arm skill) is parked this far beyond the mirror image of the primary's
 first contact across the object, outwards [m]."""
+
+
+BASE_CLOUD_VOXEL_M = 0.003
+"""Voxel size o_base is thinned to before it is stored in the primitive [m]."""
 
 
 @dataclass(frozen=True)
@@ -247,8 +251,7 @@ def perceive_base_cloud(
         world.settle(spawned)
         cloud = world.object_cloud(spawned.body_id, world.cameras_for(cat, size, at), seed=seed)
         origin = np.array([centre[0], centre[1], world.table.top_height_m])
-    out: np.ndarray = cloud - origin
-    return out
+    return voxel_downsample(cloud - origin, BASE_CLOUD_VOXEL_M)
 
 
 def surface_offset(primitive: BimanualPrimitive, rule: str, robot: str, centroid: np.ndarray) -> float:
