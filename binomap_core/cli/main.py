@@ -13,8 +13,8 @@ import traceback
 from collections.abc import Sequence
 
 from binomap_core import __version__
-from binomap_core.benchmark.streams import native_stdout_to_stderr
 from binomap_core.cli.common import emit
+from binomap_core.cli.streams import native_stdout_to_stderr
 from binomap_core.errors import BinomapError
 
 COMMAND_MODULES: tuple[str, ...] = (
