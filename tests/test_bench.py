@@ -22,29 +22,8 @@ from binomap_core.io import save_model
 from binomap_core.models import BimanualPrimitive
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
+from tests.conftest import RESULT_KEYS, TRIAL_KEYS
 from tests.test_bench_support import FIXTURE_PAIR, fixture_primitive
-
-RESULT_KEYS = {
-    "skill",
-    "object",
-    "robot",
-    "level",
-    "trials",
-    "successes",
-    "success_rate",
-    "wall_s",
-    "per_trial",
-}
-TRIAL_KEYS = {
-    "seed",
-    "placement",
-    "size",
-    "success",
-    "failure_reason",
-    "wall_s",
-    "initial_object_pose",
-    "final_object_pose",
-}
 
 
 @pytest.fixture(scope="session")

@@ -16,17 +16,7 @@ from binomap_core.execution.video import FrameRecorder, VideoSettings
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
 from binomap_core.tasks import get_task_pair
-
-PER_TRIAL_KEYS = {
-    "seed",
-    "placement",
-    "size",
-    "success",
-    "failure_reason",
-    "wall_s",
-    "initial_object_pose",
-    "final_object_pose",
-}
+from tests.conftest import TRIAL_KEYS
 
 
 @pytest.fixture(scope="session")
@@ -47,7 +37,7 @@ def test_ball_wrap_succeeds_end_to_end_and_reports_link_frame_poses(runner: Roll
     assert start[2] == pytest.approx(table_top, abs=2e-3)  # link frame at the footprint, not the COM
     assert np.linalg.norm(end[:2] - start[:2] - [0.10, 0.0]) < 0.02
     assert 0.0 < result.peak_force_n < pair.max_force_n
-    assert set(result.to_dict()) >= PER_TRIAL_KEYS
+    assert set(result.to_dict()) >= TRIAL_KEYS
 
 
 def test_an_unreachable_motion_is_a_failed_trial_not_an_exception(runner: RolloutRunner) -> None:
@@ -113,7 +103,7 @@ def test_cli_nominal_runs_a_pair_and_prints_the_bench_keys(capsys: pytest.Captur
         and data["object"] == "ball"
         and data["robot"] == "dual_panda"
     )
-    assert set(data["per_trial"][0]) >= PER_TRIAL_KEYS
+    assert set(data["per_trial"][0]) >= TRIAL_KEYS
 
 
 def test_cli_nominal_unknown_pair_is_an_error(capsys: pytest.CaptureFixture[str]) -> None:

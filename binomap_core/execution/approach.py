@@ -19,7 +19,7 @@ from binomap_core.errors import UnreachablePose
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal.keyframes import PEAK_SPEED_RATIO, HandKey, KeyTimeline, minimum_jerk
 from binomap_planners.ik import ArmIK, BimanualIK
-from binomap_planners.pipeline import WorldMotion
+from binomap_planners.pipeline import HALF_TURN_ABOUT_APPROACH, WorldMotion
 
 
 @dataclass(frozen=True)
@@ -38,9 +38,6 @@ class ApproachSettings:
         one_arm_at_a_time: the joint-space approach moves one arm after the other (the one with
             the shorter move first), so that two swinging arms cannot meet.
         limit_margin_rad: joint-limit margin along the motion that a via configuration should keep [rad].
-        symmetric_gripper: also try every arm's motion with the TCP turned half a turn about its
-            approach axis (the same grasp for a symmetric two-finger gripper) and keep the one with
-            more joint-limit margin.
         seed: seed of those IK seeds.
     """
 
@@ -54,7 +51,6 @@ class ApproachSettings:
     branch_candidates: int = 12
     one_arm_at_a_time: bool = True
     limit_margin_rad: float = 0.15
-    symmetric_gripper: bool = True
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -150,20 +146,17 @@ def _append(
             line[a].append(poses[a][k])
 
 
-FLIP = np.diag([-1.0, -1.0, 1.0, 1.0])
-"""A half turn of the TCP about its approach axis: the same grasp for a symmetric two-finger gripper."""
-
-
 def _best_entry(
     arm: ArmIK, start_q: np.ndarray, path: np.ndarray, s: ApproachSettings
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The TCP flip (identity or :data:`FLIP`, 4x4, applied on the right of every pose) and the via
-    configuration (n,) [rad] with the largest joint-limit margin along ``path`` (K,4,4) [m].
+    """The TCP flip (identity, or a half turn about the approach axis when the arm's jaws are
+    symmetric; 4x4, applied on the right of every pose) and the via configuration (n,) [rad] with
+    the largest joint-limit margin along ``path`` (K,4,4) [m].
 
     Raises:
         UnreachablePose: neither flip can follow the path.
     """
-    flips = [np.eye(4), FLIP] if s.symmetric_gripper else [np.eye(4)]
+    flips = [np.eye(4), HALF_TURN_ABOUT_APPROACH] if arm.spec.symmetric_jaws else [np.eye(4)]
     best: tuple[float, np.ndarray, np.ndarray] | None = None
     error: UnreachablePose | None = None
     for flip in flips:
