@@ -2,15 +2,41 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from binomap_core.models import BimanualPrimitive, ObjectGeometry, PoseTrajectory
 
+# Locally hypothesis explores new examples every run; CI replays a fixed set so that a red run
+# always reproduces (bugs found locally are kept as explicit tests).
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
+
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
+
+RESULT_KEYS = frozenset(
+    {"skill", "object", "robot", "level", "trials", "successes", "success_rate", "wall_s", "per_trial"}
+)
+"""Top-level keys every bench / nominal result must have (issues 5 and 7)."""
+TRIAL_KEYS = frozenset(
+    {
+        "seed",
+        "placement",
+        "size",
+        "success",
+        "failure_reason",
+        "wall_s",
+        "initial_object_pose",
+        "final_object_pose",
+    }
+)
+"""Keys of every per-trial entry (issues 5 and 7)."""
 
 
 def make_trajectory(n: int = 20, offset: float = 0.0) -> PoseTrajectory:

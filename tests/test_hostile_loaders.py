@@ -301,3 +301,13 @@ def test_cli_exits_2_with_one_line(
     assert main([command, str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(path) in err
+
+
+def test_trajectory_csv_with_an_overflowing_quaternion_counts_it_as_missing(tmp_path: Path) -> None:
+    # Found by hypothesis: a 1e308 component overflowed the norm to inf, and the row reached scipy.
+    rows = _csv_rows(12)
+    rows[0][7] = "1e308"
+    path = tmp_path / "big_quat.csv"
+    path.write_text(CSV_HEADER + "\n" + "\n".join(",".join(r) for r in rows) + "\n")
+    coarse = import_trajectory_csv(path)
+    assert coarse.left is not None and len(coarse.left) == 11

@@ -26,6 +26,8 @@ from binomap_core.stages.trajectories import CoarseTrajectory
 ARM_COLUMNS = ("valid", "interp", "side", "px", "py", "pz", "qx", "qy", "qz", "qw")
 COLUMNS = ("ts_ms", *(f"{c}_{s}" for s in "LR" for c in ARM_COLUMNS))
 """The 21 CSV columns in order (the header may name the position/quaternion columns pLx...qRw)."""
+QUATERNION_NORM_SLACK = 0.05
+"""Largest deviation of a recorded quaternion's norm from 1 that is accepted (then normalised) [-]."""
 
 
 @dataclass(frozen=True)
@@ -105,7 +107,9 @@ def import_trajectory_csv(path: str | Path, settings: ImportSettings | None = No
         block = _arm_block(table, arm)
         quats = block[:, 6:10]
         norms = np.linalg.norm(quats, axis=1)
-        valid = (block[:, 0] == 1.0) & (norms > 0.5)
+        # All-zero rows are the recorder's "missing"; a quaternion far from unit norm (or not
+        # finite) is a corrupt row and counts as missing too.
+        valid = (block[:, 0] == 1.0) & (np.abs(norms - 1.0) <= QUATERNION_NORM_SLACK)
         rejections[f"{arm}.missing"] = int((~valid).sum())
         idx = np.flatnonzero(valid)
         if idx.size < 2:
