@@ -19,7 +19,7 @@ TABLE_TOP_M = 0.60
 """Height of the table top above the floor [m]."""
 TABLE_SIZE_M = (0.80, 0.60, 0.05)
 """Table extents x, y, thickness [m]."""
-BASE_OFFSET_Y_M = 0.50
+BASE_OFFSET_Y_M = 0.60
 """Distance of each base from the table centre along y [m]."""
 BASE_ABOVE_TABLE_M = 0.10
 """Height of the bases above the table top [m]."""

@@ -31,7 +31,9 @@ class PhysicsSettings:
         timestep_s: physics step [s].
         solver_iterations: constraint-solver iterations per step [-].
         gravity_mps2: gravity along -z [m/s^2].
-        joint_force_n: force/torque limit of the position controllers [N or N m].
+        joint_force_n: force/torque cap of the position controllers [N or N m]; each joint is
+            also held to its URDF effort limit (Panda: 87 N m on joints 1-4, 12 N m on 5-7), so
+            a hand pressing on an object cannot push harder than the real arm.
         position_gain: position gain of the position controllers [-].
         gripper_force_n: force limit of the gripper joints [N].
     """
@@ -83,6 +85,7 @@ class SimBackend(ExecutionBackend):
         self.labels: dict[int, str] = {}
         self.robots: dict[Arm, int] = {}
         self._joints: dict[Arm, list[int]] = {}
+        self._effort: dict[Arm, list[float]] = {}
         self._grip: dict[Arm, list[int]] = {}
         self._ee: dict[Arm, int] = {}
         self._grip_targets: dict[Arm, np.ndarray] = {}
@@ -123,6 +126,7 @@ class SimBackend(ExecutionBackend):
                 self._joints[arm] = [names[n] for n in spec.joint_names]
                 self._grip[arm] = [names[n] for n in spec.gripper.joint_names]
                 self._ee[arm] = index[spec.ee_frame]
+                self._effort[arm] = [self._effort_limit(c.getJointInfo(body, j)[10]) for j in self._joints[arm]]
             except KeyError as exc:
                 raise SimulationError(f"{emb.urdfs[arm]}: no joint or link {exc} for the {arm} arm") from None
             self.set_arm_joints(arm, spec.home)
@@ -180,6 +184,12 @@ class SimBackend(ExecutionBackend):
             forces=[self.physics.gripper_force_n] * len(targets),
         )
 
+    def _effort_limit(self, urdf_effort: float) -> float:
+        """Motor force cap [N or N m]: the URDF's effort limit (0 when it declares none), at most
+        :attr:`PhysicsSettings.joint_force_n`."""
+        cap = self.physics.joint_force_n
+        return min(cap, urdf_effort) if urdf_effort > 0.0 else cap
+
     def _command(self, arm: Arm, q: list[float]) -> None:
         n = len(q)
         self.client.setJointMotorControlArray(
@@ -187,7 +197,7 @@ class SimBackend(ExecutionBackend):
             self._joints[arm],
             pybullet.POSITION_CONTROL,
             targetPositions=q,
-            forces=[self.physics.joint_force_n] * n,
+            forces=self._effort[arm],
             positionGains=[self.physics.position_gain] * n,
         )
 
