@@ -126,7 +126,9 @@ class SimBackend(ExecutionBackend):
                 self._joints[arm] = [names[n] for n in spec.joint_names]
                 self._grip[arm] = [names[n] for n in spec.gripper.joint_names]
                 self._ee[arm] = index[spec.ee_frame]
-                self._effort[arm] = [self._effort_limit(c.getJointInfo(body, j)[10]) for j in self._joints[arm]]
+                self._effort[arm] = [
+                    self._effort_limit(c.getJointInfo(body, j)[10]) for j in self._joints[arm]
+                ]
             except KeyError as exc:
                 raise SimulationError(f"{emb.urdfs[arm]}: no joint or link {exc} for the {arm} arm") from None
             self.set_arm_joints(arm, spec.home)
