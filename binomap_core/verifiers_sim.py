@@ -2,7 +2,8 @@
 
 The candidate is a primitive over the contact window ``[t_s, t_e]``: it starts in contact. The
 verifier leads each working arm in from a pre-contact pose ``clearance_m`` outwards (horizontally,
-away from the base object's centroid) and leads it out the same way and up at the end, then runs
+away from the base object's centroid) and, at the end, out the same way and then up (a hand that
+held the object from the side lets go before it rises), then runs
 the trial through :class:`~binomap_core.execution.runner.RolloutRunner` with the task pair's
 object in its initial state and the pair's success predicate. The object's size comes from
 ``base_object.size`` (the category's base instance when empty) and its placement from the
@@ -22,6 +23,7 @@ from binomap_core.errors import InputError
 from binomap_core.models import ARMS, BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal.keyframes import minimum_jerk
 from binomap_core.nominal.model import TrialPlacement
+from binomap_core.stages.adapt import PlanarMotion, move_primitive
 from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
 if TYPE_CHECKING:
@@ -29,6 +31,10 @@ if TYPE_CHECKING:
 
 IDLE_TRAVEL_M = 0.01
 """An arm that travels less than this over the primitive is idle and gets no lead [m]."""
+PLACEMENT_OFFSETS_M: tuple[tuple[float, float], ...] = ((0.0, 0.0), (0.015, -0.01), (-0.015, 0.01))
+"""Offsets (dx, dy) [m] of the base placement at which a candidate must succeed, the object and the
+primitive moved together. One rollout accepts a candidate that only just works (the first
+d_k that works at all, by chance of the physics); three keep the margin that other placements need."""
 
 
 @dataclass(frozen=True)
@@ -38,8 +44,8 @@ class LeadSettings:
     Fields:
         clearance_m: horizontal distance of the pre-contact and release poses from contact [m].
         rise_m: rise of the release pose [m].
-        lead_in_s, lead_out_s: durations [s].
-        samples: samples per lead segment [-].
+        lead_in_s, lead_out_s: durations [s]; the lead-out spends half its time going out, half rising.
+        samples: samples per lead segment (the lead-out has two) [-].
     """
 
     clearance_m: float = 0.03
@@ -72,23 +78,26 @@ def with_lead(primitive: BimanualPrimitive, settings: LeadSettings | None = None
     times = primitive.times - primitive.times[0]
     u = np.linspace(0.0, 1.0, s.samples + 1)[:-1]
     w_in = 1.0 - minimum_jerk(u)  # weight of the clearance offset, 1 -> 0
-    w_out = minimum_jerk(np.linspace(0.0, 1.0, s.samples + 1)[1:])
+    v = np.linspace(0.0, 2.0, 2 * s.samples + 1)[1:]  # the lead-out: out (0..1), then up (1..2)
+    w_out, w_up = minimum_jerk(np.clip(v, 0.0, 1.0)), minimum_jerk(np.clip(v - 1.0, 0.0, 1.0))
     t_in = u * s.lead_in_s
-    t_out = s.lead_in_s + times[-1] + np.linspace(0.0, 1.0, s.samples + 1)[1:] * s.lead_out_s
+    t_out = s.lead_in_s + times[-1] + 0.5 * v * s.lead_out_s
     new_times = np.concatenate([t_in, s.lead_in_s + times, t_out])
     arms: dict[str, PoseTrajectory] = {}
     for arm in ARMS:
         traj = primitive.arm(arm)
         travel = float(np.linalg.norm(np.diff(traj.positions, axis=0), axis=1).sum())
         first, last = traj.positions[0], traj.positions[-1]
-        lead = np.zeros(3) if travel < IDLE_TRAVEL_M else s.clearance_m * _outwards(first, centre)
-        leave = (
-            np.zeros(3)
-            if travel < IDLE_TRAVEL_M
-            else s.clearance_m * _outwards(last, centre) + np.array([0.0, 0.0, s.rise_m])
-        )
+        idle = travel < IDLE_TRAVEL_M
+        lead = np.zeros(3) if idle else s.clearance_m * _outwards(first, centre)
+        leave = np.zeros(3) if idle else s.clearance_m * _outwards(last, centre)
+        rise = np.zeros(3) if idle else np.array([0.0, 0.0, s.rise_m])
         positions = np.concatenate(
-            [first + np.outer(w_in, lead), traj.positions, last + np.outer(w_out, leave)]
+            [
+                first + np.outer(w_in, lead),
+                traj.positions,
+                last + np.outer(w_out, leave) + np.outer(w_up, rise),
+            ]
         )
         quats = np.concatenate(
             [
@@ -111,7 +120,8 @@ def base_placement(primitive: BimanualPrimitive) -> TrialPlacement:
 
 
 class SimVerifier(ContactVerifier):
-    """Judges a candidate by one PyBullet rollout with the task pair's success predicate.
+    """Judges a candidate by PyBullet rollouts with the task pair's success predicate: at the base
+    placement and at each of ``placement_offsets_m`` (all must succeed; it stops at the first failure).
 
     Runners (robot, backends, IK) are built once per robot and reused; call :meth:`close` to free
     them.
@@ -119,8 +129,15 @@ class SimVerifier(ContactVerifier):
 
     name = "sim"
 
-    def __init__(self, lead: LeadSettings | None = None) -> None:
+    def __init__(
+        self,
+        lead: LeadSettings | None = None,
+        placement_offsets_m: tuple[tuple[float, float], ...] = PLACEMENT_OFFSETS_M,
+    ) -> None:
+        if not placement_offsets_m:
+            raise ValueError("the sim verifier needs at least one placement")
         self.lead = lead or LeadSettings()
+        self.placement_offsets_m = placement_offsets_m
         self._runners: dict[str, RolloutRunner] = {}
 
     def _runner(self, robot: str) -> RolloutRunner:
@@ -149,11 +166,20 @@ class SimVerifier(ContactVerifier):
                 field="base_object.category",
             )
         size = get_category(category).resolve_size(dict(candidate.base_object.size)).size
-        spec = TrialSpec(pair, size, base_placement(candidate), with_lead(candidate, self.lead), context.seed)
-        result = self._runner(context.robot).run(spec)
-        if result.success:
-            return Verdict(True, f"success (peak force {result.peak_force_n:.0f} N)")
-        return Verdict(False, result.failure_reason)
+        base = base_placement(candidate)
+        led = with_lead(candidate, self.lead)
+        peaks = []
+        for i, (dx, dy) in enumerate(self.placement_offsets_m):
+            motion = move_primitive(led, PlanarMotion(dx, dy, 0.0))
+            placement = TrialPlacement(base.x + dx, base.y + dy, base.yaw)
+            result = self._runner(context.robot).run(
+                TrialSpec(pair, size, placement, motion, context.seed + i)
+            )
+            if not result.success:
+                where = f" at offset ({dx * 100:+.1f}, {dy * 100:+.1f}) cm" if i else ""
+                return Verdict(False, result.failure_reason + where)
+            peaks.append(result.peak_force_n)
+        return Verdict(True, f"success at {len(peaks)} placements (peak force {max(peaks):.0f} N)")
 
     def close(self) -> None:
         """Disconnect the physics backends of every runner."""

@@ -241,5 +241,5 @@ def test_only_learned_primitives_get_the_verifiers_lead(bench_primitive: Bimanua
 
     led = executed_motion(learned)
     n = LeadSettings().samples
-    assert len(led.times) == len(learned.times) + 2 * n
-    assert np.allclose(led.left.positions[n:-n], learned.left.positions)
+    assert len(led.times) == len(learned.times) + 3 * n  # in; then out and up
+    assert np.allclose(led.left.positions[n : -2 * n], learned.left.positions)

@@ -90,6 +90,24 @@ def test_symmetric_scales_both_about_the_midpoint() -> None:
     assert np.allclose(mid_old, mid_new)
 
 
+def test_symmetric_targets_the_mean_gap_of_off_centre_hands() -> None:
+    prim = _primitive("cooperative")
+    shift = np.array([0.0, 0.006, 0.0])  # the demonstrator's hands are 6 mm off the ball's centre
+    prim = prim.model_copy(
+        update={
+            arm: PoseTrajectory(times=t.times, positions=t.positions + shift, quaternions=t.quaternions)
+            for arm, t in (("left", prim.left), ("right", prim.right))
+        }
+    )
+    cand = make_candidate(prim, prim.base_cloud, 0.004, "symmetric", ContactSettings())  # type: ignore[arg-type]
+    gaps = [
+        float(np.linalg.norm(a.positions[0]) - RADIUS) for a in (cand.primitive.left, cand.primitive.right)
+    ]
+    assert gaps[0] == pytest.approx(0.004 + 0.006, abs=6e-4)
+    assert gaps[1] == pytest.approx(0.004 - 0.006, abs=6e-4)
+    assert 0.5 * sum(gaps) == pytest.approx(0.004, abs=6e-4)
+
+
 def test_single_arm_translates_along_the_approach() -> None:
     prim = _primitive("single_arm")
     cand = make_candidate(prim, prim.base_cloud, 0.005, "single_arm", ContactSettings())  # type: ignore[arg-type]

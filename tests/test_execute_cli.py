@@ -15,6 +15,7 @@ from binomap_core.cli.main import main
 from binomap_core.io import save_model
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
+from binomap_core.tasks.pairs import BALL_CARRY_XY_M
 from tests.test_bench_support import fixture_primitive, scene_file
 
 MOVED = TrialPlacement(0.015, -0.01, 0.0)
@@ -70,7 +71,7 @@ def test_a_primitive_adapted_to_a_moved_object_succeeds_on_dual_panda(
     data = on_both_robots["dual_panda"]
     assert data["success"], data["failure_reason"]
     moved = np.subtract(data["final_object_pose"]["position"], data["initial_object_pose"]["position"])
-    assert abs(moved[0] - 0.10) < 0.02 and abs(moved[1]) < 0.02  # the ball was carried 10 cm along +x
+    assert np.linalg.norm(moved[:2] - BALL_CARRY_XY_M) < 0.02  # the ball was carried to its target
 
 
 def test_the_same_primitive_file_runs_on_both_robots(on_both_robots: dict[str, dict[str, Any]]) -> None:

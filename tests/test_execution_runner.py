@@ -16,6 +16,7 @@ from binomap_core.execution.video import FrameRecorder, VideoSettings
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
 from binomap_core.tasks import get_task_pair
+from binomap_core.tasks.pairs import BALL_CARRY_XY_M
 from tests.conftest import TRIAL_KEYS
 
 
@@ -35,7 +36,7 @@ def test_ball_wrap_succeeds_end_to_end_and_reports_link_frame_poses(runner: Roll
     start, end = np.array(result.initial_object_pose.position), np.array(result.final_object_pose.position)
     table_top = runner.adapter.embodiment.table.top_height_m
     assert start[2] == pytest.approx(table_top, abs=2e-3)  # link frame at the footprint, not the COM
-    assert np.linalg.norm(end[:2] - start[:2] - [0.10, 0.0]) < 0.02
+    assert np.linalg.norm(end[:2] - start[:2] - BALL_CARRY_XY_M) < 0.02
     assert 0.0 < result.peak_force_n < pair.max_force_n
     assert set(result.to_dict()) >= TRIAL_KEYS
 

@@ -111,6 +111,14 @@ def test_lead_in_and_out_wrap_the_candidate(synth_demos: dict[str, SynthResult])
     assert n > 0 and np.all(np.diff(led.times) > 0)
     start = led.left.positions[0] - prim.left.positions[0]
     assert np.linalg.norm(start) == pytest.approx(0.03, abs=1e-6) and start[1] > 0  # outwards (+y)
+    # the lead-out lets go sideways before it rises: no lift while the hand may still touch
+    samples = n // 3  # lead-in, lead-out sideways, lead-out up
+    out_end = led.left.positions[samples + len(prim.times) + samples - 1]
+    last = prim.left.positions[-1]
+    assert out_end[2] == pytest.approx(last[2], abs=1e-9) and out_end[1] - last[1] == pytest.approx(
+        0.03, abs=1e-6
+    )
+    assert led.left.positions[-1] - last == pytest.approx([0.0, 0.03, 0.03], abs=1e-6)
     assert base_placement(prim).x == pytest.approx(0.0)
     assert isinstance(plugins.get("contact_verifier", "sim"), SimVerifier)
 

@@ -13,17 +13,19 @@ from binomap_core.models import ARMS, BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import SIDE, object_geometry, side_face_key
 from binomap_core.nominal.keyframes import KeyTimeline
 from binomap_core.nominal.model import TrialPlacement
-from binomap_core.tasks.pairs import BALL_TRAVEL_M
+from binomap_core.tasks.pairs import BALL_CARRY_XY_M
 
-BALL_CONTACT_BELOW_EQUATOR_RAD = math.radians(10.0)
+BALL_CONTACT_BELOW_EQUATOR_RAD = math.radians(20.0)
 """Latitude of the contacts below the ball's equator [rad]."""
-BALL_LEAN_RAD = math.radians(10.0)
+BALL_LEAN_RAD = math.radians(5.0)
 """Lean of the hands beyond the tangent, so that the palm clears the ball: the hands are pitched 70 deg
 down. The feasibility test's 57 deg needs panda_joint6 at its limit with the bases 0.5 m away [rad]."""
 BALL_CONTACT_ALONG_M = -0.005
 """Where the face touches, from the TCP along the approach axis: 5 mm above the fingers' real tip [m]."""
 BALL_SQUEEZE_M = 0.0
-"""Squeeze of each hand into the ball (0-5 mm works, 15 mm fails: DESIGN.md) [m]."""
+"""Squeeze stroke of each hand into the ball after touching it (0-5 mm works, 15 mm fails: DESIGN.md).
+The stroke lies inside the contact window, so a learned primitive keeps it as the hands' inward
+motion after the verified contact distance [m]."""
 BALL_LIFT_M = 0.03
 """Height the ball is carried at [m]."""
 OPEN_M = 0.04
@@ -39,15 +41,17 @@ def ball(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimit
     r = float(size["radius"])
     c = np.array([placement.x, placement.y, r])
     lat = BALL_CONTACT_BELOW_EQUATOR_RAD
-    grip, open_ = {}, {}
+    touch, grip, open_ = {}, {}, {}
     for arm in ARMS:
         n = np.array([0.0, SIDE[arm] * math.cos(lat), -math.sin(lat)])
-        grip[arm] = side_face_key(arm, c + r * n, n, BALL_CONTACT_ALONG_M, BALL_SQUEEZE_M, BALL_LEAN_RAD)
-        open_[arm] = grip[arm].moved([0.0, SIDE[arm] * OPEN_M, 0.0])
+        touch[arm] = side_face_key(arm, c + r * n, n, BALL_CONTACT_ALONG_M, 0.0, BALL_LEAN_RAD)
+        grip[arm] = touch[arm].moved([0.0, -SIDE[arm] * BALL_SQUEEZE_M, 0.0])
+        open_[arm] = touch[arm].moved([0.0, SIDE[arm] * OPEN_M, 0.0])
     up = np.array([0.0, 0.0, BALL_LIFT_M])
-    carry = np.array([BALL_TRAVEL_M, 0.0, 0.0])
+    carry = np.array([*BALL_CARRY_XY_M, 0.0])
     line = KeyTimeline(open_["left"], open_["right"])
-    line.to(0.8, grip["left"], grip["right"])
+    line.to(0.8, touch["left"], touch["right"])
+    line.to(0.4, grip["left"], grip["right"])
     line.to(0.8, grip["left"].moved(up), grip["right"].moved(up))
     line.to(1.5, grip["left"].moved(up + carry), grip["right"].moved(up + carry))
     line.to(0.8, grip["left"].moved(carry), grip["right"].moved(carry))

@@ -6,7 +6,7 @@ gripper's contact surface to o_base along the inter-arm line. A rule turns d_k i
 - ``primary_support`` (Eq. 4 as written): the primary arm's initial contact moves along the line
   to d_k; s_k = |p'_P - p_S| / |p_P - p_S| scales the whole primary trajectory relative to the
   support arm, which is unchanged.
-- ``symmetric``: both arms are scaled about their midpoint until the nearer one is at d_k.
+- ``symmetric``: both arms are scaled about their midpoint until their mean gap is d_k.
 - ``single_arm``: the one arm's trajectory is translated along its approach direction (towards
   the nearest point of o_base) until it is at d_k.
 
@@ -168,7 +168,9 @@ def make_candidate(
         traj = _with_positions(primitive.arm(primary), new)
         update = {"right": traj} if primary == "right" else {"left": traj}
         return Candidate(primitive.model_copy(update=update), scale, clamped)
-    gap = min(surface_gap(left[0], unit, cloud, s), surface_gap(right[0], -unit, cloud, s))
+    # The symmetric scale sets the sum of the two gaps, so its target is their mean: a demonstration
+    # whose hands are off-centre would otherwise leave the far hand d + twice the offset away.
+    gap = 0.5 * (surface_gap(left[0], unit, cloud, s) + surface_gap(right[0], -unit, cloud, s))
     scale, clamped = _bounded_scale((span - 2.0 * (gap - distance_m)) / span, gaps, 1.0, s)
     mid = 0.5 * (left + right)
     return Candidate(

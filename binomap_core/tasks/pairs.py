@@ -10,8 +10,10 @@ from binomap_core.tasks.predicates import FaceGoal, PushGoal, TargetGoal, Uprigh
 
 PUSH_DISTANCE_M = 0.10
 """How far the heavy basket is pushed, along its own length axis (task +x at zero yaw) [m]."""
-BALL_TRAVEL_M = 0.10
-"""How far the ball is carried, along task +x [m]."""
+BALL_CARRY_XY_M = (0.0, 0.10)
+"""Where the ball is carried, relative to its placement: 10 cm along task +y, towards the left arm,
+on the line between the hands, so that each hand's path (squeeze, lift, carry) lies in one vertical
+plane [m]."""
 YAWED = PlacementRange(half_yaw_rad=math.radians(15.0))
 """Placements of objects whose yaw matters: +-3 cm and +-15 deg."""
 
@@ -94,7 +96,7 @@ def task_pairs() -> list[TaskPair]:
             None,
             "ball",
             "upright",
-            TargetGoal((BALL_TRAVEL_M, 0.0)),
+            TargetGoal(BALL_CARRY_XY_M),
             PlacementRange(),
             "move a smooth ball by supporting it from both sides and below",
         ),

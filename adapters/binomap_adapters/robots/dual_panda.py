@@ -90,8 +90,8 @@ class DualPanda(RobotAdapter):
             table=table,
             mounts=pedestals,
             workspaces={
-                "left": WorkspaceBox(np.array([-0.15, 0.0, 0.02]), np.array([0.15, 0.20, 0.25])),
-                "right": WorkspaceBox(np.array([-0.15, -0.20, 0.02]), np.array([0.15, 0.0, 0.25])),
+                "left": WorkspaceBox(np.array([-0.15, 0.0, 0.02]), np.array([0.15, 0.25, 0.25])),
+                "right": WorkspaceBox(np.array([-0.15, -0.25, 0.02]), np.array([0.15, 0.0, 0.25])),
             },
             task_frame=TaskFrameMapping(T_world_task=rigid(np.eye(3), np.array([0.0, 0.0, TABLE_TOP_M]))),
         )
