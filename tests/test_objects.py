@@ -40,7 +40,7 @@ def test_categories_registered_with_paper_instance_counts():
 
 
 def test_materials_are_validated_and_named():
-    assert set(MATERIALS) == {"plastic", "ceramic", "paperboard", "rubber"}
+    assert set(MATERIALS) == {"plastic", "ceramic", "polypropylene", "stoneware", "paperboard", "rubber"}
     with pytest.raises(ValueError, match="restitution"):
         Material("x", 1000.0, 0.5, 0.0, 0.0, 1.5)
     with pytest.raises(UnknownPluginError, match="plastic"):

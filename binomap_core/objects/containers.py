@@ -22,11 +22,11 @@ def _cup_pieces(radius: float, height: float, wall: float) -> list[Piece]:
 
 
 class Cup(ObjectCategory):
-    """A handleless plastic cup: a cylindrical wall of boxes on a floor disc."""
+    """A handleless plastic (polypropylene) cup: a cylindrical wall of boxes on a floor disc."""
 
     name = "cup"
     description = "handleless plastic cup (cylindrical shell)"
-    material = "plastic"
+    material = "polypropylene"
     parameters: tuple[str, ...] = ("radius", "height", "wall")
     instances: ClassVar[Mapping[str, Size]] = {
         "base": {"radius": 0.040, "height": 0.095, "wall": 0.0025},
@@ -54,11 +54,12 @@ class Cup(ObjectCategory):
 
 
 class Mug(Cup):
-    """A ceramic mug: a cup with a C-shaped handle on +x, which shifts the centre of mass to +x."""
+    """A ceramic (stoneware) mug: a cup with a C-shaped handle on +x, which shifts the centre of mass
+    to +x."""
 
     name = "mug"
     description = "ceramic mug with a handle on +x (off-centre mass)"
-    material = "ceramic"
+    material = "stoneware"
     parameters = ("radius", "height", "wall", "handle_reach")
     instances: ClassVar[Mapping[str, Size]] = {
         "base": {"radius": 0.041, "height": 0.095, "wall": 0.005, "handle_reach": 0.030},

@@ -39,16 +39,26 @@ class Material:
             raise ValueError(f"material {self.name}: restitution must be in [0, 1], got {self.restitution}")
 
 
+CONTAINER_FRICTION = 0.8
+"""Friction coefficient of the cup's polypropylene and the mug's stoneware (its unglazed foot ring
+and rim) [-]. PyBullet multiplies the coefficients of the two bodies in contact, so against the
+table (0.5) this is 0.4, within the 0.3-0.5 measured for polypropylene or unglazed stoneware on
+wood; the generic ``plastic`` (0.45) and ``ceramic`` (0.55) give only 0.23 and 0.28 there, on
+which a cup lifted at its mouth slides away instead of turning about its bottom edge."""
+
 MATERIALS: dict[str, Material] = {
     m.name: m
     for m in (
         Material("plastic", 950.0, 0.45, 0.005, 0.002, 0.2),
         Material("ceramic", 2400.0, 0.55, 0.005, 0.002, 0.1),
+        Material("polypropylene", 900.0, CONTAINER_FRICTION, 0.005, 0.002, 0.2),
+        Material("stoneware", 2400.0, CONTAINER_FRICTION, 0.005, 0.002, 0.1),
         Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05),
         Material("rubber", 1150.0, 0.9, 0.005, 0.003, 0.6),
     )
 }
-"""The built-in materials by name. Round objects keep a rolling friction of about 0.005 [m] so that they
+"""The built-in materials by name (``polypropylene`` and ``stoneware``: see
+:data:`CONTAINER_FRICTION`). Round objects keep a rolling friction of about 0.005 [m] so that they
 come to rest (DESIGN.md)."""
 
 

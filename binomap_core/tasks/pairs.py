@@ -29,7 +29,7 @@ def task_pairs() -> list[TaskPair]:
             "toppled",
             UprightGoal(),
             YAWED,
-            "upright a toppled plastic cup by hooking the inner wall through the mouth",
+            "upright a toppled plastic cup by hooking its rim through the mouth with a fingertip",
         ),
         TaskPair(
             "poking-mug",
