@@ -140,3 +140,28 @@ def test_surface_gap_along_the_line() -> None:
     assert surface_gap(np.array([0.0, -0.1, 0.0]), np.array([0.0, 1.0, 0.0]), cloud, offset) == pytest.approx(
         0.03, abs=1e-3
     )
+
+
+def test_symmetric_translates_both_hands_towards_an_object_in_front_of_them() -> None:
+    # Pushing: both hands side by side in front of the ball (at -x), the inter-arm line misses it.
+    n = 20
+    t = np.arange(n) / 30.0
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    push = np.linspace(0.0, 0.05, n)
+    hands = {
+        arm: PoseTrajectory(
+            times=t,
+            positions=np.stack([-(RADIUS + 0.02) + push, np.full(n, y), np.zeros(n)], axis=1),
+            quaternions=q,
+        )
+        for arm, y in (("left", 0.01), ("right", -0.01))
+    }
+    prim = _primitive("cooperative").model_copy(update=hands)
+    cand = make_candidate(prim, prim.base_cloud, 0.004, "symmetric", ContactSettings())  # type: ignore[arg-type]
+    assert cand.scale == 1.0
+    shift = {arm: cand.primitive.arm(arm).positions - prim.arm(arm).positions for arm in ("left", "right")}
+    assert np.allclose(shift["left"], shift["left"][0]) and np.allclose(shift["left"], shift["right"])
+    assert shift["left"][0, 0] > 0.0  # towards the ball, the inter-arm distance kept
+    starts = [cand.primitive.arm(a).positions[0] for a in ("left", "right")]
+    gaps = [-np.sqrt(RADIUS**2 - p[1] ** 2) - p[0] for p in starts]  # along +x, to the ball's surface
+    assert 0.5 * sum(gaps) == pytest.approx(0.004, abs=1e-3)

@@ -6,7 +6,10 @@ gripper's contact surface to o_base along the inter-arm line. A rule turns d_k i
 - ``primary_support`` (Eq. 4 as written): the primary arm's initial contact moves along the line
   to d_k; s_k = |p'_P - p_S| / |p_P - p_S| scales the whole primary trajectory relative to the
   support arm, which is unchanged.
-- ``symmetric``: both arms are scaled about their midpoint until their mean gap is d_k.
+- ``symmetric``: when the object lies between the hands (wrapping), both arms are scaled about
+  their midpoint until their mean gap along the inter-arm line is d_k. When it lies in front of
+  both (pushing: the inter-arm line misses it), both arms are translated together towards it
+  until their mean gap is d_k, and the inter-arm distance is kept.
 - ``single_arm``: the one arm's trajectory is translated along its approach direction (towards
   the nearest point of o_base) until it is at d_k.
 
@@ -24,7 +27,14 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from binomap_core.errors import InputError
-from binomap_core.models import Arm, BimanualPrimitive, ContactAdjustmentStep, PoseTrajectory, SkillCategory
+from binomap_core.models import (
+    ARMS,
+    Arm,
+    BimanualPrimitive,
+    ContactAdjustmentStep,
+    PoseTrajectory,
+    SkillCategory,
+)
 from binomap_core.verifiers import ContactVerifier, VerificationContext
 
 Rule = Literal["primary_support", "symmetric", "single_arm"]
@@ -91,18 +101,31 @@ class AdjustmentResult:
     steps: list[ContactAdjustmentStep]
 
 
+def ray_hit(point: np.ndarray, toward: np.ndarray, cloud: np.ndarray, s: ContactSettings) -> float | None:
+    """Distance [m] from ``point`` along unit ``toward`` to the first cloud point within
+    ``ray_radius_m`` of the ray, or None when the ray misses the cloud."""
+    rel = cloud - point
+    along = rel @ toward
+    off = np.linalg.norm(rel - np.outer(along, toward), axis=1)
+    on_ray = (off <= s.ray_radius_m) & (along > -s.ray_radius_m)
+    return float(along[on_ray].min()) if on_ray.any() else None
+
+
 def surface_gap(point: np.ndarray, toward: np.ndarray, cloud: np.ndarray, s: ContactSettings) -> float:
     """Distance from the contact surface at ``point`` [m] to o_base along unit ``toward`` [m].
 
     The first cloud point within ``ray_radius_m`` of the ray counts; if none is on the ray, the
     nearest cloud point's distance is used. Negative means the surface is inside the object.
     """
-    rel = cloud - point
-    along = rel @ toward
-    off = np.linalg.norm(rel - np.outer(along, toward), axis=1)
-    on_ray = (off <= s.ray_radius_m) & (along > -s.ray_radius_m)
-    hit = float(along[on_ray].min()) if on_ray.any() else float(cKDTree(cloud).query(point)[0])
-    return hit - s.surface_offset_m
+    hit = ray_hit(point, toward, cloud, s)
+    return (float(cKDTree(cloud).query(point)[0]) if hit is None else hit) - s.surface_offset_m
+
+
+def towards_nearest(point: np.ndarray, cloud: np.ndarray) -> np.ndarray:
+    """Unit direction from ``point`` (3,) [m] to the nearest point of ``cloud`` (N,3) [m]."""
+    d = cloud[int(cKDTree(cloud).query(point)[1])] - point
+    out: np.ndarray = d / max(float(np.linalg.norm(d)), 1e-12)
+    return out
 
 
 def _with_positions(traj: PoseTrajectory, positions: np.ndarray) -> PoseTrajectory:
@@ -129,6 +152,74 @@ def scale_about(base: np.ndarray, moving: np.ndarray, scale: float) -> np.ndarra
     return out
 
 
+def inter_arm_unit(primitive: BimanualPrimitive) -> np.ndarray:
+    """Unit direction from the left arm's initial contact to the right arm's [-].
+
+    Raises:
+        InputError: the arms start at the same point.
+    """
+    line = primitive.right.positions[0] - primitive.left.positions[0]
+    span = float(np.linalg.norm(line))
+    if span < 1e-9:
+        raise InputError("the two arms start at the same point: the inter-arm line is undefined")
+    out: np.ndarray = line / span
+    return out
+
+
+def between_the_hands(primitive: BimanualPrimitive, cloud: np.ndarray, s: ContactSettings) -> bool:
+    """Whether o_base lies on the inter-arm line seen from both initial contacts (wrapping), rather
+    than in front of both hands (pushing)."""
+    unit = inter_arm_unit(primitive)
+    return (
+        ray_hit(primitive.left.positions[0], unit, cloud, s) is not None
+        and ray_hit(primitive.right.positions[0], -unit, cloud, s) is not None
+    )
+
+
+def measuring_directions(
+    primitive: BimanualPrimitive, cloud: np.ndarray, rule: Rule, s: ContactSettings
+) -> dict[Arm, np.ndarray]:
+    """Per arm that ``rule`` moves, the unit direction (task frame) along which its gap to o_base is
+    measured: along the inter-arm line towards the other arm (``primary_support``, and
+    ``symmetric`` with the object between the hands), or towards the object (``single_arm``: to its
+    nearest point; ``symmetric`` with the object in front of both hands: their mean such direction).
+
+    Raises:
+        InputError: ``primary_support`` without a primary arm, or the arms start at the same point.
+    """
+    if rule == "single_arm":
+        arm: Arm = primitive.primary_arm or "right"
+        return {arm: towards_nearest(primitive.arm(arm).positions[0], cloud)}
+    unit = inter_arm_unit(primitive)
+    if rule == "primary_support":
+        if primitive.primary_arm is None:
+            raise InputError("the primary_support rule needs primitive.primary_arm")
+        return {primitive.primary_arm: -unit if primitive.primary_arm == "right" else unit}
+    if between_the_hands(primitive, cloud, s):
+        return {"left": unit, "right": -unit}
+    mean = np.sum([towards_nearest(primitive.arm(a).positions[0], cloud) for a in ARMS], axis=0)
+    common = mean / max(float(np.linalg.norm(mean)), 1e-12)
+    return {a: common for a in ARMS}
+
+
+def _translated(
+    primitive: BimanualPrimitive,
+    directions: dict[Arm, np.ndarray],
+    cloud: np.ndarray,
+    distance_m: float,
+    s: ContactSettings,
+) -> Candidate:
+    """The arms of ``directions`` translated along their (common) direction until their mean surface
+    gap along it is ``distance_m`` [m]; the inter-arm distance is kept (s = 1)."""
+    gaps = [surface_gap(primitive.arm(a).positions[0], d, cloud, s) for a, d in directions.items()]
+    shift = float(np.mean(gaps)) - distance_m
+    update: dict[str, PoseTrajectory] = {
+        a: _with_positions(primitive.arm(a), primitive.arm(a).positions + shift * d)
+        for a, d in directions.items()
+    }
+    return Candidate(primitive.model_copy(update=update), 1.0, False)
+
+
 def make_candidate(
     primitive: BimanualPrimitive, cloud: np.ndarray, distance_m: float, rule: Rule, s: ContactSettings
 ) -> Candidate:
@@ -137,28 +228,14 @@ def make_candidate(
     Raises:
         InputError: the rule needs a primary arm and the primitive has none, or the arms coincide.
     """
+    directions = measuring_directions(primitive, cloud, rule, s)
+    if rule == "single_arm" or (rule == "symmetric" and not between_the_hands(primitive, cloud, s)):
+        return _translated(primitive, directions, cloud, distance_m, s)
     left, right = primitive.left.positions, primitive.right.positions
-    if rule == "single_arm":
-        arm: Arm = primitive.primary_arm or "right"
-        traj = primitive.arm(arm)
-        p0 = traj.positions[0]
-        nearest = cloud[int(cKDTree(cloud).query(p0)[1])]
-        approach = (nearest - p0) / max(float(np.linalg.norm(nearest - p0)), 1e-12)
-        shift = surface_gap(p0, approach, cloud, s) - distance_m
-        moved = _with_positions(traj, traj.positions + shift * approach)
-        update = {"left": moved} if arm == "left" else {"right": moved}
-        return Candidate(primitive.model_copy(update=update), 1.0, False)
-    line = right[0] - left[0]
-    span = float(np.linalg.norm(line))
-    if span < 1e-9:
-        raise InputError("the two arms start at the same point: the inter-arm line is undefined")
-    unit = line / span
+    span = float(np.linalg.norm(right[0] - left[0]))
     gaps = np.linalg.norm(right - left, axis=1)
     if rule == "primary_support":
-        if primitive.primary_arm is None:
-            raise InputError("the primary_support rule needs primitive.primary_arm")
-        primary: Arm = primitive.primary_arm
-        toward = -unit if primary == "right" else unit  # from the primary arm towards the support arm
+        ((primary, toward),) = directions.items()
         p_primary = primitive.arm(primary).positions[0]
         moved = p_primary + (surface_gap(p_primary, toward, cloud, s) - distance_m) * toward
         support = left[0] if primary == "right" else right[0]
@@ -170,7 +247,7 @@ def make_candidate(
         return Candidate(primitive.model_copy(update=update), scale, clamped)
     # The symmetric scale sets the sum of the two gaps, so its target is their mean: a demonstration
     # whose hands are off-centre would otherwise leave the far hand d + twice the offset away.
-    gap = 0.5 * (surface_gap(left[0], unit, cloud, s) + surface_gap(right[0], -unit, cloud, s))
+    gap = 0.5 * sum(surface_gap(primitive.arm(a).positions[0], d, cloud, s) for a, d in directions.items())
     scale, clamped = _bounded_scale((span - 2.0 * (gap - distance_m)) / span, gaps, 1.0, s)
     mid = 0.5 * (left + right)
     return Candidate(

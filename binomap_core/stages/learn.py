@@ -29,7 +29,13 @@ from binomap_core.models.arrays import as_float_array
 from binomap_core.models.primitive import HyperValue
 from binomap_core.objects import get_category
 from binomap_core.perception.measure import TableWorld
-from binomap_core.stages.contact import AdjustmentResult, adjust_contact
+from binomap_core.stages.contact import (
+    AdjustmentResult,
+    ContactSettings,
+    Rule,
+    adjust_contact,
+    measuring_directions,
+)
 from binomap_core.stages.extract import ExtractSettings, extract
 from binomap_core.stages.refine import RefineResult, RefineSettings, refine
 from binomap_core.stages.trajectories import CoarseTrajectory
@@ -195,7 +201,7 @@ def learn(
     tic = time.perf_counter()
     rule = skill.contact_rule(hyper)
     contact = skill.contact_settings(hyper)
-    contact = replace(contact, surface_offset_m=surface_offset(base, rule, robot, geometry.centroid))
+    contact = replace(contact, surface_offset_m=surface_offset(base, rule, robot, cloud))
     adjustment = adjust_contact(
         base,
         verifier,
@@ -254,24 +260,20 @@ def perceive_base_cloud(
     return voxel_downsample(cloud - origin, BASE_CLOUD_VOXEL_M)
 
 
-def surface_offset(primitive: BimanualPrimitive, rule: str, robot: str, centroid: np.ndarray) -> float:
+def surface_offset(primitive: BimanualPrimitive, rule: Rule, robot: str, cloud: np.ndarray) -> float:
     """The distance from the TCP to the robot's finger surface that faces the object at t_s [m].
 
     Eq. 4's target distance d_k is measured from that surface, so the robot's fingers (not the
-    human's contact point) end up d_k from o_base. The direction is the inter-arm line for the
-    two-arm rules and the line to the object's centroid for ``single_arm``.
+    human's contact point) end up d_k from o_base. The directions are the rule's measuring
+    directions (:func:`~binomap_core.stages.contact.measuring_directions`): the inter-arm line, or
+    the way to the object when it lies in front of the hands.
     """
     adapter = plugins.get("robot", robot)
-    arms: list[Arm] = [primitive.primary_arm or "right"] if rule == "single_arm" else list(ARMS)
-    if rule == "primary_support" and primitive.primary_arm is not None:
-        arms = [primitive.primary_arm]
-    offsets = []
-    for arm in arms:
-        start = primitive.arm(arm).positions[0]
-        other = primitive.arm("left" if arm == "right" else "right").positions[0]
-        toward = centroid - start if rule == "single_arm" else other - start
-        R_task_hand = primitive.arm(arm).rotations()[0].as_matrix()
-        offsets.append(adapter.contact_surface_offset(arm, R_task_hand, toward))
+    directions = measuring_directions(primitive, cloud, rule, ContactSettings())
+    offsets = [
+        adapter.contact_surface_offset(arm, primitive.arm(arm).rotations()[0].as_matrix(), toward)
+        for arm, toward in directions.items()
+    ]
     return float(np.mean(offsets))
 
 
