@@ -18,6 +18,9 @@ class Material:
         rolling_friction: rolling friction coefficient [m] (PyBullet's, a torque per normal force).
         spinning_friction: spinning (torsional) friction coefficient [m].
         restitution: coefficient of restitution [-], in [0, 1].
+        contact_stiffness_n_m: stiffness of the object's contacts (its wall giving way) [N/m];
+            ``None`` keeps PyBullet's rigid contact.
+        contact_damping_n_s_m: damping of those contacts [N s/m]; set with the stiffness.
     """
 
     name: str
@@ -26,6 +29,8 @@ class Material:
     rolling_friction: float
     spinning_friction: float
     restitution: float
+    contact_stiffness_n_m: float | None = None
+    contact_damping_n_s_m: float | None = None
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -37,15 +42,27 @@ class Material:
                 raise ValueError(f"material {self.name}: {field_name} must be non-negative")
         if not 0.0 <= self.restitution <= 1.0:
             raise ValueError(f"material {self.name}: restitution must be in [0, 1], got {self.restitution}")
+        soft = (self.contact_stiffness_n_m, self.contact_damping_n_s_m)
+        if (soft[0] is None) != (soft[1] is None) or (soft[0] is not None and min(soft) <= 0.0):  # type: ignore[type-var]
+            raise ValueError(f"material {self.name}: contact stiffness and damping go together and are positive")
 
+
+PAPERBOARD_CONTACT = (3000.0, 30.0)
+"""Contact stiffness [N/m] and damping [N s/m] of a paperboard box: its 1.5 mm walls give about 3 mm
+under a 10 N fingertip (a rigid contact lets a position-controlled finger's press jump from nothing
+to 60 N within a millimetre)."""
+THIN_WALL_CONTACT = (3000.0, 30.0)
+"""Contact stiffness [N/m] and damping [N s/m] of a thin-walled plastic object (a bowl's 3 mm
+polypropylene shell, a PET bottle): as compliant as a paperboard box."""
 
 MATERIALS: dict[str, Material] = {
     m.name: m
     for m in (
         Material("plastic", 950.0, 0.45, 0.005, 0.002, 0.2),
         Material("ceramic", 2400.0, 0.55, 0.005, 0.002, 0.1),
-        Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05),
+        Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05, *PAPERBOARD_CONTACT),
         Material("rubber", 1150.0, 0.9, 0.005, 0.003, 0.6),
+        Material("thin_plastic", 950.0, 0.45, 0.005, 0.002, 0.2, *THIN_WALL_CONTACT),
     )
 }
 """The built-in materials by name. Round objects keep a rolling friction of about 0.005 [m] so that they
