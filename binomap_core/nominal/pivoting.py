@@ -1,11 +1,13 @@
 """Pivoting (one arm manipulates, one stabilises): the upside-down bowl, the thin box, the lying bottle.
 
-The object turns about a pivot point on its +y edge, where it touches the table. The support (left)
-fingertip stops that edge from sliding: it touches the object's +y side just above the pivot and
-turns rigidly with the object (the hand pitches towards the object). The primary (right) fingertip
-pushes the object's -y side round the pivot. The support lets go (back along its approach axis) once
-the push needs less friction than the table gives; the primary carries on past the tipping angle,
-then backs off.
+The object turns about a pivot on its +y bottom edge, on the table. The support (left) fingertip,
+vertical, presses the object's +y side at its top edge (box, bottle: the face below the edge leans
+away from the finger as the object turns) and follows that edge round the pivot, so that the edge
+cannot slide away. The primary (right) fingertip presses the object's -y side with the front edge of
+its pitched finger and carries it round the pivot, partly by friction; its hand pitches back with the
+turn so that the same edge stays the contact. Before the support lets go (out along +y, then up) the
+primary relaxes its press, so that the object alone does not slide; the primary carries it past the
+tipping angle, then backs off.
 """
 
 from __future__ import annotations
@@ -27,7 +29,10 @@ FINGERTIP_CLOSING = np.array([1.0, 0.0, 0.0])
 """Closing axis of the fingertip hands: along x, so that the hands (about 6 cm thick across it and
 20 cm wide along it) face each other thin side on [-]."""
 CLEAR_M = 0.03
-"""Clearance of the pre-contact poses and of the primary's back-off [m]."""
+"""Clearance of the support's pre-contact pose (out along +y) and of the primary's back-off [m]."""
+PRIMARY_PRE_CONTACT_M = np.array([0.0, -0.01, 0.03])
+"""Offset of the primary's pre-contact pose from its contact: from above and a little behind, so
+that an arm reaching close to its own base (a bottle's cap end) starts on a reachable branch [m]."""
 WITHDRAW_M = np.array([0.0, 0.10, 0.06])
 """How the support's fingertip withdraws once it lets go: out along +y over the first half of the
 rest of the arc (rising would drag the object up with it), then up [m]."""
@@ -42,7 +47,18 @@ BACK_OFF_S = 0.6
 """Duration of the primary's back-off [s]."""
 
 PRESS_M = 0.004
-"""How far each fingertip is pressed into the object [m]: the fingers' contact is soft (30 kN/m)."""
+"""How far each fingertip is pressed into the object by default [m]: the effective contact edge of
+a closed Panda finger lies about 1.5 mm inside its modelled box, and the fingers' contact is soft
+(30 kN/m), so this presses with some 10-40 N."""
+PRIMARY_PITCH_RAD = math.radians(30.0)
+"""Pitch of the primary hand from vertical towards the object (+y) at contact, by default [rad]."""
+PRIMARY_TURN_SHARE = 0.35
+"""Share of the object's turn by which the primary hand pitches back with it (a right Panda hand
+pitches continuously to about -25 deg, away from the object) [-]."""
+RELAX_RAD = math.radians(16.0)
+"""Turn over which the primary's press is relaxed to zero before the support lets go [rad]."""
+
+
 @dataclass(frozen=True)
 class Pivot:
     """One pivoting motion in the object's frame (task axes, origin at the placement) [m, rad].
@@ -53,8 +69,9 @@ class Pivot:
         primary: the primary's contact point on the object's -y side (3,) [m].
         angle_rad: total turn about the pivot (x axis, tipping +z towards +y) [rad].
         hold_rad: turn until which the support holds; it then withdraws [rad].
-        support_lean_rad: how far the support's finger leans back from the object at contact [rad].
         support_reach_m: how far the support's fingertip reaches below its contact point [m].
+        press_m: how far each fingertip is pressed into the object [m].
+        primary_pitch_rad: the primary hand's pitch from vertical towards the object at contact [rad].
     """
 
     edge: np.ndarray
@@ -62,8 +79,9 @@ class Pivot:
     primary: np.ndarray
     angle_rad: float
     hold_rad: float
-    support_lean_rad: float = 0.0
     support_reach_m: float = 0.0
+    press_m: float = PRESS_M
+    primary_pitch_rad: float = PRIMARY_PITCH_RAD
 
 
 def _about_edge(edge: np.ndarray, angle: float) -> np.ndarray:
@@ -96,39 +114,32 @@ def _moved(T: np.ndarray, point: np.ndarray) -> np.ndarray:
     return T[:3, :3] @ point + T[:3, 3]
 
 
-def _support_pitch(pivot: Pivot, angle: float) -> float:
-    """The support hand's pitch [rad] at turn ``angle`` [rad]: leaning back from the object by
-    ``support_lean_rad``, and then pitching further towards it as the object turns."""
-    if pivot.support_lean_rad == 0.0:
-        return 0.0
-    return -pivot.support_lean_rad - SUPPORT_TURN_SHARE * angle
-
-
-def _primary_pitch(angle: float) -> float:
-    """The primary hand's pitch [rad] at turn ``angle`` [rad]: from :data:`PRIMARY_PITCH_RAD` towards
-    the object, turning with the object by :data:`PRIMARY_TURN_SHARE`."""
-    return PRIMARY_PITCH_RAD - PRIMARY_TURN_SHARE * angle
+def _primary_pitch(pivot: Pivot, angle: float) -> float:
+    """The primary hand's pitch [rad] at turn ``angle`` [rad]: from ``primary_pitch_rad`` towards the
+    object, turning with the object by :data:`PRIMARY_TURN_SHARE`."""
+    return pivot.primary_pitch_rad - PRIMARY_TURN_SHARE * angle
 
 
 def _keys(pivot: Pivot, angle: float) -> tuple[HandKey, HandKey]:
-    """Both fingertips at turn ``angle`` [rad]: the support's back (-y) bottom edge and the primary's
-    front (+y) bottom edge on their contact points turned about the pivot, each pressed by
-    :data:`PRESS_M` into the object; the primary's press is relaxed over the :data:`RELAX_RAD` before
-    the support lets go, so that the object alone does not slide on the table."""
+    """Both fingertips at turn ``angle`` [rad]: the support's vertical finger with its -y face and the
+    primary's pitched finger with its front (+y) bottom edge on their contact points turned about the
+    pivot, each pressed by ``press_m`` into the object; the primary's press is relaxed over the
+    :data:`RELAX_RAD` before the support lets go, so that the object alone does not slide."""
     T = _about_edge(pivot.edge, angle)
-    press = np.array([0.0, PRESS_M, 0.0])
+    press = np.array([0.0, pivot.press_m, 0.0])
     relax = min(1.0, max(0.0, (pivot.hold_rad - angle) / RELAX_RAD))
-    p_s, p_p = _support_pitch(pivot, angle), _primary_pitch(angle)
-    left = _moved(T, pivot.support - press) + FINGER_HALF_DEPTH_M * front(p_s) - [0.0, 0.0, pivot.support_reach_m]
-    right = _moved(T, pivot.primary + relax * press) - FINGER_HALF_DEPTH_M * front(p_p)
-    return _fingertip_key(left, p_s), _fingertip_key(right, p_p)
+    pitch = _primary_pitch(pivot, angle)
+    left = _moved(T, pivot.support - press) + np.array([0.0, FINGER_HALF_DEPTH_M, -pivot.support_reach_m])
+    right = _moved(T, pivot.primary + relax * press) - FINGER_HALF_DEPTH_M * front(pitch)
+    return _fingertip_key(left, 0.0), _fingertip_key(right, pitch)
 
 
 def pivot_timeline(pivot: Pivot) -> KeyTimeline:
-    """Both fingertips' keys: pre-contact, contact, the arc about the pivot (the support turns with the
-    object up to ``hold_rad``, then withdraws up and out), the primary's back-off."""
+    """Both fingertips' keys: pre-contact, contact, the arc about the pivot in keys
+    at most :data:`STEP_RAD` apart (the support follows up to ``hold_rad``, then withdraws by
+    :data:`WITHDRAW_M`), the primary's back-off along its approach axis and up."""
     support, primary = _keys(pivot, 0.0)
-    line = KeyTimeline(support.moved([0.0, CLEAR_M, 0.0]), primary.moved([0.0, -CLEAR_M, 0.0]))
+    line = KeyTimeline(support.moved([0.0, CLEAR_M, 0.0]), primary.moved(PRIMARY_PRE_CONTACT_M))
     line.to(CONTACT_S, support, primary)
     steps = max(1, math.ceil(pivot.angle_rad / STEP_RAD))
     hold_steps = min(steps - 1, math.floor(steps * pivot.hold_rad / pivot.angle_rad + 1e-9))
@@ -156,27 +167,18 @@ def _primitive(
     )
 
 
-PRIMARY_PITCH_RAD = math.radians(30.0)
-"""Pitch of the primary hand from vertical, towards the object (+y), on the box and the bottle [rad]."""
-PRIMARY_TURN_SHARE = 0.35
-"""Share of the object's turn by which the primary hand pitches back with it, so that its front
-bottom edge stays the contact [-]."""
-BOWL_SUPPORT_LEAN_RAD = math.radians(30.0)
-"""How far the support's finger leans back from the bowl's dome at contact: the dome above the rim
-turns towards it as the bowl tips [rad]."""
-SUPPORT_TURN_SHARE = 0.2
-"""Share of the object's turn by which a leaning support hand pitches further towards the object [-]."""
 SUPPORT_REACH_M = 0.008
 """How far the support's vertical fingertip reaches below a box's or bottle's top +y edge: the face
 below the edge leans away from the finger as the object turns, the edge stays on the finger [m]."""
-SUPPORT_HEIGHT_M = 0.02
-"""Height of the support's contact above the table [m]."""
+BOWL_SUPPORT_M = 0.006
+"""Height of the support's fingertip on the bowl's dome above the table: as low as the collision
+check allows (the dome above the rim has no top edge to hold) [m]."""
 BOWL_CONTACT_M = 0.016
 """Height of the primary's contact on the inverted bowl's dome above the table [m]."""
 BOWL_TURN_RAD = math.radians(78.0)
 """How far the bowl is turned about its +y rim point: past its tipping angle (about 66 deg) [rad]."""
-RELAX_RAD = math.radians(16.0)
-"""Turn over which the primary's press is relaxed before the support lets go [rad]."""
+BOWL_PRESS_M = 0.002
+"""Press of the fingertips into the (rigid) bowl [m]."""
 HOLD_RAD = math.radians(48.0)
 """Turn until which the support holds the bowl's rim [rad]."""
 EDGE_HOLD_RAD = math.radians(56.0)
@@ -193,19 +195,26 @@ def _dome_half_width(size: Mapping[str, float], z: float) -> float:
 
 
 def bowl(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
-    """The support fingertip stops the +y rim; the primary fingertip presses the -y side of the dome
-    just above the rim and carries it round the +y rim point (by friction) past the tipping angle;
-    the bowl falls onto its dome, which rolls it upright."""
+    """The support fingertip stops the +y rim (pressing the dome just above it); the primary fingertip
+    presses the -y side of the dome just above the rim and carries it round the +y rim point by
+    friction, past the tipping angle; the bowl would fall onto its dome, which rolls it upright.
+    Physics does not follow (see docs/nominal-motions.md): the rim slides out under the support."""
     s = dict(size)
     pivot = Pivot(
         edge=np.array([0.0, s["radius"], 0.0]),
-        support=np.array([0.0, _dome_half_width(s, SUPPORT_HEIGHT_M), SUPPORT_HEIGHT_M]),
+        support=np.array([0.0, _dome_half_width(s, BOWL_SUPPORT_M), BOWL_SUPPORT_M]),
         primary=np.array([0.0, -_dome_half_width(s, BOWL_CONTACT_M), BOWL_CONTACT_M]),
         angle_rad=BOWL_TURN_RAD,
         hold_rad=HOLD_RAD,
-        support_lean_rad=BOWL_SUPPORT_LEAN_RAD,
+        press_m=BOWL_PRESS_M,
     )
     return _primitive(pivot, "bowl", s, placement)
+
+
+BOTTLE_TURN_RAD = math.radians(80.0)
+"""How far the bottle is turned about its base edge: past its tipping angle (about 71 deg) [rad]."""
+BOTTLE_PITCH_RAD = math.radians(15.0)
+"""Pitch of the primary hand at the bottle's cap end, close to the right arm's base [rad]."""
 
 
 def _bounds(category: str, size: Mapping[str, float], state: str) -> tuple[np.ndarray, np.ndarray]:
@@ -213,8 +222,8 @@ def _bounds(category: str, size: Mapping[str, float], state: str) -> tuple[np.nd
     the link origin sits on a face of the body, so a lying object is not centred on it."""
     cat = get_category(category)
     s = dict(size)
-    T = cat.spawn_pose_matrix(s, Pose(position=np.zeros(3), quaternion=np.array([0.0, 0.0, 0.0, 1.0])), state)
-    return cat.world_bounds(s, T)
+    at_origin = Pose(position=np.zeros(3), quaternion=np.array([0.0, 0.0, 0.0, 1.0]))
+    return cat.world_bounds(s, cat.spawn_pose_matrix(s, at_origin, state))
 
 
 def box(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
@@ -246,8 +255,9 @@ def bottle(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrim
         edge=np.array([0.0, hi[1], 0.0]),
         support=np.array([0.0, hi[1], hi[2]]),
         primary=np.array([0.0, lo[1], r]),
-        angle_rad=math.radians(88.0),
+        angle_rad=BOTTLE_TURN_RAD,
         hold_rad=EDGE_HOLD_RAD,
         support_reach_m=SUPPORT_REACH_M,
+        primary_pitch_rad=BOTTLE_PITCH_RAD,
     )
     return _primitive(pivot, "bottle", s, placement)

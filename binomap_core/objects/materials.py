@@ -42,18 +42,17 @@ class Material:
                 raise ValueError(f"material {self.name}: {field_name} must be non-negative")
         if not 0.0 <= self.restitution <= 1.0:
             raise ValueError(f"material {self.name}: restitution must be in [0, 1], got {self.restitution}")
-        soft = (self.contact_stiffness_n_m, self.contact_damping_n_s_m)
-        if (soft[0] is None) != (soft[1] is None) or (soft[0] is not None and min(soft) <= 0.0):  # type: ignore[type-var]
-            raise ValueError(f"material {self.name}: contact stiffness and damping go together and are positive")
+        k, d = self.contact_stiffness_n_m, self.contact_damping_n_s_m
+        if (k is None) != (d is None) or (k is not None and d is not None and min(k, d) <= 0.0):
+            raise ValueError(
+                f"material {self.name}: contact stiffness and damping go together and are positive"
+            )
 
 
 PAPERBOARD_CONTACT = (3000.0, 30.0)
 """Contact stiffness [N/m] and damping [N s/m] of a paperboard box: its 1.5 mm walls give about 3 mm
 under a 10 N fingertip (a rigid contact lets a position-controlled finger's press jump from nothing
 to 60 N within a millimetre)."""
-THIN_WALL_CONTACT = (3000.0, 30.0)
-"""Contact stiffness [N/m] and damping [N s/m] of a thin-walled plastic object (a bowl's 3 mm
-polypropylene shell, a PET bottle): as compliant as a paperboard box."""
 
 MATERIALS: dict[str, Material] = {
     m.name: m
@@ -62,7 +61,6 @@ MATERIALS: dict[str, Material] = {
         Material("ceramic", 2400.0, 0.55, 0.005, 0.002, 0.1),
         Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05, *PAPERBOARD_CONTACT),
         Material("rubber", 1150.0, 0.9, 0.005, 0.003, 0.6),
-        Material("thin_plastic", 950.0, 0.45, 0.005, 0.002, 0.2, *THIN_WALL_CONTACT),
     )
 }
 """The built-in materials by name. Round objects keep a rolling friction of about 0.005 [m] so that they
