@@ -46,6 +46,17 @@ def test_materials_are_validated_and_named():
     with pytest.raises(UnknownPluginError, match="plastic"):
         get_material("steel")
     assert get_material("rubber").rolling_friction == pytest.approx(0.005)
+    with pytest.raises(ValueError, match="stiffness and damping"):
+        Material("x", 1000.0, 0.5, 0.0, 0.0, 0.1, contact_stiffness_n_m=3000.0)
+
+
+def test_compliant_material_sets_the_contact_stiffness(client):
+    box = get_category("box")
+    body = box.spawn(client, box.base, Pose(position=np.zeros(3), quaternion=np.array([0.0, 0.0, 0.0, 1.0])))
+    info = p.getDynamicsInfo(body, -1, physicsClientId=client)
+    paper = get_material("paperboard")
+    assert info[9] == pytest.approx(paper.contact_stiffness_n_m)
+    assert info[8] == pytest.approx(paper.contact_damping_n_s_m)
 
 
 def test_resolve_size_names_and_explicit_parameters():

@@ -12,15 +12,17 @@ def nominal_motions() -> list[NominalMotion]:
         NominalMotion(
             "pivoting-bowl",
             pivoting.bowl,
-            "press the dome (support) and the rim (primary fingertip), tip both about the far rim point",
+            "stop the +y rim (support), lift the -y side of the dome by friction round the +y rim point",
         ),
         NominalMotion(
-            "pivoting-box", pivoting.box, "stop the +y long edge, lift the -y side face and turn 90 deg"
+            "pivoting-box",
+            pivoting.box,
+            "hold the top +y edge (support), push the -y side face round the +y bottom edge by 90 deg",
         ),
         NominalMotion(
             "pivoting-bottle",
             pivoting.bottle,
-            "stop the base, lift the cap end and turn 90 deg about the base edge",
+            "hold the base's top edge (support), push the cap end round the base's lower edge by 80 deg",
         ),
         NominalMotion("pushing-heavy_basket", pushing.heavy_basket, "both hands on the -x wall, push +x"),
         NominalMotion(
