@@ -18,6 +18,9 @@ class Material:
         rolling_friction: rolling friction coefficient [m] (PyBullet's, a torque per normal force).
         spinning_friction: spinning (torsional) friction coefficient [m].
         restitution: coefficient of restitution [-], in [0, 1].
+        contact_stiffness_n_m: stiffness of the object's contacts (its wall giving way) [N/m];
+            ``None`` keeps PyBullet's rigid contact.
+        contact_damping_n_s_m: damping of those contacts [N s/m]; set with the stiffness.
     """
 
     name: str
@@ -26,6 +29,8 @@ class Material:
     rolling_friction: float
     spinning_friction: float
     restitution: float
+    contact_stiffness_n_m: float | None = None
+    contact_damping_n_s_m: float | None = None
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -37,6 +42,11 @@ class Material:
                 raise ValueError(f"material {self.name}: {field_name} must be non-negative")
         if not 0.0 <= self.restitution <= 1.0:
             raise ValueError(f"material {self.name}: restitution must be in [0, 1], got {self.restitution}")
+        k, d = self.contact_stiffness_n_m, self.contact_damping_n_s_m
+        if (k is None) != (d is None) or (k is not None and d is not None and min(k, d) <= 0.0):
+            raise ValueError(
+                f"material {self.name}: contact stiffness and damping go together and are positive"
+            )
 
 
 CONTAINER_FRICTION = 0.8
@@ -46,6 +56,11 @@ table (0.5) this is 0.4, within the 0.3-0.5 measured for polypropylene or unglaz
 wood; the generic ``plastic`` (0.45) and ``ceramic`` (0.55) give only 0.23 and 0.28 there, on
 which a cup lifted at its mouth slides away instead of turning about its bottom edge."""
 
+PAPERBOARD_CONTACT = (3000.0, 30.0)
+"""Contact stiffness [N/m] and damping [N s/m] of a paperboard box: its 1.5 mm walls give about 3 mm
+under a 10 N fingertip (a rigid contact lets a position-controlled finger's press jump from nothing
+to 60 N within a millimetre)."""
+
 MATERIALS: dict[str, Material] = {
     m.name: m
     for m in (
@@ -53,7 +68,7 @@ MATERIALS: dict[str, Material] = {
         Material("ceramic", 2400.0, 0.55, 0.005, 0.002, 0.1),
         Material("polypropylene", 900.0, CONTAINER_FRICTION, 0.005, 0.002, 0.2),
         Material("stoneware", 2400.0, CONTAINER_FRICTION, 0.005, 0.002, 0.1),
-        Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05),
+        Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05, *PAPERBOARD_CONTACT),
         Material("rubber", 1150.0, 0.9, 0.005, 0.003, 0.6),
     )
 }
