@@ -144,3 +144,13 @@ def test_learn_writes_primitive_report_and_plot(synth_demos: dict[str, SynthResu
     )
     assert out.with_suffix(".png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["learn", str(synth_demos["wrapping-ball"].folder), "--out", str(out)]) == 2  # no --force
+
+
+def test_the_absent_arm_of_a_single_arm_skill_waits_above_its_own_side() -> None:
+    from binomap_core.stages.learn import IDLE_HEIGHT_M, _idle_pose
+
+    pose = _idle_pose("left", np.array([0.02, -0.01, 0.05]))
+    assert pose.position == pytest.approx([0.02, 0.28, IDLE_HEIGHT_M])
+    approach = pose.matrix()[:3, 1]  # Algorithm 1's v_y
+    assert approach == pytest.approx([0.0, 0.0, -1.0])  # pointing down, clear of the table
+    assert _idle_pose("right", np.zeros(3)).position[1] < 0.0

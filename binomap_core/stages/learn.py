@@ -42,9 +42,15 @@ from binomap_core.stages.trajectories import CoarseTrajectory
 from binomap_core.tasks.model import find_task_pair
 from binomap_core.verifiers import ContactVerifier
 
-IDLE_OFFSET_M = 0.15
-"""An absent arm (single-arm skill) is parked this far beyond the mirror image of the primary's
-first contact across the object, outwards [m]."""
+IDLE_LATERAL_M = 0.28
+"""An absent arm (single-arm skill) is parked above its own side of the table: this far from the
+object's centre along task y, on the +y side for the left arm [m]."""
+IDLE_HEIGHT_M = 0.30
+"""... and this high above the table, the hand pointing down [m]. A pose mirrored from the active
+hand's would copy its reach: a low hand pointing away from its base is out of a Panda's reach."""
+IDLE_HAND_FRAME = np.column_stack([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+"""Algorithm 1's hand frame [v_x v_y v_x x v_y] of the parked hand: approach (v_y) straight down,
+jaws closing along task x [-]."""
 
 
 BASE_CLOUD_VOXEL_M = 0.003
@@ -88,16 +94,13 @@ class LearnResult:
     report: dict[str, Any]
 
 
-def _idle_pose(primitive_arm_start: np.ndarray, quat: np.ndarray, centre: np.ndarray) -> Pose:
+def _idle_pose(idle_arm: Arm, centre: np.ndarray) -> Pose:
+    """Where the absent arm of a single-arm skill waits (task frame), above its side of the table."""
     from scipy.spatial.transform import Rotation
 
-    mirror = np.diag([1.0, -1.0, 1.0])
-    p = centre + mirror @ (primitive_arm_start - centre)
-    out = p - centre
-    out[2] = 0.0
-    p = p + IDLE_OFFSET_M * out / max(float(np.linalg.norm(out)), 1e-9)
-    R = mirror @ Rotation.from_quat(quat).as_matrix() @ mirror
-    return Pose(position=p, quaternion=Rotation.from_matrix(R).as_quat())
+    side = 1.0 if idle_arm == "left" else -1.0
+    p = np.array([float(centre[0]), side * IDLE_LATERAL_M, IDLE_HEIGHT_M])
+    return Pose(position=p, quaternion=Rotation.from_matrix(IDLE_HAND_FRAME).as_quat())
 
 
 def _slice_height(cloud: np.ndarray, contacts: list[np.ndarray]) -> float:
@@ -172,10 +175,7 @@ def learn(
     )
     idle = None
     if len(arms) == 1:
-        only: Arm = arms[0]
-        traj = refined.refined.arm(only)
-        assert traj is not None
-        idle = _idle_pose(traj.positions[0], traj.quaternions[0], geometry.centroid)
+        idle = _idle_pose("right" if arms[0] == "left" else "left", geometry.centroid)
     primary: Arm | None = skill.primary_arm
     if skill.category is SkillCategory.SINGLE_ARM and len(arms) == 1:
         primary = arms[0]
