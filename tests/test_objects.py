@@ -40,9 +40,12 @@ def test_categories_registered_with_paper_instance_counts():
 
 
 def test_materials_are_validated_and_named():
-    assert set(MATERIALS) == {"plastic", "ceramic", "paperboard", "rubber"}
+    assert set(MATERIALS) == {"plastic", "ceramic", "paperboard", "rubber", "basket_plastic"}
     with pytest.raises(ValueError, match="restitution"):
         Material("x", 1000.0, 0.5, 0.0, 0.0, 1.5)
+    with pytest.raises(ValueError, match="stiffness and damping"):
+        Material("x", 1000.0, 0.5, 0.0, 0.0, 0.5, contact_stiffness_n_m=1000.0)
+    assert get_material("plastic").contact_stiffness_n_m is None
     with pytest.raises(UnknownPluginError, match="plastic"):
         get_material("steel")
     assert get_material("rubber").rolling_friction == pytest.approx(0.005)

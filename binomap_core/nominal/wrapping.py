@@ -9,10 +9,13 @@ from collections.abc import Mapping
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from binomap_core.models import ARMS, BimanualPrimitive, SkillCategory
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import SIDE, object_geometry, side_face_key
-from binomap_core.nominal.keyframes import KeyTimeline
+from binomap_core.nominal.keyframes import HandKey, KeyTimeline
 from binomap_core.nominal.model import TrialPlacement
+from binomap_core.objects import get_category
+from binomap_core.objects.materials import get_material
+from binomap_core.objects.pieces import mass_properties
 from binomap_core.tasks.pairs import BALL_TRAVEL_M
 
 BALL_CONTACT_BELOW_EQUATOR_RAD = math.radians(10.0)
@@ -56,37 +59,126 @@ def ball(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimit
     return line.primitive("wrapping", SkillCategory.COOPERATIVE, None, geometry)
 
 
-BASKET_LIFT_HEIGHT = 0.5
-"""Height of the hands on the end walls of the inverted basket, as a fraction of its height [-]."""
-BASKET_TURN_RAD = math.radians(180.0)
-"""How far the basket is turned between the hands [rad]."""
+BASKET_SQUEEZE_M = 0.004
+"""How far each finger side face is pressed into its wall [m]. The basket's walls yield
+(``basket_plastic``), so the xArm's closed fingers, 7 mm wider than the Panda's for which the keys
+are built, grip harder but within the force bound."""
+BASKET_CONTACT_ALONG_M = -0.005
+"""Where the side face touches, from the TCP along the approach axis: 5 mm above the Panda's
+fingertip [m]."""
+BASKET_TURN_CLEARANCE_M = 0.02
+"""Clearance of the turning basket's farthest corner above the table [m]."""
+BASKET_GRIP_PITCH_RAD = math.radians(-20.0)
+"""Pitch of each hand about the grasp axis (task y) when it grips, from pointing down; negative
+turns the fingers towards +x [rad]."""
+BASKET_TURN_RAD = math.radians(80.0)
+"""How far each grip turns the basket about the grasp axis [rad]: a quarter turn less what the
+basket then falls by itself onto its next face. The hands pitch from -20 to 60 deg, which both
+the Panda and the xArm6 follow on one wrist branch: the xArm's wrist passes a singularity near
+-35 deg and its joint 5 meets its limit near 60 deg (a half turn, or -45..45 deg, is unreachable)."""
+BASKET_TURN_X_M = -0.03
+"""Where the lifted basket's centre of mass is turned, along task x from the placement: nearer the
+xArm's shoulders, which keeps its wrist within reach at the end of the second turn [m]."""
+QUARTER_TURN_RAD = math.pi / 2.0
+"""Turn between two resting faces: inverted, standing on the +x end, upright [rad]."""
+BASKET_SET_DOWN_M = 0.002
+"""Height of the basket's lowest corner above the table when the hands open [m]."""
+BASKET_SWING_S = 1.2
+"""Time for the open hands to swing back from one grip's end pitch to the next grip [s]."""
+
+
+def _basket_mass_centre(size: Mapping[str, float]) -> np.ndarray:
+    """The basket's centre of mass (3,) in its upright link frame [m]."""
+    cat = get_category("basket")
+    com: np.ndarray = mass_properties(cat.pieces(dict(size)), get_material(cat.material).density_kg_m3).com
+    return com
+
+
+def _turn_xz(angle_rad: float) -> np.ndarray:
+    """The 2x2 rotation about task y by ``angle_rad`` [rad], acting on (x, z) coordinates [-]."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([[c, s], [-s, c]])
+
+
+def _inverted_outline(size: Mapping[str, float], com: np.ndarray) -> np.ndarray:
+    """(4,2) x-z corners [m] of the inverted basket's bounding box, relative to its centre of mass."""
+    lower, upper = get_category("basket").world_bounds(dict(size), np.eye(4))
+    xs = (float(lower[0]), float(upper[0]))
+    zs = (float(com[2]), float(com[2]) - float(size["height"]))
+    return np.array([[x, z] for x in xs for z in zs])
+
+
+def _turned(keys: Mapping[Arm, HandKey], centre: np.ndarray, angle_rad: float) -> dict[Arm, HandKey]:
+    """Both keys turned by ``angle_rad`` [rad] about the task y axis through ``centre`` (3,) [m]."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec([0.0, angle_rad, 0.0]).as_matrix()
+    T[:3, 3] = centre - T[:3, :3] @ centre
+    return {a: keys[a].transformed(T) for a in ARMS}
+
+
+def _moved(keys: Mapping[Arm, HandKey], offset: Mapping[Arm, np.ndarray] | np.ndarray) -> dict[Arm, HandKey]:
+    """Each key moved by its arm's ``offset`` (3,) [m], or all by one."""
+    return {a: keys[a].moved(offset[a] if isinstance(offset, Mapping) else offset) for a in ARMS}
+
+
+def _go(line: KeyTimeline, duration_s: float, keys: Mapping[Arm, HandKey]) -> None:
+    """Move both arms to ``keys`` within ``duration_s`` [s]."""
+    line.to(duration_s, keys["left"], keys["right"])
+
+
+def _grip_keys(size: Mapping[str, float], centre: np.ndarray) -> dict[Arm, HandKey]:
+    """Side-face keys on the +-y walls level with the centre of mass at (x, z) ``centre`` [m], the
+    hands pitched :data:`BASKET_GRIP_PITCH_RAD` about the grasp axis."""
+    half_w = 0.5 * float(size["width"])
+    down = {
+        a: side_face_key(
+            a,
+            np.array([0.0, SIDE[a] * half_w, 0.0]),
+            np.array([0.0, SIDE[a], 0.0]),
+            BASKET_CONTACT_ALONG_M,
+            BASKET_SQUEEZE_M,
+        )
+        for a in ARMS
+    }
+    return _moved(_turned(down, np.zeros(3), BASKET_GRIP_PITCH_RAD), np.array([centre[0], 0.0, centre[1]]))
 
 
 def basket(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
-    """Squeeze the inverted basket between the finger side faces on its +-y walls, lift it, turn it
-    half a turn about the y axis through the hands' contacts, set it down and release."""
-    half_w, h = 0.5 * float(size["width"]), float(size["height"])
-    z = BASKET_LIFT_HEIGHT * h
-    grip = {}
-    for arm in ARMS:
-        n = np.array([0.0, SIDE[arm], 0.0])
-        grip[arm] = side_face_key(arm, np.array([0.0, SIDE[arm] * half_w, z]), n, 0.01, 0.002)
-    lift = np.array([0.0, 0.0, 0.6 * h])
-    opened = {a: grip[a].moved([0.0, SIDE[a] * OPEN_M, 0.0]) for a in ARMS}
-    line = KeyTimeline(opened["left"], opened["right"])
-    line.to(0.8, grip["left"], grip["right"])
-    line.to(0.8, grip["left"].moved(lift), grip["right"].moved(lift))
-    centre = np.array([0.0, 0.0, z + lift[2]])
-    for k in range(1, 7):
-        T = np.eye(4)
-        T[:3, :3] = Rotation.from_rotvec([0.0, BASKET_TURN_RAD * k / 6, 0.0]).as_matrix()
-        T[:3, 3] = centre - T[:3, :3] @ centre
-        line.to(0.5, grip["left"].moved(lift).transformed(T), grip["right"].moved(lift).transformed(T))
-    last = line.last
-    line.to(0.8, last["left"].moved(-lift), last["right"].moved(-lift))
-    down = line.last
-    released = {a: down[a].moved([0.0, SIDE[a] * OPEN_M, 0.0]) for a in ARMS}
-    line.to(0.5, released["left"], released["right"])
+    """Turn the inverted basket upright with two grips about the grasp axis (task y).
+
+    The finger side faces squeeze the +-y walls level with the centre of mass, so gravity exerts no
+    torque about the grasp axis. Each grip lifts the basket clear of the table, turns it
+    :data:`BASKET_TURN_RAD` about that axis, lowers it onto its lowest corner and opens; the
+    basket then falls the rest of the quarter turn onto its next face (first its +x end, then its
+    floor). Between the grips the open hands swing back and grip the walls level with the new
+    centre of mass. Each hand only pitches about the grasp axis, within a range both robots reach,
+    and moves in its vertical x-z plane; the hands stay mirror images across that plane."""
+    outline = _inverted_outline(size, _basket_mass_centre(size))
+    turn_z = float(np.max(np.linalg.norm(outline, axis=1))) + BASKET_TURN_CLEARANCE_M
+    out = {a: np.array([0.0, SIDE[a] * OPEN_M, 0.0]) for a in ARMS}
+    centre = np.array([0.0, -float(np.min(outline[:, 1]))])  # (x, z) of the centre of mass [m]
+    line: KeyTimeline | None = None
+    for stage in range(2):
+        facing = stage * QUARTER_TURN_RAD
+        grip = _grip_keys(size, centre)
+        if line is None:
+            line = KeyTimeline(*_moved(grip, out).values())
+        else:
+            _go(line, BASKET_SWING_S, _moved(grip, out))
+        _go(line, 0.8, grip)
+        up = _moved(grip, np.array([BASKET_TURN_X_M - centre[0], 0.0, turn_z - centre[1]]))
+        _go(line, 1.0, up)
+        _go(line, 1.5, _turned(up, np.array([BASKET_TURN_X_M, 0.0, turn_z]), BASKET_TURN_RAD))
+        corners = outline @ _turn_xz(facing + BASKET_TURN_RAD).T
+        pivot = corners[int(np.argmin(corners[:, 1]))]
+        set_down = _moved(line.last, np.array([0.0, 0.0, BASKET_SET_DOWN_M - pivot[1] - turn_z]))
+        _go(line, 1.0, set_down)
+        _go(line, 0.5, _moved(set_down, out))
+        # it falls about that corner: the centre of mass turns about it, onto the next face
+        fall = _turn_xz(QUARTER_TURN_RAD - BASKET_TURN_RAD)
+        centre = np.array([BASKET_TURN_X_M + pivot[0], 0.0]) - fall @ pivot
+        centre[1] = -float(np.min((outline @ _turn_xz(facing + QUARTER_TURN_RAD).T)[:, 1]))
+    assert line is not None
     geometry = object_geometry("basket", size, placement)
     return line.transformed(placement.matrix()).primitive(
         "wrapping", SkillCategory.COOPERATIVE, None, geometry

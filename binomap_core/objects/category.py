@@ -230,6 +230,14 @@ def _load(
         restitution=mat.restitution,
         physicsClientId=client_id,
     )
+    if mat.contact_stiffness_n_m is not None:
+        p.changeDynamics(
+            body,
+            -1,
+            contactStiffness=mat.contact_stiffness_n_m,
+            contactDamping=mat.contact_damping_n_s_m,
+            physicsClientId=client_id,
+        )
     return int(body)
 
 

@@ -191,7 +191,7 @@ class Basket(ObjectCategory):
 
     name = "basket"
     description = "plastic basket (open box with a rim)"
-    material = "plastic"
+    material = "basket_plastic"
     parameters = ("length", "width", "height", "wall")
     instances: ClassVar[Mapping[str, Size]] = {
         "base": {"length": 0.30, "width": 0.22, "height": 0.12, "wall": 0.004},
@@ -237,6 +237,7 @@ class HeavyBasket(Basket):
 
     name = "heavy_basket"
     description = f"basket with a loose {HEAVY_LOAD_KG} kg load inside (a separate body)"
+    material = "plastic"
 
     def companion_pieces(self, size: Size) -> list[list[Piece]]:
         """One load box filling half the inner footprint and 40 % of the height [m]."""

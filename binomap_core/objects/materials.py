@@ -18,6 +18,9 @@ class Material:
         rolling_friction: rolling friction coefficient [m] (PyBullet's, a torque per normal force).
         spinning_friction: spinning (torsional) friction coefficient [m].
         restitution: coefficient of restitution [-], in [0, 1].
+        contact_stiffness_n_m: stiffness of the body's contacts [N/m], for a body that yields
+            under a squeeze (``None``: PyBullet's rigid contact).
+        contact_damping_n_s_m: damping of those contacts [N s/m] (set with the stiffness).
     """
 
     name: str
@@ -26,6 +29,8 @@ class Material:
     rolling_friction: float
     spinning_friction: float
     restitution: float
+    contact_stiffness_n_m: float | None = None
+    contact_damping_n_s_m: float | None = None
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -37,6 +42,13 @@ class Material:
                 raise ValueError(f"material {self.name}: {field_name} must be non-negative")
         if not 0.0 <= self.restitution <= 1.0:
             raise ValueError(f"material {self.name}: restitution must be in [0, 1], got {self.restitution}")
+        compliance = (self.contact_stiffness_n_m, self.contact_damping_n_s_m)
+        if (compliance[0] is None) != (compliance[1] is None) or any(
+            c is not None and c <= 0.0 for c in compliance
+        ):
+            raise ValueError(
+                f"material {self.name}: contact stiffness and damping are both positive or both unset"
+            )
 
 
 MATERIALS: dict[str, Material] = {
@@ -46,10 +58,15 @@ MATERIALS: dict[str, Material] = {
         Material("ceramic", 2400.0, 0.55, 0.005, 0.002, 0.1),
         Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05),
         Material("rubber", 1150.0, 0.9, 0.005, 0.003, 0.6),
+        Material("basket_plastic", 550.0, 0.45, 0.005, 0.002, 0.2, 1000.0, 60.0),
     )
 }
 """The built-in materials by name. Round objects keep a rolling friction of about 0.005 [m] so that they
-come to rest (DESIGN.md)."""
+come to rest (DESIGN.md). ``basket_plastic`` models the thin, perforated polypropylene walls of a
+storage basket: solid 4 mm walls at the effective density of a perforated sheet (0.46 kg for the base
+basket instead of 0.80 kg) that yield under a squeeze, as a real basket wall flexes under a hand:
+contact stiffness 1000 N/m per contact point (about 1 N per mm) and damping 60 N s/m (above critical
+for the basket resting on the table)."""
 
 
 def get_material(name: str) -> Material:
