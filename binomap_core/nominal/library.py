@@ -30,7 +30,9 @@ def nominal_motions() -> list[NominalMotion]:
         ),
         NominalMotion("poking-mug", poking.mug, "as the cup; the handle stays clear of the hand"),
         NominalMotion(
-            "wrapping-basket", wrapping.basket, "squeeze the side walls, lift, turn half a turn, set down"
+            "wrapping-basket",
+            wrapping.basket,
+            "squeeze the side walls, turn 80 deg, let it fall onto its end; again",
         ),
         NominalMotion(
             "wrapping-ball",
