@@ -70,11 +70,16 @@ MATERIALS: dict[str, Material] = {
         Material("stoneware", 2400.0, CONTAINER_FRICTION, 0.005, 0.002, 0.1),
         Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05, *PAPERBOARD_CONTACT),
         Material("rubber", 1150.0, 0.9, 0.005, 0.003, 0.6),
+        Material("basket_plastic", 550.0, 0.45, 0.005, 0.002, 0.2, 1000.0, 60.0),
     )
 }
 """The built-in materials by name (``polypropylene`` and ``stoneware``: see
 :data:`CONTAINER_FRICTION`). Round objects keep a rolling friction of about 0.005 [m] so that they
-come to rest (DESIGN.md)."""
+come to rest (DESIGN.md). ``basket_plastic`` models the thin, perforated polypropylene walls of a
+storage basket: solid 4 mm walls at the effective density of a perforated sheet (0.46 kg for the base
+basket instead of 0.80 kg) that yield under a squeeze, as a real basket wall flexes under a hand:
+contact stiffness 1000 N/m per contact point (about 1 N per mm) and damping 60 N s/m (above critical
+for the basket resting on the table)."""
 
 
 def get_material(name: str) -> Material:
