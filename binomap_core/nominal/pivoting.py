@@ -24,6 +24,7 @@ from binomap_core.nominal.common import FINGER_HALF_DEPTH_M, FINGERTIP_BEYOND_TC
 from binomap_core.nominal.keyframes import HandKey, KeyTimeline, tcp_rotation
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
+from binomap_core.objects.containers import Bowl
 
 FINGERTIP_CLOSING = np.array([1.0, 0.0, 0.0])
 """Closing axis of the fingertip hands: along x, so that the hands (about 6 cm thick across it and
@@ -188,6 +189,7 @@ EDGE_HOLD_RAD = math.radians(56.0)
 def _dome_half_width(size: Mapping[str, float], z: float) -> float:
     """Half width of the inverted bowl's dome at height ``z`` above the table [m]."""
     cat = get_category("bowl")
+    assert isinstance(cat, Bowl)
     s = dict(size)
     rho = cat.sphere_radius(s)
     centre_z = s["height"] - cat.sphere_centre_height(s)

@@ -26,9 +26,10 @@ down. The feasibility test's 57 deg needs panda_joint6 at its limit with the bas
 BALL_CONTACT_ALONG_M = -0.005
 """Where the face touches, from the TCP along the approach axis: 5 mm above the fingers' real tip [m]."""
 BALL_SQUEEZE_M = 0.0
-"""Squeeze stroke of each hand into the ball after touching it (0-5 mm works, 15 mm fails: DESIGN.md).
-The stroke lies inside the contact window, so a learned primitive keeps it as the hands' inward
-motion after the verified contact distance [m]."""
+"""Squeeze stroke of each hand into the ball after touching it, inside the contact window [m]. None:
+the ball sits in the cradle of the two leaned faces 20 deg below its equator, which holds it with the
+few millimetres of gap that a learned primitive keeps (Eq. 4's d_k > 0); a 3-5 mm squeeze peaked at
+160-210 N and squirted the ball along x when the hands were a few mm off its centre."""
 BALL_LIFT_M = 0.03
 """Height the ball is carried at [m]."""
 OPEN_M = 0.04
@@ -166,7 +167,8 @@ def basket(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrim
         facing = stage * QUARTER_TURN_RAD
         grip = _grip_keys(size, centre)
         if line is None:
-            line = KeyTimeline(*_moved(grip, out).values())
+            start = _moved(grip, out)
+            line = KeyTimeline(start["left"], start["right"])
         else:
             _go(line, BASKET_SWING_S, _moved(grip, out))
         _go(line, 0.8, grip)
