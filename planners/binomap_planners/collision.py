@@ -113,7 +113,9 @@ class CollisionWorld:
             0.0, shape, -1, t.pose.position.tolist(), t.pose.quaternion.tolist()
         )
 
-    def _self_pairs(self, arm: Arm) -> list[tuple[int, int]]:
+    def structural_pairs(self, arm: Arm) -> list[tuple[int, int]]:
+        """The link pairs of ``arm`` that both have a collision shape and at least two of its joints
+        between them (neighbours always touch)."""
         c, body = self.client, self.bodies[arm]
         n = c.getNumJoints(body)
         parent = {j: c.getJointInfo(body, j)[16] for j in range(n)}
@@ -133,7 +135,15 @@ class CollisionWorld:
             for i, a in enumerate(shaped)
             for b in shaped[i + 1 :]
             if len(joints_above(a) ^ joints_above(b)) >= 2
-            and not c.getClosestPoints(body, body, 0.0, linkIndexA=a, linkIndexB=b)
+        ]
+
+    def _self_pairs(self, arm: Arm) -> list[tuple[int, int]]:
+        """:meth:`structural_pairs` that do not touch at the current (home) configuration."""
+        c, body = self.client, self.bodies[arm]
+        return [
+            (a, b)
+            for a, b in self.structural_pairs(arm)
+            if not c.getClosestPoints(body, body, 0.0, linkIndexA=a, linkIndexB=b)
         ]
 
     def set_configuration(self, arm: Arm, q: np.ndarray) -> None:

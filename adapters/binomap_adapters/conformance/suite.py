@@ -166,22 +166,9 @@ def structural_self_distance(world: CollisionWorld, arm: Arm) -> float:
     """Smallest distance [m] (capped at the query range) between two links of ``arm`` with at least
     two of its joints between them, at the world's current configuration."""
     c, body = world.client, world.bodies[arm]
-    n = c.getNumJoints(body)
-    parent = {j: c.getJointInfo(body, j)[16] for j in range(n)}
-    moving = set(world.joints[arm])
-
-    def joints_above(link: int) -> set[int]:
-        out = set()
-        while link >= 0:
-            out |= {link} & moving
-            link = parent[link]
-        return out
-
-    shaped = [j for j in range(-1, n) if c.getCollisionShapeData(body, j)]
     dists = [
         p[8]
-        for a, b in itertools.combinations(shaped, 2)
-        if len(joints_above(a) ^ joints_above(b)) >= 2
+        for a, b in world.structural_pairs(arm)
         for p in c.getClosestPoints(body, body, QUERY_RANGE_M, linkIndexA=a, linkIndexB=b)
     ]
     return min(dists, default=QUERY_RANGE_M)
