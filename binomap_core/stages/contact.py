@@ -229,7 +229,9 @@ def make_candidate(
         InputError: the rule needs a primary arm and the primitive has none, or the arms coincide.
     """
     directions = measuring_directions(primitive, cloud, rule, s)
-    if rule == "single_arm" or (rule == "symmetric" and not between_the_hands(primitive, cloud, s)):
+    # single_arm, and symmetric with the object in front of both hands (one common direction)
+    common = rule == "symmetric" and np.array_equal(directions["left"], directions["right"])
+    if rule == "single_arm" or common:
         return _translated(primitive, directions, cloud, distance_m, s)
     left, right = primitive.left.positions, primitive.right.positions
     span = float(np.linalg.norm(right[0] - left[0]))

@@ -201,7 +201,7 @@ def learn(
     tic = time.perf_counter()
     rule = skill.contact_rule(hyper)
     contact = skill.contact_settings(hyper)
-    contact = replace(contact, surface_offset_m=surface_offset(base, rule, robot, cloud))
+    contact = replace(contact, surface_offset_m=surface_offset(base, rule, robot, cloud, contact))
     adjustment = adjust_contact(
         base,
         verifier,
@@ -260,16 +260,18 @@ def perceive_base_cloud(
     return voxel_downsample(cloud - origin, BASE_CLOUD_VOXEL_M)
 
 
-def surface_offset(primitive: BimanualPrimitive, rule: Rule, robot: str, cloud: np.ndarray) -> float:
+def surface_offset(
+    primitive: BimanualPrimitive, rule: Rule, robot: str, cloud: np.ndarray, settings: ContactSettings
+) -> float:
     """The distance from the TCP to the robot's finger surface that faces the object at t_s [m].
 
     Eq. 4's target distance d_k is measured from that surface, so the robot's fingers (not the
     human's contact point) end up d_k from o_base. The directions are the rule's measuring
-    directions (:func:`~binomap_core.stages.contact.measuring_directions`): the inter-arm line, or
-    the way to the object when it lies in front of the hands.
+    directions (:func:`~binomap_core.stages.contact.measuring_directions`, with the skill's contact
+    ``settings``): the inter-arm line, or the way to the object when it lies in front of the hands.
     """
     adapter = plugins.get("robot", robot)
-    directions = measuring_directions(primitive, cloud, rule, ContactSettings())
+    directions = measuring_directions(primitive, cloud, rule, settings)
     offsets = [
         adapter.contact_surface_offset(arm, primitive.arm(arm).rotations()[0].as_matrix(), toward)
         for arm, toward in directions.items()
