@@ -32,6 +32,15 @@ def minimum_jerk(u: np.ndarray) -> np.ndarray:
     return out
 
 
+def turn_about(rotvec: npt.ArrayLike, point: npt.ArrayLike) -> np.ndarray:
+    """The rigid 4x4 rotation by the rotation vector ``rotvec`` (3,) [rad] about the axis through
+    ``point`` (3,) [m] (task frame)."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(rotvec).as_matrix()
+    T[:3, 3] = np.asarray(point, dtype=np.float64) - T[:3, :3] @ np.asarray(point, dtype=np.float64)
+    return T
+
+
 def tcp_rotation(approach: np.ndarray, closing: np.ndarray) -> Rotation:
     """The TCP orientation with z along ``approach`` and y along ``closing`` (made orthogonal) [-]."""
     z = np.asarray(approach, dtype=np.float64)

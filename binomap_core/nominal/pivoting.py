@@ -17,11 +17,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from binomap_core.models import BimanualPrimitive, Pose, SkillCategory
 from binomap_core.nominal.common import FINGER_HALF_DEPTH_M, FINGERTIP_BEYOND_TCP_M, object_geometry
-from binomap_core.nominal.keyframes import HandKey, KeyTimeline, tcp_rotation
+from binomap_core.nominal.keyframes import HandKey, KeyTimeline, tcp_rotation, turn_about
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.objects.containers import Bowl
@@ -85,15 +84,6 @@ class Pivot:
     primary_pitch_rad: float = PRIMARY_PITCH_RAD
 
 
-def _about_edge(edge: np.ndarray, angle: float) -> np.ndarray:
-    """The rigid 4x4 rotation by ``angle`` [rad] about the task x axis through ``edge`` (3,) [m],
-    tipping +z towards +y."""
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec([-angle, 0.0, 0.0]).as_matrix()
-    T[:3, 3] = edge - T[:3, :3] @ edge
-    return T
-
-
 def _approach(pitch: float) -> np.ndarray:
     """The approach axis pitched by ``pitch`` [rad] from vertical towards +y [-]."""
     return np.array([0.0, math.sin(pitch), -math.cos(pitch)])
@@ -126,7 +116,7 @@ def _keys(pivot: Pivot, angle: float) -> tuple[HandKey, HandKey]:
     primary's pitched finger with its front (+y) bottom edge on their contact points turned about the
     pivot, each pressed by ``press_m`` into the object; the primary's press is relaxed over the
     :data:`RELAX_RAD` before the support lets go, so that the object alone does not slide."""
-    T = _about_edge(pivot.edge, angle)
+    T = turn_about([-angle, 0.0, 0.0], pivot.edge)  # about the edge, tipping +z towards +y
     press = np.array([0.0, pivot.press_m, 0.0])
     relax = min(1.0, max(0.0, (pivot.hold_rad - angle) / RELAX_RAD))
     pitch = _primary_pitch(pivot, angle)

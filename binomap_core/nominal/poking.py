@@ -17,11 +17,10 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import FINGER_HALF_DEPTH_M, FINGERTIP_BEYOND_TCP_M, object_geometry
-from binomap_core.nominal.keyframes import HandKey, KeyTimeline, tcp_rotation
+from binomap_core.nominal.keyframes import HandKey, KeyTimeline, tcp_rotation, turn_about
 from binomap_core.nominal.model import TrialPlacement
 
 PARK = HandKey(
@@ -61,15 +60,6 @@ WITHDRAW_M = 0.05
 """Pull-out of the finger along its axis after the turn [m]."""
 
 
-def _about_x(angle_rad: float, point: np.ndarray) -> np.ndarray:
-    """The 4x4 rotation by ``angle_rad`` [rad] about the task x axis through ``point`` (3,) [m]; a
-    negative angle pitches a +y pointing axis down."""
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec([angle_rad, 0.0, 0.0]).as_matrix()
-    T[:3, 3] = point - T[:3, :3] @ point
-    return T
-
-
 def _hook_key(lip: np.ndarray, pitch_rad: float, from_tip_m: float) -> HandKey:
     """The TCP key of a finger pitched ``pitch_rad`` [rad] down from +y whose upper face touches
     ``lip`` (3,) [m] ``from_tip_m`` [m] from the fingertip (jaws closing along x)."""
@@ -88,7 +78,9 @@ def _turned_key(lip: np.ndarray, fraction: float) -> HandKey:
     hooked = hooked.moved(LIP_PRESS_M * hooked.rotation.as_matrix()[:, 0])
     turn = TURN_RAD * fraction
     pitch_change = (0.5 * math.pi - ENTRY_PITCH_RAD) * fraction
-    return hooked.transformed(_about_x(-turn, np.zeros(3)) @ _about_x(turn - pitch_change, lip))
+    return hooked.transformed(
+        turn_about([-turn, 0.0, 0.0], np.zeros(3)) @ turn_about([turn - pitch_change, 0.0, 0.0], lip)
+    )
 
 
 def _cup(category: str, size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:

@@ -7,11 +7,10 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import SIDE, object_geometry, side_face_key
-from binomap_core.nominal.keyframes import HandKey, KeyTimeline
+from binomap_core.nominal.keyframes import HandKey, KeyTimeline, turn_about
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.objects.materials import get_material
@@ -115,9 +114,7 @@ def _inverted_outline(size: Mapping[str, float], com: np.ndarray) -> np.ndarray:
 
 def _turned(keys: Mapping[Arm, HandKey], centre: np.ndarray, angle_rad: float) -> dict[Arm, HandKey]:
     """Both keys turned by ``angle_rad`` [rad] about the task y axis through ``centre`` (3,) [m]."""
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec([0.0, angle_rad, 0.0]).as_matrix()
-    T[:3, 3] = centre - T[:3, :3] @ centre
+    T = turn_about([0.0, angle_rad, 0.0], centre)
     return {a: keys[a].transformed(T) for a in ARMS}
 
 
