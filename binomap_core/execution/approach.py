@@ -35,6 +35,7 @@ class ApproachSettings:
         min_segment_s: shortest segment [s].
         joint_step_rad: largest joint change between samples of the joint-space approach [rad].
         branch_candidates: random IK seeds tried for the via configuration besides the start [-].
+        fallback_candidates: further random seeds tried when none of those follows the motion [-].
         one_arm_at_a_time: the joint-space approach moves one arm after the other (the one with
             the shorter move first), so that two swinging arms cannot meet.
         limit_margin_rad: joint-limit margin along the motion that a via configuration should keep [rad].
@@ -49,6 +50,7 @@ class ApproachSettings:
     min_segment_s: float = 0.25
     joint_step_rad: float = 0.06
     branch_candidates: int = 12
+    fallback_candidates: int = 28
     one_arm_at_a_time: bool = True
     limit_margin_rad: float = 0.15
     seed: int = 0
@@ -179,26 +181,56 @@ def via_configuration(
     """The configuration (n,) [rad] at the first of the world TCP poses ``path`` (K,4,4) [m] from which
     the IK follows the joint-space line from ``start_q`` and then the whole path, with its margin [rad]
     to the joint limits (returned first),
-    among IK solutions seeded from ``start_q`` (n,) [rad] and random seeds; of those whose margin is
-    at least ``limit_margin_rad``, the one nearest ``start_q`` (the least swing). A pose that is
-    reachable on several wrist branches is so entered on one that reaches the rest of the motion.
+    among IK solutions seeded from ``start_q`` (n,) [rad] and ``branch_candidates`` random seeds; of
+    those whose margin is at least ``limit_margin_rad``, the one nearest ``start_q`` (the least
+    swing). A pose that is reachable on several wrist branches is so entered on one that reaches the
+    rest of the motion. When none of them follows the path, ``fallback_candidates`` further random
+    seeds are tried (a path near the arm's limits is followed from only a few branches).
 
     Raises:
         UnreachablePose: no candidate follows the path (the error of the first that failed).
     """
     rng = np.random.default_rng(s.seed)
     spec = arm.spec
-    seeds = [start_q, *(rng.uniform(spec.lower, spec.upper) for _ in range(s.branch_candidates))]
-    candidates: list[np.ndarray] = []
     error: UnreachablePose | None = None
+    tried: list[np.ndarray] = []
+    for first, count in ((True, s.branch_candidates), (False, s.fallback_candidates)):
+        seeds = [start_q] if first else []
+        seeds += [rng.uniform(spec.lower, spec.upper) for _ in range(count)]
+        followed, error = _followed(arm, start_q, path, seeds, tried, s, error)
+        if followed:
+            roomy = [f for f in followed if f[0] >= s.limit_margin_rad]
+            if roomy:
+                margin, _, q = min(roomy, key=lambda f: f[1])
+            else:
+                margin, _, q = max(followed, key=lambda f: f[0])
+            return margin, q
+    assert error is not None
+    raise error
+
+
+def _followed(
+    arm: ArmIK,
+    start_q: np.ndarray,
+    path: np.ndarray,
+    seeds: list[np.ndarray],
+    tried: list[np.ndarray],
+    s: ApproachSettings,
+    error: UnreachablePose | None,
+) -> tuple[list[tuple[float, float, np.ndarray]], UnreachablePose | None]:
+    """The IK solutions at ``path[0]`` from ``seeds`` (other than those in ``tried``, which they are
+    added to) that follow the joint line from ``start_q`` and the path, as (joint-limit margin [rad],
+    largest joint swing from ``start_q`` [rad], configuration), and the first error met."""
+    candidates: list[np.ndarray] = []
     for seed in seeds:
         try:
             q = arm.solve_path(path[:1], seed_q=seed).q[0]
         except UnreachablePose as exc:
             error = error or exc
             continue
-        if not any(np.allclose(q, c, atol=1e-2) for c in candidates):
+        if not any(np.allclose(q, c, atol=1e-2) for c in [*tried, *candidates]):
             candidates.append(q)
+    tried.extend(candidates)
     followed: list[tuple[float, float, np.ndarray]] = []
     for q in candidates:
         entry = np.stack([arm.fk(p) for p in _line_configurations(start_q, q, s)])
@@ -207,17 +239,9 @@ def via_configuration(
         except UnreachablePose as exc:
             error = error or exc
             continue
-        margin = float(np.min(np.minimum(qs - spec.lower, spec.upper - qs)))
+        margin = float(np.min(np.minimum(qs - arm.spec.lower, arm.spec.upper - qs)))
         followed.append((margin, float(np.max(np.abs(q - start_q))), q))
-    if not followed:
-        assert error is not None
-        raise error
-    roomy = [f for f in followed if f[0] >= s.limit_margin_rad]
-    if roomy:
-        margin, _, q = min(roomy, key=lambda f: f[1])
-    else:
-        margin, _, q = max(followed, key=lambda f: f[0])
-    return margin, q
+    return followed, error
 
 
 def _joint_line(
