@@ -55,7 +55,7 @@ def save_frames(runner: RolloutRunner, result: SeriesResult, directory: Path) ->
     if success is None:
         return
     placement = TrialPlacement(success.placement["x"], success.placement["y"], success.placement["yaw"])
-    motion = get_nominal_motion(result.pair.name).build(success.size, placement)
+    motion = get_nominal_motion(result.pair.name).primitive(success.size, placement, runner.adapter)
     with tempfile.TemporaryDirectory() as tmp:
         video = Path(tmp) / "trial.mp4"
         runner.run(TrialSpec(result.pair, success.size, placement, motion, success.seed), video)

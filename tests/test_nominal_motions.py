@@ -74,3 +74,22 @@ def test_tcp_rotation_is_proper_and_rejects_parallel_axes() -> None:
     assert np.allclose(R.T @ R, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0)
     with pytest.raises(ValueError, match="parallel"):
         tcp_rotation(np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 2.0]))
+
+
+def test_basket_grip_keeps_a_declared_palm_above_the_walls() -> None:
+    """On a hand that declares its palm, the basket's grips rise so that the palm clears the walls'
+    top edge (the Panda's second grip); without one, and for motions without ``for_hand``, the
+    adapter changes nothing."""
+    panda, xarm = plugins.get("robot", "dual_panda"), plugins.get("robot", "dual_xarm6")
+    size = get_category("basket").base
+    origin = TrialPlacement(0.0, 0.0, 0.0)
+    motion = get_nominal_motion("wrapping-basket")
+    generic = motion.build(size, origin)
+    assert np.array_equal(motion.primitive(size, origin, xarm).left.positions, generic.left.positions)
+    fitted = motion.primitive(size, origin, panda)
+    assert np.max(fitted.left.positions[:, 2]) > np.max(generic.left.positions[:, 2]) + 0.05
+    ball = get_nominal_motion("wrapping-ball")
+    assert np.array_equal(
+        ball.primitive(get_category("ball").base, origin, panda).left.positions,
+        ball.build(get_category("ball").base, origin).left.positions,
+    )

@@ -85,6 +85,10 @@ class ArmSpec:
             distance from the TCP to the contact surface in a direction is this box's support.
         symmetric_jaws: the closed jaws look the same turned half about the approach axis, so a
             planner may use either orientation for a non-prehensile contact.
+        palm_above_tcp_m: height above the TCP, along the approach axis, from which the hand (the
+            palm) sticks out past the closed fingers' side faces by more than their half depth, so
+            that it presses a flat wall those faces touch [m]; ``None`` if it is not declared. A
+            side grip keeps a flat wall's edge below that height.
     """
 
     joint_names: tuple[str, ...]
@@ -99,6 +103,7 @@ class ArmSpec:
     gripper: GripperSpec
     finger_half_extents_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
     symmetric_jaws: bool = True
+    palm_above_tcp_m: float | None = None
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)
@@ -110,6 +115,8 @@ class ArmSpec:
         extents = frozen_array(self.finger_half_extents_m, (3,), "finger_half_extents_m")
         if np.any(extents < 0.0):
             raise ValueError("finger_half_extents_m must be non-negative")
+        if self.palm_above_tcp_m is not None and not self.palm_above_tcp_m > 0.0:
+            raise ValueError("palm_above_tcp_m must be positive (or None)")
         object.__setattr__(self, "finger_half_extents_m", extents)
         if np.any(self.lower >= self.upper):
             raise ValueError("every lower position limit must be below its upper limit")

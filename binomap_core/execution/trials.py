@@ -97,7 +97,7 @@ def run_series(
     for i in indices:
         size: Mapping[str, float] = sizes[i % len(sizes)].size
         placement = sample_placement(pair.placements, seeds[i])
-        spec = TrialSpec(pair, size, placement, motion.build(size, placement), seeds[i])
+        spec = TrialSpec(pair, size, placement, motion.primitive(size, placement, runner.adapter), seeds[i])
         video = None if video_dir is None else video_dir / f"{pair.name}-{runner.adapter.name}-{i:03d}.mp4"
         results.append(runner.run(spec, video))
     level = "instance" if all(s.name == "base" for s in sizes) else "category"

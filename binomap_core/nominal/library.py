@@ -35,6 +35,7 @@ def nominal_motions() -> list[NominalMotion]:
             "wrapping-basket",
             wrapping.basket,
             "squeeze the side walls, turn 80 deg, let it fall onto its end; again",
+            wrapping.basket_for_hand,
         ),
         NominalMotion(
             "wrapping-ball",

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from binomap_adapters.base import ArmSpec, RobotAdapter
 from binomap_core.models import BimanualPrimitive
 
 
@@ -33,6 +34,7 @@ class TrialPlacement:
 
 
 MotionBuilder = Callable[[Mapping[str, float], TrialPlacement], BimanualPrimitive]
+HandBuilder = Callable[[Mapping[str, float], TrialPlacement, ArmSpec], BimanualPrimitive]
 
 
 @dataclass(frozen=True)
@@ -44,11 +46,23 @@ class NominalMotion:
         build: (size parameters [m], placement) -> the primitive in the task frame; its first
             waypoint is the pre-contact pose of both arms and its last leaves the object free.
         notes: how the motion works, for people.
+        for_hand: the same motion fitted to one robot's hand (the arm's declared geometry), for a
+            motion whose contacts depend on more than the TCP; ``None`` if none does.
     """
 
     name: str
     build: MotionBuilder
     notes: str = ""
+    for_hand: HandBuilder | None = None
+
+    def primitive(
+        self, size: Mapping[str, float], placement: TrialPlacement, adapter: RobotAdapter | None = None
+    ) -> BimanualPrimitive:
+        """The motion for ``size`` [m] and ``placement``, fitted to ``adapter``'s hand if given and
+        the motion has :attr:`for_hand` (both arms of a robot carry the same hand)."""
+        if self.for_hand is None or adapter is None:
+            return self.build(size, placement)
+        return self.for_hand(size, placement, adapter.embodiment.arms["left"])
 
 
 def get_nominal_motion(name: str) -> NominalMotion:

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from binomap_adapters.base import ArmSpec
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import SIDE, object_geometry, side_face_key
 from binomap_core.nominal.keyframes import HandKey, KeyTimeline, turn_about
@@ -87,8 +88,13 @@ QUARTER_TURN_RAD = math.pi / 2.0
 """Turn between two resting faces: inverted, standing on the +x end, upright [rad]."""
 BASKET_SET_DOWN_M = 0.002
 """Height of the basket's lowest corner above the table when the hands open [m]."""
-BASKET_SWING_S = 1.2
+BASKET_SWING_S = 3.0
 """Time for the open hands to swing back from one grip's end pitch to the next grip [s]."""
+BASKET_TURN_S = 4.0
+"""Duration of each turn [s]. The Panda follows the 80 deg turn about its TCP x axis with 1.2-1.3 rad
+of joints 1, 3, 5 and 7; in 1.5 s its wrist joints reached their speed limit, the chained joint
+timing stretched the turn to 11 s and overshot between waypoints (the TCP left the path by 135 mm,
+the basket slipped in the grip). In 4 s the TCP stays within 8 mm of the path."""
 
 
 def _basket_mass_centre(size: Mapping[str, float]) -> np.ndarray:
@@ -128,33 +134,59 @@ def _go(line: KeyTimeline, duration_s: float, keys: Mapping[Arm, HandKey]) -> No
     line.to(duration_s, keys["left"], keys["right"])
 
 
-def _grip_keys(size: Mapping[str, float], centre: np.ndarray) -> dict[Arm, HandKey]:
-    """Side-face keys on the +-y walls level with the centre of mass at (x, z) ``centre`` [m], the
-    hands pitched :data:`BASKET_GRIP_PITCH_RAD` about the grasp axis."""
+def _grip_raise(top_m: float, palm_above_tcp_m: float | None) -> float:
+    """How far above the centre of mass the side faces grip the walls [m], so that a palm starting
+    ``palm_above_tcp_m`` [m] above the TCP (``None``: no palm to keep clear) stays above the walls'
+    top edge, ``top_m`` [m] above the centre of mass."""
+    if palm_above_tcp_m is None:
+        return 0.0
+    return max(0.0, top_m - (palm_above_tcp_m + BASKET_CONTACT_ALONG_M))
+
+
+def _grip_keys(size: Mapping[str, float], centre: np.ndarray, raise_m: float) -> dict[Arm, HandKey]:
+    """Side-face keys on the +-y walls ``raise_m`` [m] above the centre of mass at (x, z) ``centre``
+    [m], the hands pitched :data:`BASKET_GRIP_PITCH_RAD` about the grasp axis."""
     half_w = 0.5 * float(size["width"])
+    contact = {a: np.array([0.0, SIDE[a] * half_w, raise_m]) for a in ARMS}
     down = {
         a: side_face_key(
             a,
-            np.array([0.0, SIDE[a] * half_w, 0.0]),
+            contact[a],
             np.array([0.0, SIDE[a], 0.0]),
             BASKET_CONTACT_ALONG_M,
             BASKET_SQUEEZE_M,
         )
         for a in ARMS
     }
-    return _moved(_turned(down, np.zeros(3), BASKET_GRIP_PITCH_RAD), np.array([centre[0], 0.0, centre[1]]))
+    pitched = _turned(down, np.array([0.0, 0.0, raise_m]), BASKET_GRIP_PITCH_RAD)
+    return _moved(pitched, np.array([centre[0], 0.0, centre[1]]))
 
 
 def basket(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
-    """Turn the inverted basket upright with two grips about the grasp axis (task y).
+    """Turn the inverted basket upright with two grips (see :func:`basket_for_hand`), for a hand
+    without a palm to keep clear of the walls."""
+    return _basket(size, placement, None)
+
+
+def basket_for_hand(size: Mapping[str, float], placement: TrialPlacement, arm: ArmSpec) -> BimanualPrimitive:
+    """Turn the inverted basket upright with two grips about the grasp axis (task y), by a hand
+    whose palm starts ``arm.palm_above_tcp_m`` above the TCP.
 
     The finger side faces squeeze the +-y walls level with the centre of mass, so gravity exerts no
-    torque about the grasp axis. Each grip lifts the basket clear of the table, turns it
+    torque about the grasp axis, or higher where the palm must clear the walls. Each grip lifts the basket clear of the table, turns it
     :data:`BASKET_TURN_RAD` about that axis, lowers it onto its lowest corner and opens; the
     basket then falls the rest of the quarter turn onto its next face (first its +x end, then its
-    floor). Between the grips the open hands swing back and grip the walls level with the new
-    centre of mass. Each hand only pitches about the grasp axis, within a range both robots reach,
-    and moves in its vertical x-z plane; the hands stay mirror images across that plane."""
+    floor). Between the grips the open hands swing back and grip the walls again. Each hand only pitches about the grasp axis, within a range both robots reach,
+    and moves in its vertical x-z plane; the hands stay mirror images across that plane. Where the
+    walls reach above the palm, the grip is raised (:func:`_grip_raise`) so that only the fingers
+    touch them."""
+    return _basket(size, placement, arm.palm_above_tcp_m)
+
+
+def _basket(
+    size: Mapping[str, float], placement: TrialPlacement, palm_above_tcp_m: float | None
+) -> BimanualPrimitive:
+    """:func:`basket_for_hand` for a palm starting ``palm_above_tcp_m`` [m] above the TCP."""
     outline = _inverted_outline(size, _basket_mass_centre(size))
     turn_z = float(np.max(np.linalg.norm(outline, axis=1))) + BASKET_TURN_CLEARANCE_M
     out = {a: np.array([0.0, SIDE[a] * OPEN_M, 0.0]) for a in ARMS}
@@ -162,7 +194,8 @@ def basket(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrim
     line: KeyTimeline | None = None
     for stage in range(2):
         facing = stage * QUARTER_TURN_RAD
-        grip = _grip_keys(size, centre)
+        resting = outline @ _turn_xz(facing).T
+        grip = _grip_keys(size, centre, _grip_raise(float(np.max(resting[:, 1])), palm_above_tcp_m))
         if line is None:
             start = _moved(grip, out)
             line = KeyTimeline(start["left"], start["right"])
@@ -171,7 +204,7 @@ def basket(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrim
         _go(line, 0.8, grip)
         up = _moved(grip, np.array([BASKET_TURN_X_M - centre[0], 0.0, turn_z - centre[1]]))
         _go(line, 1.0, up)
-        _go(line, 1.5, _turned(up, np.array([BASKET_TURN_X_M, 0.0, turn_z]), BASKET_TURN_RAD))
+        _go(line, BASKET_TURN_S, _turned(up, np.array([BASKET_TURN_X_M, 0.0, turn_z]), BASKET_TURN_RAD))
         corners = outline @ _turn_xz(facing + BASKET_TURN_RAD).T
         pivot = corners[int(np.argmin(corners[:, 1]))]
         set_down = _moved(line.last, np.array([0.0, 0.0, BASKET_SET_DOWN_M - pivot[1] - turn_z]))

@@ -28,6 +28,10 @@ PANDA_TCP_M = 0.1034
 FINGER_HALF_EXTENTS_M = (0.010, 0.021, 0.0)
 """Half extents of the closed fingers' contact box along TCP x, y, z [m], measured by ray casts
 against the closed fingers in PyBullet (near the tip)."""
+PALM_ABOVE_TCP_M = 0.05
+"""Height above the TCP from which the Panda hand sticks out past the closed fingers' side faces by
+more than the fingers' 10 mm half depth: it sticks out 4 mm at 35 mm, 8 mm at 40 mm, 10 mm at 50 mm,
+21 mm at 100 mm and 34 mm at panda_link7 (ray casts in PyBullet) [m]."""
 
 JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 HOME = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
@@ -55,6 +59,7 @@ def panda_arm() -> ArmSpec:
             max_opening_m=0.08,
         ),
         finger_half_extents_m=np.array(FINGER_HALF_EXTENTS_M),
+        palm_above_tcp_m=PALM_ABOVE_TCP_M,
     )
 
 

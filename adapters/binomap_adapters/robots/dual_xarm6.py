@@ -28,7 +28,10 @@ XARM_TCP_M = 0.172
 """Flange to the centre between the closed fingertips of the xArm gripper [m]."""
 FINGER_HALF_EXTENTS_M = (0.015, 0.017, 0.0)
 """Half extents of the closed fingers' contact box along TCP x, y, z [m], measured by ray casts
-against the closed fingers in PyBullet (near the tip)."""
+against the closed fingers in PyBullet (near the tip). The arm declares no ``palm_above_tcp_m``: its
+gripper base sticks out 2-10 mm past those side faces from 70 mm above the TCP (up to 19 mm at 140 mm
+on one side) and touches the standing basket's wall at only 25-33 N, and a grip raised as the
+Panda's is puts the end of the basket's second turn out of the xArm's reach."""
 
 JOINTS = tuple(f"joint{i}" for i in range(1, 7))
 GRIPPER = (
