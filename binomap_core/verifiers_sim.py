@@ -20,7 +20,7 @@ import numpy as np
 
 from binomap_core import plugins
 from binomap_core.errors import InputError
-from binomap_core.models import ARMS, BimanualPrimitive, PoseTrajectory
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal.keyframes import minimum_jerk
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.stages.adapt import PlanarMotion, move_primitive
@@ -68,6 +68,18 @@ def _outwards(point: np.ndarray, centre: np.ndarray) -> np.ndarray:
     return d / n if n > 1e-9 else np.zeros(3)
 
 
+def _other(arm: Arm) -> Arm:
+    return "right" if arm == "left" else "left"
+
+
+def _leaving(point: np.ndarray, centre: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """Unit horizontal direction in which a hand at ``point`` (3,) [m] lets go: away from the object's
+    ``centre`` (3,) [m], unless that heads towards the other hand at ``other`` (3,) [m] (a pivot's
+    primary ends past the centre, over the support's side), when it rises straight away (zero)."""
+    out = _outwards(point, centre)
+    return np.zeros(3) if float(out @ (other - point)) > 0.0 else out
+
+
 def with_lead(primitive: BimanualPrimitive, settings: LeadSettings | None = None) -> BimanualPrimitive:
     """``primitive`` with a lead-in from pre-contact and a lead-out to release, on one timeline.
 
@@ -90,7 +102,11 @@ def with_lead(primitive: BimanualPrimitive, settings: LeadSettings | None = None
         first, last = traj.positions[0], traj.positions[-1]
         idle = travel < IDLE_TRAVEL_M
         lead = np.zeros(3) if idle else s.clearance_m * _outwards(first, centre)
-        leave = np.zeros(3) if idle else s.clearance_m * _outwards(last, centre)
+        leave = (
+            np.zeros(3)
+            if idle
+            else s.clearance_m * _leaving(last, centre, primitive.arm(_other(arm)).positions[-1])
+        )
         rise = np.zeros(3) if idle else np.array([0.0, 0.0, s.rise_m])
         positions = np.concatenate(
             [

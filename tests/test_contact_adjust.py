@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from binomap_core.models import BimanualPrimitive, ObjectGeometry, PoseTrajectory
-from binomap_core.stages.contact import ContactSettings, adjust_contact, make_candidate, surface_gap
+from binomap_core.stages.contact import (
+    ContactSettings,
+    adjust_contact,
+    inter_arm_unit,
+    make_candidate,
+    surface_gap,
+)
 from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
 RADIUS = 0.06
@@ -72,12 +78,27 @@ def test_distance_schedule_and_history() -> None:
 
 def test_primary_support_is_eq4() -> None:
     prim = _primitive()
-    cand = make_candidate(prim, prim.base_cloud, 0.005, "primary_support", ContactSettings())  # type: ignore[arg-type]
+    settings = ContactSettings(correct_support=False)
+    cand = make_candidate(prim, prim.base_cloud, 0.005, "primary_support", settings)  # type: ignore[arg-type]
     assert np.array_equal(cand.primitive.left.positions, prim.left.positions)  # support unchanged
     rel_old = prim.right.positions - prim.left.positions
     rel_new = cand.primitive.right.positions - prim.left.positions
     assert np.allclose(rel_new, cand.scale * rel_old)
     assert cand.scale == pytest.approx((2 * RADIUS + 0.02 + 0.005) / (2 * RADIUS + 0.04), abs=1e-3)
+
+
+def test_primary_support_also_puts_the_support_at_d_k() -> None:
+    prim = _primitive()
+    cand = make_candidate(prim, prim.base_cloud, 0.005, "primary_support", ContactSettings())  # type: ignore[arg-type]
+    shift = cand.primitive.left.positions - prim.left.positions
+    assert np.allclose(shift, shift[0])  # the support is translated, its motion keeps its shape
+    unit = inter_arm_unit(prim)
+    assert np.allclose(shift[0], (shift[0] @ unit) * unit)  # along the inter-arm line
+    gap = surface_gap(cand.primitive.left.positions[0], unit, prim.base_cloud, ContactSettings())  # type: ignore[arg-type]
+    assert gap == pytest.approx(0.005, abs=1e-3)
+    rel_old = prim.right.positions - cand.primitive.left.positions
+    rel_new = cand.primitive.right.positions - cand.primitive.left.positions
+    assert np.allclose(rel_new, cand.scale * rel_old)  # then Eq. 4 about the moved support
 
 
 def test_symmetric_scales_both_about_the_midpoint() -> None:

@@ -34,6 +34,7 @@ import pybullet as p
 from scipy.interpolate import PchipInterpolator
 from scipy.spatial.transform import Rotation, Slerp
 
+from binomap_core import plugins
 from binomap_core.demo.ground_truth import DemoGroundTruth, HandGap
 from binomap_core.demo.models import (
     Camera,
@@ -410,7 +411,8 @@ def synthesize(
         folder: the demo folder to create.
         size: the object instance: an instance name or size parameters [m] over the base's.
         seed: seed of every random choice.
-        robot: the embodiment whose nominal motion is humanised (recorded in the ground truth).
+        robot: the embodiment whose nominal motion is humanised (a motion fitted to the hand, such as
+            the face-down basket's grip height, is fitted to this robot's); recorded in the ground truth.
         settings: recording, gap and noise settings.
         motion: the nominal motion (default: the one registered for the pair).
         force: overwrite an existing demo.
@@ -428,7 +430,7 @@ def synthesize(
     motion = motion or get_nominal_motion(pair_name)
     resolved = get_category(pair.category).resolve_size(size).size
     placement = TrialPlacement(0.0, 0.0, 0.0)
-    nominal = motion.build(resolved, placement)
+    nominal = motion.primitive(resolved, placement, plugins.get("robot", robot))
     rng = np.random.default_rng(seed)
     human, gaps = _humanise(nominal, s, rng)
     if human.t_e <= human.t_s:

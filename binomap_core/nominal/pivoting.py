@@ -45,6 +45,13 @@ CONTACT_S = 0.8
 """Duration of the move from the pre-contact pose to contact [s]."""
 BACK_OFF_S = 0.6
 """Duration of the primary's back-off [s]."""
+TOUCH_GAP_M = 0.006
+"""Gap between each fingertip and the object where the move into contact ends and the press
+begins [m]. The press is then part of the contact window that a demonstration records, so a
+primitive whose contact adjustment (Eq. 4) leaves a gap d_k at t_s still presses by
+``press_m + TOUCH_GAP_M - d_k``."""
+PRESS_S = 1.0
+"""Duration of the press from :data:`TOUCH_GAP_M` off the object into it [s]."""
 
 PRESS_M = 0.004
 """How far each fingertip is pressed into the object by default [m]: the effective contact edge of
@@ -111,13 +118,14 @@ def _primary_pitch(pivot: Pivot, angle: float) -> float:
     return pivot.primary_pitch_rad - PRIMARY_TURN_SHARE * angle
 
 
-def _keys(pivot: Pivot, angle: float) -> tuple[HandKey, HandKey]:
+def _keys(pivot: Pivot, angle: float, press_m: float | None = None) -> tuple[HandKey, HandKey]:
     """Both fingertips at turn ``angle`` [rad]: the support's vertical finger with its -y face and the
     primary's pitched finger with its front (+y) bottom edge on their contact points turned about the
-    pivot, each pressed by ``press_m`` into the object; the primary's press is relaxed over the
-    :data:`RELAX_RAD` before the support lets go, so that the object alone does not slide."""
+    pivot, each pressed by ``press_m`` (default: the pivot's) into the object [m]; the primary's
+    press is relaxed over the :data:`RELAX_RAD` before the support lets go, so that the object alone
+    does not slide."""
     T = turn_about([-angle, 0.0, 0.0], pivot.edge)  # about the edge, tipping +z towards +y
-    press = np.array([0.0, pivot.press_m, 0.0])
+    press = np.array([0.0, pivot.press_m if press_m is None else press_m, 0.0])
     relax = min(1.0, max(0.0, (pivot.hold_rad - angle) / RELAX_RAD))
     pitch = _primary_pitch(pivot, angle)
     left = _moved(T, pivot.support - press) + np.array([0.0, FINGER_HALF_DEPTH_M, -pivot.support_reach_m])
@@ -126,12 +134,15 @@ def _keys(pivot: Pivot, angle: float) -> tuple[HandKey, HandKey]:
 
 
 def pivot_timeline(pivot: Pivot) -> KeyTimeline:
-    """Both fingertips' keys: pre-contact, contact, the arc about the pivot in keys
-    at most :data:`STEP_RAD` apart (the support follows up to ``hold_rad``, then withdraws by
-    :data:`WITHDRAW_M`), the primary's back-off along its approach axis and up."""
+    """Both fingertips' keys: pre-contact, :data:`TOUCH_GAP_M` off the object, the press into it,
+    the arc about the pivot in keys at most :data:`STEP_RAD` apart (the support follows up to
+    ``hold_rad``, then withdraws by :data:`WITHDRAW_M`), the primary's back-off along its approach
+    axis and up."""
+    near_support, near_primary = _keys(pivot, 0.0, -TOUCH_GAP_M)
+    line = KeyTimeline(near_support.moved([0.0, CLEAR_M, 0.0]), near_primary.moved(PRIMARY_PRE_CONTACT_M))
+    line.to(CONTACT_S, near_support, near_primary)
     support, primary = _keys(pivot, 0.0)
-    line = KeyTimeline(support.moved([0.0, CLEAR_M, 0.0]), primary.moved(PRIMARY_PRE_CONTACT_M))
-    line.to(CONTACT_S, support, primary)
+    line.to(PRESS_S, support, primary)
     steps = max(1, math.ceil(pivot.angle_rad / STEP_RAD))
     hold_steps = min(steps - 1, math.floor(steps * pivot.hold_rad / pivot.angle_rad + 1e-9))
     held = support
@@ -158,7 +169,7 @@ def _primitive(
     )
 
 
-SUPPORT_REACH_M = 0.008
+SUPPORT_REACH_M = 0.016
 """How far the support's vertical fingertip reaches below a box's or bottle's top +y edge: the face
 below the edge leans away from the finger as the object turns, the edge stays on the finger [m]."""
 BOWL_SUPPORT_M = 0.006

@@ -3,9 +3,12 @@
 In iteration k the target distance is d_k = d_1 * gamma^(k-1) (k <= k_max), measured from the
 gripper's contact surface to o_base along the inter-arm line. A rule turns d_k into a candidate:
 
-- ``primary_support`` (Eq. 4 as written): the primary arm's initial contact moves along the line
-  to d_k; s_k = |p'_P - p_S| / |p_P - p_S| scales the whole primary trajectory relative to the
-  support arm, which is unchanged.
+- ``primary_support`` (Eq. 4): the primary arm's initial contact moves along the line to d_k;
+  s_k = |p'_P - p_S| / |p_P - p_S| scales the whole primary trajectory relative to the support arm.
+  Beyond the paper, and by default (``correct_support``), the support's initial contact is first
+  put at d_k too, by translating its whole trajectory along the line: a human's support hand is a
+  centimetre or so off where a gripper must hold, like the primary's. With ``correct_support``
+  false the support is unchanged, as Eq. 4 is written.
 - ``symmetric``: when the object lies between the hands (wrapping), both arms are scaled about
   their midpoint until their mean gap along the inter-arm line is d_k. When it lies in front of
   both (pushing: the inter-arm line misses it), both arms are translated together towards it
@@ -60,6 +63,9 @@ class ContactSettings:
         ray_radius_m: cloud points within this distance of the inter-arm line count as on it [m].
         min_gap_m: smallest inter-arm distance any candidate may reach at any time [m].
         max_scale_change: |s_k - 1| is clamped to this [-].
+        correct_support: the ``primary_support`` rule also puts the support arm's initial contact
+            at d_k, by translation along the inter-arm line (false: Eq. 4 as written, the support
+            as demonstrated).
     """
 
     d1_m: float = 0.005
@@ -69,6 +75,7 @@ class ContactSettings:
     ray_radius_m: float = 0.01
     min_gap_m: float = 0.03
     max_scale_change: float = 0.5
+    correct_support: bool = True
 
     def __post_init__(self) -> None:
         if self.d1_m <= 0.0 or not 0.0 < self.gamma < 1.0 or self.max_iterations < 1:
@@ -180,9 +187,10 @@ def measuring_directions(
     primitive: BimanualPrimitive, cloud: np.ndarray, rule: Rule, s: ContactSettings
 ) -> dict[Arm, np.ndarray]:
     """Per arm that ``rule`` moves, the unit direction (task frame) along which its gap to o_base is
-    measured: along the inter-arm line towards the other arm (``primary_support``, and
-    ``symmetric`` with the object between the hands), or towards the object (``single_arm``: to its
-    nearest point; ``symmetric`` with the object in front of both hands: their mean such direction).
+    measured: along the inter-arm line towards the other arm (``primary_support``: the primary, and
+    the support with ``correct_support``; ``symmetric`` with the object between the hands), or
+    towards the object (``single_arm``: to its nearest point; ``symmetric`` with the object in front
+    of both hands: their mean such direction).
 
     Raises:
         InputError: ``primary_support`` without a primary arm, or the arms start at the same point.
@@ -194,7 +202,10 @@ def measuring_directions(
     if rule == "primary_support":
         if primitive.primary_arm is None:
             raise InputError("the primary_support rule needs primitive.primary_arm")
-        return {primitive.primary_arm: -unit if primitive.primary_arm == "right" else unit}
+        towards = {"left": unit, "right": -unit}
+        support = "left" if primitive.primary_arm == "right" else "right"
+        arms = (primitive.primary_arm, support) if s.correct_support else (primitive.primary_arm,)
+        return {a: towards[a] for a in arms}
     if between_the_hands(primitive, cloud, s):
         return {"left": unit, "right": -unit}
     mean = np.sum([towards_nearest(primitive.arm(a).positions[0], cloud) for a in ARMS], axis=0)
@@ -220,6 +231,30 @@ def _translated(
     return Candidate(primitive.model_copy(update=update), 1.0, False)
 
 
+def _primary_support(
+    primitive: BimanualPrimitive,
+    directions: dict[Arm, np.ndarray],
+    cloud: np.ndarray,
+    distance_m: float,
+    s: ContactSettings,
+) -> Candidate:
+    """Eq. 4: the support translated to ``distance_m`` [m] when ``directions`` holds it, then the
+    primary's initial contact moved to ``distance_m`` along its direction and its whole trajectory
+    scaled by s_k relative to the support's."""
+    primary: Arm = primitive.primary_arm or "right"
+    support: Arm = "left" if primary == "right" else "right"
+    if support in directions:
+        primitive = _translated(primitive, {support: directions[support]}, cloud, distance_m, s).primitive
+    toward = directions[primary]
+    p_primary, p_support = primitive.arm(primary).positions, primitive.arm(support).positions
+    moved = p_primary[0] + (surface_gap(p_primary[0], toward, cloud, s) - distance_m) * toward
+    span = float(np.linalg.norm(p_primary[0] - p_support[0]))
+    gaps = np.linalg.norm(p_primary - p_support, axis=1)
+    scale, clamped = _bounded_scale(float(np.linalg.norm(moved - p_support[0])) / span, gaps, 1.0, s)
+    traj = _with_positions(primitive.arm(primary), scale_about(p_support, p_primary, scale))
+    return Candidate(primitive.model_copy(update={primary: traj}), scale, clamped)
+
+
 def make_candidate(
     primitive: BimanualPrimitive, cloud: np.ndarray, distance_m: float, rule: Rule, s: ContactSettings
 ) -> Candidate:
@@ -233,20 +268,11 @@ def make_candidate(
     common = rule == "symmetric" and np.array_equal(directions["left"], directions["right"])
     if rule == "single_arm" or common:
         return _translated(primitive, directions, cloud, distance_m, s)
+    if rule == "primary_support":
+        return _primary_support(primitive, directions, cloud, distance_m, s)
     left, right = primitive.left.positions, primitive.right.positions
     span = float(np.linalg.norm(right[0] - left[0]))
     gaps = np.linalg.norm(right - left, axis=1)
-    if rule == "primary_support":
-        ((primary, toward),) = directions.items()
-        p_primary = primitive.arm(primary).positions[0]
-        moved = p_primary + (surface_gap(p_primary, toward, cloud, s) - distance_m) * toward
-        support = left[0] if primary == "right" else right[0]
-        scale, clamped = _bounded_scale(float(np.linalg.norm(moved - support)) / span, gaps, 1.0, s)
-        base = left if primary == "right" else right
-        new = scale_about(base, primitive.arm(primary).positions, scale)
-        traj = _with_positions(primitive.arm(primary), new)
-        update = {"right": traj} if primary == "right" else {"left": traj}
-        return Candidate(primitive.model_copy(update=update), scale, clamped)
     # The symmetric scale sets the sum of the two gaps, so its target is their mean: a demonstration
     # whose hands are off-centre would otherwise leave the far hand d + twice the offset away.
     gap = 0.5 * sum(surface_gap(primitive.arm(a).positions[0], d, cloud, s) for a, d in directions.items())
