@@ -202,9 +202,10 @@ def measuring_directions(
     if rule == "primary_support":
         if primitive.primary_arm is None:
             raise InputError("the primary_support rule needs primitive.primary_arm")
-        towards = {"left": unit, "right": -unit}
-        support = "left" if primitive.primary_arm == "right" else "right"
-        arms = (primitive.primary_arm, support) if s.correct_support else (primitive.primary_arm,)
+        towards: dict[Arm, np.ndarray] = {"left": unit, "right": -unit}
+        arms: list[Arm] = [primitive.primary_arm]
+        if s.correct_support:
+            arms.append("left" if primitive.primary_arm == "right" else "right")
         return {a: towards[a] for a in arms}
     if between_the_hands(primitive, cloud, s):
         return {"left": unit, "right": -unit}
