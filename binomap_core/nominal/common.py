@@ -22,6 +22,14 @@ FINGER_HALF_DEPTH_M = 0.010
 FINGERTIP_BEYOND_TCP_M = 0.010
 """How far the closed fingers' collision shape reaches beyond the TCP along the approach axis [m]
 (Panda: 10 mm, measured against the table)."""
+TOUCH_GAP_M = 0.006
+"""Gap between a hand and the object where the move into a pressed contact (a pivot's fingertips,
+the face-down basket's squeeze) ends and the press begins [m]. The press is then part of the
+contact window that a demonstration records, so a primitive whose contact adjustment (Eq. 4)
+leaves a gap d_k at t_s still presses, by the motion's press + ``TOUCH_GAP_M`` - d_k."""
+PRESS_S = 1.0
+"""Duration of the press from :data:`TOUCH_GAP_M` off the object into it [s]: a shorter stroke is
+smoothed away by stage 2's B-spline."""
 SIDE = {"left": 1.0, "right": -1.0}
 """The y side of the object each arm works on [-]."""
 CLOSING = {"left": np.array([-1.0, 0.0, 0.0]), "right": np.array([1.0, 0.0, 0.0])}

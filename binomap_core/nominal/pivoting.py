@@ -19,7 +19,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from binomap_core.models import BimanualPrimitive, Pose, SkillCategory
-from binomap_core.nominal.common import FINGER_HALF_DEPTH_M, FINGERTIP_BEYOND_TCP_M, object_geometry
+from binomap_core.nominal.common import (
+    FINGER_HALF_DEPTH_M,
+    FINGERTIP_BEYOND_TCP_M,
+    PRESS_S,
+    TOUCH_GAP_M,
+    object_geometry,
+)
 from binomap_core.nominal.keyframes import HandKey, KeyTimeline, tcp_rotation, turn_about
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
@@ -45,13 +51,6 @@ CONTACT_S = 0.8
 """Duration of the move from the pre-contact pose to contact [s]."""
 BACK_OFF_S = 0.6
 """Duration of the primary's back-off [s]."""
-TOUCH_GAP_M = 0.006
-"""Gap between each fingertip and the object where the move into contact ends and the press
-begins [m]. The press is then part of the contact window that a demonstration records, so a
-primitive whose contact adjustment (Eq. 4) leaves a gap d_k at t_s still presses by
-``press_m + TOUCH_GAP_M - d_k``."""
-PRESS_S = 1.0
-"""Duration of the press from :data:`TOUCH_GAP_M` off the object into it [s]."""
 
 PRESS_M = 0.004
 """How far each fingertip is pressed into the object by default [m]: the effective contact edge of

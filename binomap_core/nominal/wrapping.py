@@ -10,7 +10,7 @@ import numpy as np
 
 from binomap_adapters.base import ArmSpec
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
-from binomap_core.nominal.common import SIDE, object_geometry, side_face_key
+from binomap_core.nominal.common import PRESS_S, SIDE, TOUCH_GAP_M, object_geometry, side_face_key
 from binomap_core.nominal.keyframes import HandKey, KeyTimeline, turn_about
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
@@ -196,12 +196,14 @@ def _basket(
         facing = stage * QUARTER_TURN_RAD
         resting = outline @ _turn_xz(facing).T
         grip = _grip_keys(size, centre, _grip_raise(float(np.max(resting[:, 1])), palm_above_tcp_m))
-        if line is None:
+        if line is None:  # the first squeeze is demonstrated from TOUCH_GAP_M off the walls
             start = _moved(grip, out)
             line = KeyTimeline(start["left"], start["right"])
+            _go(line, 0.8, _moved(grip, {a: np.array([0.0, SIDE[a] * TOUCH_GAP_M, 0.0]) for a in ARMS}))
+            _go(line, PRESS_S, grip)
         else:
             _go(line, BASKET_SWING_S, _moved(grip, out))
-        _go(line, 0.8, grip)
+            _go(line, 0.8, grip)
         up = _moved(grip, np.array([BASKET_TURN_X_M - centre[0], 0.0, turn_z - centre[1]]))
         _go(line, 1.0, up)
         _go(line, BASKET_TURN_S, _turned(up, np.array([BASKET_TURN_X_M, 0.0, turn_z]), BASKET_TURN_RAD))
