@@ -2,7 +2,7 @@
 physics with ``binomap bench``.
 
 Rows: the 8 pairs at instance level on dual_panda (30 trials), at category level (10 per unseen
-instance), the ``adjust_contact`` ablation on pivoting-bowl and wrapping-basket, and the transfer of
+instance), the ``adjust_contact`` ablation on pivoting-bowl, wrapping-basket and pivoting-box, and the transfer of
 those two to dual_xarm6. Each pair's primitive is learned once on dual_panda (and once per ablation)
 and saved in ``--dir``/primitives; every row of the pair runs that same file (``binomap bench
 --primitive``), so the dual_xarm6 rows run the dual_panda primitive unchanged. Each row's result (the ``binomap bench`` JSON, per-trial wall times included)
@@ -32,6 +32,9 @@ PAIRS = (
     "pushing-heavy_basket", "wrapping-ball", "wrapping-basket",
 )  # fmt: skip
 TRANSFERRED = ("pivoting-bowl", "wrapping-basket")
+ABLATED = (*TRANSFERRED, "pivoting-box")
+"""The pairs with an ``adjust_contact`` ablation row: the issue's two, and the box, whose learned
+pivot shows what Eq. 4 does."""
 DEFAULT_DIR = Path(__file__).resolve().parent / "results" / "skills"
 
 
@@ -89,7 +92,7 @@ def rows() -> list[Row]:
     """Every row of the table, in table order."""
     out = [Row(p) for p in PAIRS]
     out += [Row(p, level="category", trials=10) for p in PAIRS]
-    out += [Row(p, ablate="adjust_contact") for p in TRANSFERRED]
+    out += [Row(p, ablate="adjust_contact") for p in ABLATED]
     out += [Row(p, robot="dual_xarm6") for p in TRANSFERRED]
     return out
 
