@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from binomap_core.models import BimanualPrimitive, Pose, SkillCategory
-from binomap_core.nominal.common import FINGER_HALF_DEPTH_M, FINGERTIP_BEYOND_TCP_M, object_geometry
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, SkillCategory
+from binomap_core.nominal.common import FINGER_HALF_DEPTH_M, FINGERTIP_BEYOND_TCP_M, SIDE, object_geometry
 from binomap_core.nominal.keyframes import HandKey, KeyTimeline, tcp_rotation, turn_about
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
@@ -161,19 +161,41 @@ def _primitive(
 SUPPORT_REACH_M = 0.008
 """How far the support's vertical fingertip reaches below a box's or bottle's top +y edge: the face
 below the edge leans away from the finger as the object turns, the edge stays on the finger [m]."""
-BOWL_SUPPORT_M = 0.006
-"""Height of the support's fingertip on the bowl's dome above the table: as low as the collision
-check allows (the dome above the rim has no top edge to hold) [m]."""
-BOWL_CONTACT_M = 0.016
-"""Height of the primary's contact on the inverted bowl's dome above the table [m]."""
-BOWL_TURN_RAD = math.radians(78.0)
-"""How far the bowl is turned about its +y rim point: past its tipping angle (about 66 deg) [rad]."""
-BOWL_PRESS_M = 0.002
-"""Press of the fingertips into the (rigid) bowl [m]."""
-HOLD_RAD = math.radians(48.0)
-"""Turn until which the support holds the bowl's rim [rad]."""
 EDGE_HOLD_RAD = math.radians(56.0)
 """Turn until which the support holds a box's or bottle's top +y edge [rad]."""
+
+BOWL_GRIP_M = 0.012
+"""Height above the table at which both vertical fingertips press the inverted bowl's dome at +-y
+[m]: low, so that the dome's normal there is only 16 deg above horizontal and the squeeze barely
+pushes the bowl down, but above the rim's rounding."""
+BOWL_PRESS_M = 0.005
+"""How far each fingertip is pressed into the bowl's dome [m]: the compliant polypropylene wall
+(``bowl_polypropylene``) gives way, so that a Panda squeezes with some 100-130 N and the xArm's
+closed fingers, 5 mm thicker than the Panda's for which the keys are built, with more."""
+BOWL_LIFT_M = 0.08
+"""Height by which both hands lift the squeezed bowl before turning it: its rim then clears the
+table by about 1 cm throughout the turn [m]."""
+BOWL_TURN_X_M = -0.10
+"""Where along task x, from the placement, the lifted bowl is turned: nearer the xArm's shoulders,
+whose wrists are out of reach at the end of the turn over the placement [m]."""
+BOWL_TURN_RAD = math.radians(75.0)
+"""How far both hands turn the squeezed bowl about the grasp axis (task y, tipping its foot towards
++x): past its 66 deg tipping angle on the rim (centre of mass 35 mm above the rim, rim radius
+80 mm) [rad]."""
+BOWL_TURN_STEP_RAD = math.radians(15.0)
+"""Largest turn between two keys of the bowl's turn [rad]."""
+BOWL_TURN_S = 3.0
+"""Duration of the bowl's turn [s]."""
+BOWL_MOVE_S = 1.5
+"""Duration of the lift and of the descent of the squeezed bowl [s]."""
+BOWL_SET_DOWN_M = 0.01
+"""Height of the turned bowl's lowest rim point above the table when the hands open [m]."""
+BOWL_OPEN_S = 0.5
+"""Duration of the fingertips' opening along +-y [s]."""
+BOWL_RISE_M = 0.05
+"""How far the open fingertips rise at the end, back along the lift's line [m]."""
+BOWL_RISE_S = 0.8
+"""Duration of that rise [s]."""
 
 
 def _dome_half_width(size: Mapping[str, float], z: float) -> float:
@@ -186,21 +208,58 @@ def _dome_half_width(size: Mapping[str, float], z: float) -> float:
     return math.sqrt(rho * rho - (z - centre_z) ** 2)
 
 
+def _bowl_grip(size: Mapping[str, float]) -> dict[Arm, HandKey]:
+    """Each arm's vertical fingertip on its side (+-y) of the dome at :data:`BOWL_GRIP_M`, its
+    face towards the bowl pressed :data:`BOWL_PRESS_M` into it."""
+    half_width = _dome_half_width(size, BOWL_GRIP_M) - BOWL_PRESS_M + FINGER_HALF_DEPTH_M
+    return {a: _fingertip_key(np.array([0.0, SIDE[a] * half_width, BOWL_GRIP_M]), 0.0) for a in ARMS}
+
+
+def _turned_keys(keys: Mapping[Arm, HandKey], T: np.ndarray) -> dict[Arm, HandKey]:
+    """Both keys moved rigidly by the 4x4 transform ``T`` [m]."""
+    return {a: keys[a].transformed(T) for a in ARMS}
+
+
+def _lowest_rim_z(radius: float, axis_z: float, angle: float) -> float:
+    """Height [m] of the lowest rim point of an inverted bowl (rim radius ``radius`` [m]) turned by
+    ``angle`` [rad] about a horizontal axis through its centre line, ``axis_z`` [m] above its rim."""
+    return axis_z - radius * math.sin(angle) - axis_z * math.cos(angle)
+
+
 def bowl(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
-    """The support fingertip stops the +y rim (pressing the dome just above it); the primary fingertip
-    presses the -y side of the dome just above the rim and carries it round the +y rim point by
-    friction, past the tipping angle; the bowl would fall onto its dome, which rolls it upright.
-    Physics does not follow (see docs/nominal-motions.md): the rim slides out under the support."""
+    """Squeeze, lift, turn and set down the inverted bowl so that it falls onto its dome, which rolls
+    it upright.
+
+    Both vertical fingertips squeeze the dome low at +-y and lift the bowl by :data:`BOWL_LIFT_M`
+    while carrying it to :data:`BOWL_TURN_X_M`; the hands turn rigidly with it by
+    :data:`BOWL_TURN_RAD` about the line through both TCPs (task y). They then lower it back along
+    the lift's line until its lowest rim point is :data:`BOWL_SET_DOWN_M` above the table and open
+    along +-y: past its tipping angle, it lands on its rim, falls onto its dome and rolls upright.
+    Every stroke is along y or along the lift's line, so that each arm's path lies in one plane.
+    The rim cannot be pivoted on the table instead (see docs/nominal-motions.md)."""
     s = dict(size)
-    pivot = Pivot(
-        edge=np.array([0.0, s["radius"], 0.0]),
-        support=np.array([0.0, _dome_half_width(s, BOWL_SUPPORT_M), BOWL_SUPPORT_M]),
-        primary=np.array([0.0, -_dome_half_width(s, BOWL_CONTACT_M), BOWL_CONTACT_M]),
-        angle_rad=BOWL_TURN_RAD,
-        hold_rad=HOLD_RAD,
-        press_m=BOWL_PRESS_M,
+    grip = _bowl_grip(s)
+    out = {a: np.array([0.0, SIDE[a] * CLEAR_M, 0.0]) for a in ARMS}
+    line = KeyTimeline(grip["left"].moved(out["left"]), grip["right"].moved(out["right"]))
+    line.to(CONTACT_S, grip["left"], grip["right"])
+    lift = np.array([BOWL_TURN_X_M, 0.0, BOWL_LIFT_M])
+    lifted = {a: grip[a].moved(lift) for a in ARMS}
+    line.to(BOWL_MOVE_S, lifted["left"], lifted["right"])
+    axis = np.array([0.0, 0.0, grip["left"].position[2]]) + lift
+    steps = max(1, math.ceil(BOWL_TURN_RAD / BOWL_TURN_STEP_RAD))
+    for k in range(1, steps + 1):
+        keys = _turned_keys(lifted, turn_about([0.0, BOWL_TURN_RAD * k / steps, 0.0], axis))
+        line.to(BOWL_TURN_S / steps, keys["left"], keys["right"])
+    rim = _lowest_rim_z(s["radius"], float(axis[2] - lift[2]), BOWL_TURN_RAD) + BOWL_LIFT_M
+    lower = lift * (BOWL_SET_DOWN_M - rim) / BOWL_LIFT_M
+    down = {a: line.last[a].moved(lower) for a in ARMS}
+    line.to(BOWL_MOVE_S, down["left"], down["right"])
+    line.to(BOWL_OPEN_S, down["left"].moved(out["left"]), down["right"].moved(out["right"]))
+    rise = lift * BOWL_RISE_M / float(np.linalg.norm(lift))
+    line.to(BOWL_RISE_S, line.last["left"].moved(rise), line.last["right"].moved(rise))
+    return line.transformed(placement.matrix()).primitive(
+        "pivoting", SkillCategory.PRIMARY_SUPPORT, "right", object_geometry("bowl", s, placement)
     )
-    return _primitive(pivot, "bowl", s, placement)
 
 
 BOTTLE_TURN_RAD = math.radians(80.0)

@@ -101,14 +101,14 @@ FOOT_HEIGHT_M = 0.006
 
 
 class Bowl(ObjectCategory):
-    """A plastic bowl: a spherical cap shell (a hemisphere when height = radius) on a foot ring.
+    """A polypropylene bowl: a spherical cap shell (a hemisphere when height = radius) on a foot ring.
 
     ``radius`` is the rim's outer radius and ``height`` the total height, foot included [m].
     """
 
     name = "bowl"
-    description = "plastic bowl (spherical shell of boxes on a foot ring)"
-    material = "plastic"
+    description = "polypropylene bowl (spherical shell of boxes on a foot ring)"
+    material = "bowl_polypropylene"
     parameters = ("radius", "height", "wall")
     instances: ClassVar[Mapping[str, Size]] = {
         "base": {"radius": 0.080, "height": 0.070, "wall": 0.003},

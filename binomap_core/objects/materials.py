@@ -61,6 +61,12 @@ PAPERBOARD_CONTACT = (3000.0, 30.0)
 under a 10 N fingertip (a rigid contact lets a position-controlled finger's press jump from nothing
 to 60 N within a millimetre)."""
 
+BOWL_CONTACT = (3000.0, 30.0)
+"""Contact stiffness [N/m] and damping [N s/m] of a thin polypropylene bowl: near its free rim the
+3 mm wall ovalises under a squeeze like a ring (about 1 N per mm across the diameter), so two
+fingertips pressing its dome there sink in by millimetres instead of jumping from nothing to
+100 N within a millimetre as on a rigid shell."""
+
 MATERIALS: dict[str, Material] = {
     m.name: m
     for m in (
@@ -68,13 +74,15 @@ MATERIALS: dict[str, Material] = {
         Material("ceramic", 2400.0, 0.55, 0.005, 0.002, 0.1),
         Material("polypropylene", 900.0, CONTAINER_FRICTION, 0.005, 0.002, 0.2),
         Material("stoneware", 2400.0, CONTAINER_FRICTION, 0.005, 0.002, 0.1),
+        Material("bowl_polypropylene", 900.0, CONTAINER_FRICTION, 0.005, 0.002, 0.2, *BOWL_CONTACT),
         Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05, *PAPERBOARD_CONTACT),
         Material("rubber", 1150.0, 0.9, 0.005, 0.003, 0.6),
         Material("basket_plastic", 550.0, 0.45, 0.005, 0.002, 0.2, 1000.0, 60.0),
     )
 }
 """The built-in materials by name (``polypropylene`` and ``stoneware``: see
-:data:`CONTAINER_FRICTION`). Round objects keep a rolling friction of about 0.005 [m] so that they
+:data:`CONTAINER_FRICTION`; ``bowl_polypropylene``: the same polypropylene with the compliance of
+:data:`BOWL_CONTACT`). Round objects keep a rolling friction of about 0.005 [m] so that they
 come to rest (DESIGN.md). ``basket_plastic`` models the thin, perforated polypropylene walls of a
 storage basket: solid 4 mm walls at the effective density of a perforated sheet (0.46 kg for the base
 basket instead of 0.80 kg) that yield under a squeeze, as a real basket wall flexes under a hand:
