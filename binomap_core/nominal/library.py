@@ -12,7 +12,8 @@ def nominal_motions() -> list[NominalMotion]:
         NominalMotion(
             "pivoting-bowl",
             pivoting.bowl,
-            "stop the +y rim (support), lift the -y side of the dome by friction round the +y rim point",
+            "squeeze the dome low at +-y, lift, turn 75 deg about the grasp axis, set it down past tipping",
+            pivoting.bowl_for_hand,
         ),
         NominalMotion(
             "pivoting-box",

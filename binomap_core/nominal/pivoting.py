@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from binomap_adapters.base import ArmSpec
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, SkillCategory
 from binomap_core.nominal.common import (
     FINGER_HALF_DEPTH_M,
@@ -219,10 +220,10 @@ def _dome_half_width(size: Mapping[str, float], z: float) -> float:
     return math.sqrt(rho * rho - (z - centre_z) ** 2)
 
 
-def _bowl_grip(size: Mapping[str, float]) -> dict[Arm, HandKey]:
+def _bowl_grip(size: Mapping[str, float], finger_half_depth_m: float) -> dict[Arm, HandKey]:
     """Each arm's vertical fingertip on its side (+-y) of the dome at :data:`BOWL_GRIP_M`, its
-    face towards the bowl pressed :data:`BOWL_PRESS_M` into it."""
-    half_width = _dome_half_width(size, BOWL_GRIP_M) - BOWL_PRESS_M + FINGER_HALF_DEPTH_M
+    face (``finger_half_depth_m`` [m] from the TCP) pressed :data:`BOWL_PRESS_M` into it."""
+    half_width = _dome_half_width(size, BOWL_GRIP_M) - BOWL_PRESS_M + finger_half_depth_m
     return {a: _fingertip_key(np.array([0.0, SIDE[a] * half_width, BOWL_GRIP_M]), 0.0) for a in ARMS}
 
 
@@ -238,8 +239,22 @@ def _lowest_rim_z(radius: float, axis_z: float, angle: float) -> float:
 
 
 def bowl(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
+    """The bowl's flip (:func:`bowl_for_hand`) for the Panda's closed fingers."""
+    return _bowl(size, placement, FINGER_HALF_DEPTH_M)
+
+
+def bowl_for_hand(size: Mapping[str, float], placement: TrialPlacement, arm: ArmSpec) -> BimanualPrimitive:
+    """The bowl's flip (:func:`_bowl`) for ``arm``'s closed fingers, whose faces are
+    ``arm.finger_half_extents_m[0]`` from the TCP: the xArm's are 5 mm farther out than the
+    Panda's, so keys built for the Panda would press it 10 mm into the dome instead of 5 mm."""
+    return _bowl(size, placement, float(arm.finger_half_extents_m[0]))
+
+
+def _bowl(
+    size: Mapping[str, float], placement: TrialPlacement, finger_half_depth_m: float
+) -> BimanualPrimitive:
     """Squeeze, lift, turn and set down the inverted bowl so that it falls onto its dome, which rolls
-    it upright.
+    it upright (fingers whose faces are ``finger_half_depth_m`` [m] from the TCP).
 
     Both vertical fingertips squeeze the dome low at +-y (from :data:`TOUCH_GAP_M` off it) and lift the bowl by :data:`BOWL_LIFT_M`
     while carrying it to :data:`BOWL_TURN_X_M`; the hands turn rigidly with it by
@@ -249,7 +264,7 @@ def bowl(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimit
     Every stroke is along y or along the lift's line, so that each arm's path lies in one plane.
     The rim cannot be pivoted on the table instead (see docs/nominal-motions.md)."""
     s = dict(size)
-    grip = _bowl_grip(s)
+    grip = _bowl_grip(s, finger_half_depth_m)
     out = {a: np.array([0.0, SIDE[a] * CLEAR_M, 0.0]) for a in ARMS}
     line = KeyTimeline(grip["left"].moved(out["left"]), grip["right"].moved(out["right"]))
     near = {a: grip[a].moved(out[a] * TOUCH_GAP_M / CLEAR_M) for a in ARMS}
