@@ -93,3 +93,15 @@ def test_basket_grip_keeps_a_declared_palm_above_the_walls() -> None:
         ball.primitive(get_category("ball").base, origin, panda).left.positions,
         ball.build(get_category("ball").base, origin).left.positions,
     )
+
+
+def test_bowl_squeeze_is_fitted_to_the_fingers() -> None:
+    """The bowl's fingertip faces, not the TCPs, go the same depth into the dome on both robots: the
+    xArm's TCPs stay farther out by its thicker fingers."""
+    motion = get_nominal_motion("pivoting-bowl")
+    size, origin = get_category("bowl").base, TrialPlacement(0.0, 0.0, 0.0)
+    arms = {r: plugins.get("robot", r).embodiment.arms["left"] for r in ("dual_panda", "dual_xarm6")}
+    start = {r: motion.primitive(size, origin, plugins.get("robot", r)).left.positions[0] for r in arms}
+    extra = float(arms["dual_xarm6"].finger_half_extents_m[0] - arms["dual_panda"].finger_half_extents_m[0])
+    assert extra > 0.0
+    assert start["dual_xarm6"][1] - start["dual_panda"][1] == pytest.approx(extra, abs=1e-9)
