@@ -23,6 +23,7 @@ from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import ResolvedSize, get_category
 from binomap_core.scenes.model import PhysicsSettings, PlacementRegion, SceneFile, SceneObject, TableSpec
 from binomap_core.stages.adapt import ADAPT_KEY, Level, adapt, perceive_scene_object
+from binomap_core.stages.embodiment import fit_to_fingers
 from binomap_core.tasks.model import PlacementRange, TaskPair, find_task_pair
 from binomap_core.verifiers_sim import with_lead
 
@@ -131,7 +132,9 @@ def run_episode(
     level: Level = "both",
     video: Path | None = None,
 ) -> Episode:
-    """Perceive, adapt (stage 3 at ``level``), run and judge one episode of ``primitive`` in ``scene``.
+    """Perceive, adapt (stage 3 at ``level``, after fitting the primitive to the runner's fingers:
+    :func:`~binomap_core.stages.embodiment.fit_to_fingers`), run and judge one episode of
+    ``primitive`` in ``scene``.
 
     The runner adds the approach and the retreat around :func:`executed_motion`.
 
@@ -147,7 +150,7 @@ def run_episode(
     trial = scene_trial(scene, primitive.skill, object_name)
     try:
         seen = perceive_scene_object(scene, trial.name, perception, seed)
-        adapted = adapt(primitive, seen.cloud, level=level)
+        adapted = adapt(fit_to_fingers(primitive, runner.adapter.name), seen.cloud, level=level)
     except PerceptionError as exc:
         pose = _spawn_pose(trial, runner)
         failed = TrialResult(

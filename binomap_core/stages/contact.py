@@ -348,6 +348,7 @@ def adjust_contact(
                 **candidate.provenance.stage_settings,
                 "contact": {
                     "rule": rule,
+                    "robot": robot,
                     "d1_m": s.d1_m,
                     "gamma": s.gamma,
                     "max_iterations": s.max_iterations,

@@ -1,0 +1,49 @@
+"""Cross-embodiment: a learned primitive fitted to another robot's fingers.
+
+Eq. 4 (stage 2) puts each working arm's finger surface d_k from o_base, with the fingers of the robot
+the primitive was verified on (stored in the primitive's provenance). Another robot's closed fingers reach a different distance from its TCP
+(the xArm's 15 mm, the Panda's 10 mm), so the same TCP path would press one robot's fingers 5 mm
+deeper into the object. :func:`fit_to_fingers` translates each arm that the contact rule moved
+along its measuring direction by the difference, so that the new fingers' surfaces are where the
+old ones were; the primitive is otherwise unchanged (the task-frame mapping does the rest).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from binomap_core import plugins
+from binomap_core.models import BimanualPrimitive, PoseTrajectory
+from binomap_core.stages.contact import measuring_directions
+from binomap_core.stages.learn import surface_offset
+
+
+def fit_to_fingers(primitive: BimanualPrimitive, robot: str) -> BimanualPrimitive:
+    """``primitive`` with its contact-adjusted arms moved so that ``robot``'s finger surfaces are
+    where the learning robot's were (see the module). A primitive verified on ``robot`` itself, or
+    without a recorded contact adjustment (no ``contact`` stage settings naming the robot, or no
+    o_base), is returned unchanged.
+
+    Raises:
+        UnknownPluginError: no robot or skill of those names.
+    """
+    contact = primitive.provenance.stage_settings.get("contact", {})
+    learned_on = contact.get("robot")
+    if learned_on is None or learned_on == robot or primitive.base_cloud is None:
+        return primitive
+    skill = plugins.get("skill", primitive.skill)
+    rule = skill.contact_rule(primitive.hyperparameters)
+    settings = skill.contact_settings(primitive.hyperparameters)
+    cloud = np.asarray(primitive.base_cloud)
+    shift = surface_offset(primitive, rule, str(learned_on), cloud, settings) - surface_offset(
+        primitive, rule, robot, cloud, settings
+    )
+    update: dict[str, PoseTrajectory] = {
+        arm: PoseTrajectory(
+            times=primitive.arm(arm).times,
+            positions=primitive.arm(arm).positions + shift * direction,
+            quaternions=primitive.arm(arm).quaternions,
+        )
+        for arm, direction in measuring_directions(primitive, cloud, rule, settings).items()
+    }
+    return primitive.model_copy(update=update)
