@@ -26,8 +26,9 @@ def script() -> ModuleType:
 def test_the_table_has_every_row_of_the_issue(script: ModuleType) -> None:
     rows = script.rows()
     names = [r.name for r in rows]
-    assert len(names) == len(set(names)) == 8 + 8 + 2 + 2
+    assert len(names) == len(set(names)) == 8 + 8 + 3 + 2  # 3 ablations: the issue's two and the box
     assert "pivoting-bowl@dual_xarm6" in names and "wrapping-basket@ablate-adjust_contact" in names
+    assert "pivoting-box@ablate-adjust_contact" in names
     cross = next(r for r in rows if r.name == "wrapping-basket@dual_xarm6")
     base = next(r for r in rows if r.name == "wrapping-basket")
     assert cross.primitive_name == base.primitive_name  # the same learned file on both robots

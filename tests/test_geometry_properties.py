@@ -107,8 +107,10 @@ def test_primary_support_candidate_keeps_the_support_arm(seed: int, shift: float
                               direction=[0, 1, 0], slice_height_m=0.0)  # fmt: skip
     prim = BimanualPrimitive(skill="pivoting", category="primary_support", primary_arm="right", left=left,
                              right=right, base_object=geometry, base_cloud=cloud)  # fmt: skip
-    made = make_candidate(prim, cloud, 0.005 + shift, "primary_support", ContactSettings())
-    assert np.array_equal(made.primitive.left.positions, prim.left.positions)
+    made = make_candidate(
+        prim, cloud, 0.005 + shift, "primary_support", ContactSettings(correct_support=False)
+    )
+    assert np.array_equal(made.primitive.left.positions, prim.left.positions)  # Eq. 4 as written
     np.testing.assert_allclose(
         made.primitive.right.positions, scale_about(left.positions, right.positions, made.scale), atol=1e-12
     )

@@ -48,6 +48,7 @@ def test_materials_are_validated_and_named():
         "paperboard",
         "rubber",
         "basket_plastic",
+        "bowl_polypropylene",
     }
     with pytest.raises(ValueError, match="restitution"):
         Material("x", 1000.0, 0.5, 0.0, 0.0, 1.5)

@@ -22,7 +22,7 @@ from binomap_core.stages.extract import extract
 from binomap_core.stages.refine import refine
 from binomap_core.verifiers_sim import SimVerifier, base_placement, with_lead
 
-PAIRS = ("wrapping-ball", "pivoting-bowl")
+PAIRS = ("wrapping-ball", "pivoting-box")
 
 
 @pytest.fixture(scope="session")
@@ -72,11 +72,11 @@ def test_synth_is_deterministic(synth_demos: dict[str, SynthResult], tmp_path: P
 
 
 def _poking_motion() -> NominalMotion:
-    """A stand-in single-arm motion (the right hand pushes at the cup, the left rests)."""
-    bowl = get_nominal_motion("pivoting-bowl")
+    """A stand-in single-arm motion (the right hand pushes at the box, the left rests)."""
+    box = get_nominal_motion("pivoting-box")
 
     def build(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
-        prim = bowl.build(get_category("bowl").base, placement)
+        prim = box.build(get_category("box").base, placement)
         left = prim.left
         n = len(left.times)
         still = PoseTrajectory(
