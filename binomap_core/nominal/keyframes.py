@@ -7,6 +7,7 @@ primitive stores Algorithm 1's hand frames, related by the default hand -> TCP r
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -77,6 +78,20 @@ class HandKey:
         return HandKey(T[:3, :3] @ self.position + T[:3, 3], R * self.rotation)
 
 
+def keys_moved(
+    keys: Mapping[Arm, HandKey], offset: Mapping[Arm, npt.ArrayLike] | npt.ArrayLike
+) -> dict[Arm, HandKey]:
+    """Both arms' keys, each moved by its arm's ``offset`` (3,) [m], or all by one."""
+    return {a: keys[a].moved(offset[a] if isinstance(offset, Mapping) else offset) for a in ARMS}
+
+
+def keys_turned(keys: Mapping[Arm, HandKey], centre: npt.ArrayLike, angle_rad: float) -> dict[Arm, HandKey]:
+    """Both arms' keys turned rigidly by ``angle_rad`` [rad] about the task y axis through ``centre``
+    (3,) [m]."""
+    T = turn_about([0.0, angle_rad, 0.0], centre)
+    return {a: keys[a].transformed(T) for a in ARMS}
+
+
 @dataclass
 class KeyTimeline:
     """Both arms' keys on one timeline: start with :meth:`__init__`, append with :meth:`to`."""
@@ -102,6 +117,10 @@ class KeyTimeline:
         t, prev_l, prev_r = self.keys[-1]
         self.keys.append((t + duration_s, left or prev_l, right or prev_r))
         return self
+
+    def go(self, duration_s: float, keys: Mapping[Arm, HandKey]) -> KeyTimeline:
+        """Move both arms to ``keys`` within ``duration_s`` [s]."""
+        return self.to(duration_s, keys["left"], keys["right"])
 
     def transformed(self, T: np.ndarray) -> KeyTimeline:
         """All keys seen through the rigid 4x4 transform ``T`` [m]."""

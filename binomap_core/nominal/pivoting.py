@@ -28,7 +28,14 @@ from binomap_core.nominal.common import (
     TOUCH_GAP_M,
     object_geometry,
 )
-from binomap_core.nominal.keyframes import HandKey, KeyTimeline, tcp_rotation, turn_about
+from binomap_core.nominal.keyframes import (
+    HandKey,
+    KeyTimeline,
+    keys_moved,
+    keys_turned,
+    tcp_rotation,
+    turn_about,
+)
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.objects.containers import Bowl
@@ -227,11 +234,6 @@ def _bowl_grip(size: Mapping[str, float], finger_half_depth_m: float) -> dict[Ar
     return {a: _fingertip_key(np.array([0.0, SIDE[a] * half_width, BOWL_GRIP_M]), 0.0) for a in ARMS}
 
 
-def _turned_keys(keys: Mapping[Arm, HandKey], T: np.ndarray) -> dict[Arm, HandKey]:
-    """Both keys moved rigidly by the 4x4 transform ``T`` [m]."""
-    return {a: keys[a].transformed(T) for a in ARMS}
-
-
 def _lowest_rim_z(radius: float, axis_z: float, angle: float) -> float:
     """Height [m] of the lowest rim point of an inverted bowl (rim radius ``radius`` [m]) turned by
     ``angle`` [rad] about a horizontal axis through its centre line, ``axis_z`` [m] above its rim."""
@@ -266,25 +268,22 @@ def _bowl(
     s = dict(size)
     grip = _bowl_grip(s, finger_half_depth_m)
     out = {a: np.array([0.0, SIDE[a] * CLEAR_M, 0.0]) for a in ARMS}
-    line = KeyTimeline(grip["left"].moved(out["left"]), grip["right"].moved(out["right"]))
-    near = {a: grip[a].moved(out[a] * TOUCH_GAP_M / CLEAR_M) for a in ARMS}
-    line.to(CONTACT_S, near["left"], near["right"])
-    line.to(PRESS_S, grip["left"], grip["right"])
+    start = keys_moved(grip, out)
+    line = KeyTimeline(start["left"], start["right"])
+    line.go(CONTACT_S, keys_moved(grip, {a: out[a] * TOUCH_GAP_M / CLEAR_M for a in ARMS}))
+    line.go(PRESS_S, grip)
     lift = np.array([BOWL_TURN_X_M, 0.0, BOWL_LIFT_M])
-    lifted = {a: grip[a].moved(lift) for a in ARMS}
-    line.to(BOWL_MOVE_S, lifted["left"], lifted["right"])
+    lifted = keys_moved(grip, lift)
+    line.go(BOWL_MOVE_S, lifted)
     axis = np.array([0.0, 0.0, grip["left"].position[2]]) + lift
     steps = max(1, math.ceil(BOWL_TURN_RAD / BOWL_TURN_STEP_RAD))
     for k in range(1, steps + 1):
-        keys = _turned_keys(lifted, turn_about([0.0, BOWL_TURN_RAD * k / steps, 0.0], axis))
-        line.to(BOWL_TURN_S / steps, keys["left"], keys["right"])
+        line.go(BOWL_TURN_S / steps, keys_turned(lifted, axis, BOWL_TURN_RAD * k / steps))
     rim = _lowest_rim_z(s["radius"], float(axis[2] - lift[2]), BOWL_TURN_RAD) + BOWL_LIFT_M
-    lower = lift * (BOWL_SET_DOWN_M - rim) / BOWL_LIFT_M
-    down = {a: line.last[a].moved(lower) for a in ARMS}
-    line.to(BOWL_MOVE_S, down["left"], down["right"])
-    line.to(BOWL_OPEN_S, down["left"].moved(out["left"]), down["right"].moved(out["right"]))
-    rise = lift * BOWL_RISE_M / float(np.linalg.norm(lift))
-    line.to(BOWL_RISE_S, line.last["left"].moved(rise), line.last["right"].moved(rise))
+    down = keys_moved(line.last, lift * (BOWL_SET_DOWN_M - rim) / BOWL_LIFT_M)
+    line.go(BOWL_MOVE_S, down)
+    line.go(BOWL_OPEN_S, keys_moved(down, out))
+    line.go(BOWL_RISE_S, keys_moved(line.last, lift * BOWL_RISE_M / float(np.linalg.norm(lift))))
     return line.transformed(placement.matrix()).primitive(
         "pivoting", SkillCategory.PRIMARY_SUPPORT, "right", object_geometry("bowl", s, placement)
     )

@@ -11,7 +11,7 @@ import numpy as np
 from binomap_adapters.base import ArmSpec
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import PRESS_S, SIDE, TOUCH_GAP_M, object_geometry, side_face_key
-from binomap_core.nominal.keyframes import HandKey, KeyTimeline, turn_about
+from binomap_core.nominal.keyframes import HandKey, KeyTimeline, keys_moved, keys_turned
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.objects.materials import get_material
@@ -118,22 +118,6 @@ def _inverted_outline(size: Mapping[str, float], com: np.ndarray) -> np.ndarray:
     return np.array([[x, z] for x in xs for z in zs])
 
 
-def _turned(keys: Mapping[Arm, HandKey], centre: np.ndarray, angle_rad: float) -> dict[Arm, HandKey]:
-    """Both keys turned by ``angle_rad`` [rad] about the task y axis through ``centre`` (3,) [m]."""
-    T = turn_about([0.0, angle_rad, 0.0], centre)
-    return {a: keys[a].transformed(T) for a in ARMS}
-
-
-def _moved(keys: Mapping[Arm, HandKey], offset: Mapping[Arm, np.ndarray] | np.ndarray) -> dict[Arm, HandKey]:
-    """Each key moved by its arm's ``offset`` (3,) [m], or all by one."""
-    return {a: keys[a].moved(offset[a] if isinstance(offset, Mapping) else offset) for a in ARMS}
-
-
-def _go(line: KeyTimeline, duration_s: float, keys: Mapping[Arm, HandKey]) -> None:
-    """Move both arms to ``keys`` within ``duration_s`` [s]."""
-    line.to(duration_s, keys["left"], keys["right"])
-
-
 def _grip_raise(top_m: float, palm_above_tcp_m: float | None) -> float:
     """How far above the centre of mass the side faces grip the walls [m], so that a palm starting
     ``palm_above_tcp_m`` [m] above the TCP (``None``: no palm to keep clear) stays above the walls'
@@ -158,8 +142,8 @@ def _grip_keys(size: Mapping[str, float], centre: np.ndarray, raise_m: float) ->
         )
         for a in ARMS
     }
-    pitched = _turned(down, np.array([0.0, 0.0, raise_m]), BASKET_GRIP_PITCH_RAD)
-    return _moved(pitched, np.array([centre[0], 0.0, centre[1]]))
+    pitched = keys_turned(down, np.array([0.0, 0.0, raise_m]), BASKET_GRIP_PITCH_RAD)
+    return keys_moved(pitched, np.array([centre[0], 0.0, centre[1]]))
 
 
 def basket(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
@@ -197,21 +181,21 @@ def _basket(
         resting = outline @ _turn_xz(facing).T
         grip = _grip_keys(size, centre, _grip_raise(float(np.max(resting[:, 1])), palm_above_tcp_m))
         if line is None:  # the first squeeze is demonstrated from TOUCH_GAP_M off the walls
-            start = _moved(grip, out)
+            start = keys_moved(grip, out)
             line = KeyTimeline(start["left"], start["right"])
-            _go(line, 0.8, _moved(grip, {a: np.array([0.0, SIDE[a] * TOUCH_GAP_M, 0.0]) for a in ARMS}))
-            _go(line, PRESS_S, grip)
+            line.go(0.8, keys_moved(grip, {a: np.array([0.0, SIDE[a] * TOUCH_GAP_M, 0.0]) for a in ARMS}))
+            line.go(PRESS_S, grip)
         else:
-            _go(line, BASKET_SWING_S, _moved(grip, out))
-            _go(line, 0.8, grip)
-        up = _moved(grip, np.array([BASKET_TURN_X_M - centre[0], 0.0, turn_z - centre[1]]))
-        _go(line, 1.0, up)
-        _go(line, BASKET_TURN_S, _turned(up, np.array([BASKET_TURN_X_M, 0.0, turn_z]), BASKET_TURN_RAD))
+            line.go(BASKET_SWING_S, keys_moved(grip, out))
+            line.go(0.8, grip)
+        up = keys_moved(grip, np.array([BASKET_TURN_X_M - centre[0], 0.0, turn_z - centre[1]]))
+        line.go(1.0, up)
+        line.go(BASKET_TURN_S, keys_turned(up, np.array([BASKET_TURN_X_M, 0.0, turn_z]), BASKET_TURN_RAD))
         corners = outline @ _turn_xz(facing + BASKET_TURN_RAD).T
         pivot = corners[int(np.argmin(corners[:, 1]))]
-        set_down = _moved(line.last, np.array([0.0, 0.0, BASKET_SET_DOWN_M - pivot[1] - turn_z]))
-        _go(line, 1.0, set_down)
-        _go(line, 0.5, _moved(set_down, out))
+        set_down = keys_moved(line.last, np.array([0.0, 0.0, BASKET_SET_DOWN_M - pivot[1] - turn_z]))
+        line.go(1.0, set_down)
+        line.go(0.5, keys_moved(set_down, out))
         # it falls about that corner: the centre of mass turns about it, onto the next face
         fall = _turn_xz(QUARTER_TURN_RAD - BASKET_TURN_RAD)
         centre = np.array([BASKET_TURN_X_M + pivot[0], 0.0]) - fall @ pivot
