@@ -81,9 +81,11 @@ BASKET_TURN_RAD = math.radians(80.0)
 basket then falls by itself onto its next face. The hands pitch from -20 to 60 deg, which both
 the Panda and the xArm6 follow on one wrist branch: the xArm's wrist passes a singularity near
 -35 deg and its joint 5 meets its limit near 60 deg (a half turn, or -45..45 deg, is unreachable)."""
-BASKET_TURN_X_M = -0.03
+BASKET_TURN_X_M = -0.05
 """Where the lifted basket's centre of mass is turned, along task x from the placement: nearer the
-xArm's shoulders, which keeps its wrist within reach at the end of the second turn [m]."""
+xArm's shoulders, which keeps its wrist within reach at the end of the second turn [m]. At -0.03 m
+the xArm found no IK branch through the second turn at 4 of 20 placements (x 0.4 to 2.5 cm, yaw
+-7 to 12 deg); at -0.05 m all 20 plan on both robots, at -0.01 m only 12 on the xArm."""
 QUARTER_TURN_RAD = math.pi / 2.0
 """Turn between two resting faces: inverted, standing on the +x end, upright [rad]."""
 BASKET_SET_DOWN_M = 0.002
