@@ -124,3 +124,35 @@ def test_both_arms_on_one_timeline_and_single_arm() -> None:
     assert np.allclose(refined.right.positions[:10], refined.right.positions[10])
     single = refine(_coarse(a)).refined
     assert single.right is None and single.left is not None
+
+
+def _opening_arc(n: int = 180, sigma: float = 0.001, seed: int = 3) -> tuple[PoseTrajectory, PoseTrajectory]:
+    """A hand that turns in its x-z plane, opens 3 cm sideways (y), closes and turns again."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / 30.0
+    a = np.linspace(0.0, np.pi, n)
+    phase = np.clip(3.0 * a / np.pi - 1.0, 0.0, 1.0)  # 0 -> 1 over the middle third of the turn
+    y = 0.03 * 0.5 * (1.0 - np.cos(2.0 * np.pi * phase))
+    truth_pos = np.stack([0.1 * np.cos(a), 0.12 + y, 0.1 + 0.05 * np.sin(a)], axis=1)
+    quats = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    truth = PoseTrajectory(times=t, positions=truth_pos, quaternions=quats)
+    noisy = PoseTrajectory(times=t, positions=truth_pos + rng.normal(0.0, sigma, (n, 3)), quaternions=quats)
+    return truth, noisy
+
+
+def test_a_path_that_leaves_its_plane_is_not_flattened() -> None:
+    truth, noisy = _opening_arc()
+    result = refine(_coarse(noisy))
+    rep = result.reports["left"]
+    assert not rep.projected and rep.plane_rms_m > 5.0 * rep.noise_m
+    pos, _ = errors_against(truth, result.refined.left)  # type: ignore[arg-type]
+    assert pos < 0.002
+    flattened = refine(_coarse(noisy), RefineSettings(planar_noise_ratio=1e3))
+    assert flattened.reports["left"].projected
+    flat_pos, _ = errors_against(truth, flattened.refined.left)  # type: ignore[arg-type]
+    assert flat_pos > 2.0 * pos  # Eq. 2's projection removes the opening
+
+
+def test_a_noisy_planar_path_is_projected() -> None:
+    _, noisy = _noisy_arc(sigma=0.004)
+    assert refine(_coarse(noisy)).reports["left"].projected

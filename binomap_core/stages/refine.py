@@ -1,7 +1,7 @@
 """Stage 2, motion smoothness optimisation (paper Sec. III-C-1, Eqs. 2-3).
 
-Per arm: reject position spikes, fit the least-squares plane (Eq. 2, by SVD), project onto it,
-smooth with a cubic B-spline in plane coordinates whose smoothing factor comes from the
+Per arm: reject position spikes, fit the least-squares plane (Eq. 2, by SVD), project onto it
+when the path is planar within its noise (``planar_noise_ratio``), smooth with a cubic B-spline in plane coordinates whose smoothing factor comes from the
 estimated noise and whose ends are clamped to local linear fits; pick anchor frames (start, end
 and the top-n intermediate frames with the least positional error) and SLERP between them
 (Eq. 3); resample both arms on one uniform timeline. Each component can be switched off for the
@@ -36,7 +36,13 @@ class RefineSettings:
         smooth_points: plane fit, projection and B-spline smoothing of positions (off: raw
             positions interpolated linearly).
         smooth_pose: anchor frames + SLERP (off: every raw orientation, SLERPed in between).
-        coplanar: project onto the fitted plane (Eq. 2) before smoothing.
+        coplanar: project onto the fitted plane (Eq. 2) before smoothing, when the path is planar.
+        planar_noise_ratio: the path counts as planar when the points' RMS distance from the
+            fitted plane is at most this many times the estimated position noise [-]. A motion
+            that leaves its plane on purpose (a hand opening sideways between two grips) is then
+            smoothed in 3-D instead of being flattened onto the plane. Measured: the synthetic
+            demos' planar paths sit at 0.6-1.3 times their noise, the real ``box_flip`` clip's
+            right hand at 3.8, the face-down basket's two grips at 8.5-9.1.
         n_anchors: intermediate anchor frames n [-].
         anchor_half_window: an anchor's orientation is the mean of the raw orientations within
             this many samples of it (0: the anchor frame's own orientation, as in the paper) [samples].
@@ -50,6 +56,7 @@ class RefineSettings:
     smooth_points: bool = True
     smooth_pose: bool = True
     coplanar: bool = True
+    planar_noise_ratio: float = 5.0
     n_anchors: int = 3
     anchor_half_window: int = 4
     end_window: int = 5
@@ -61,9 +68,16 @@ class RefineSettings:
     def __post_init__(self) -> None:
         if self.n_anchors < 0 or self.anchor_half_window < 0:
             raise ValueError("n_anchors and anchor_half_window must be non-negative")
-        if self.end_window < 2 or self.end_weight <= 0.0 or self.noise_floor_m <= 0.0 or self.rate_hz < 0.0:
+        if (
+            self.end_window < 2
+            or self.end_weight <= 0.0
+            or self.noise_floor_m <= 0.0
+            or self.rate_hz < 0.0
+            or self.planar_noise_ratio <= 0.0
+        ):
             raise ValueError(
-                "end_window >= 2, end_weight > 0, noise_floor_m > 0 and rate_hz >= 0 are required"
+                "end_window >= 2, end_weight > 0, noise_floor_m > 0, rate_hz >= 0 and "
+                "planar_noise_ratio > 0 are required"
             )
 
     def as_hyperparameters(self) -> dict[str, HyperValue]:
@@ -95,6 +109,7 @@ class ArmReport:
         start_deviation_m, finish_deviation_m: those two distances [m].
         noise_m: estimated position noise per coordinate [m].
         plane_rms_m: RMS distance of the raw points from the fitted plane [m].
+        projected: the points were projected onto that plane (Eq. 2): the path was planar.
         rejected_spikes: raw samples rejected as position spikes.
         anchor_times_s: times of the orientation anchors [s].
     """
@@ -106,6 +121,7 @@ class ArmReport:
     finish_deviation_m: float
     noise_m: float
     plane_rms_m: float
+    projected: bool
     rejected_spikes: int
     anchor_times_s: list[float]
 
@@ -152,11 +168,18 @@ def _end_value(times: np.ndarray, values: np.ndarray, at: float) -> np.ndarray:
     return result
 
 
+def _projects(plane: Plane, positions: np.ndarray, s: RefineSettings) -> bool:
+    """Whether Eq. 2's projection applies: on, and the path planar within its noise."""
+    noise = max(estimate_noise(positions), s.noise_floor_m)
+    return s.coplanar and plane.rms_residual_m <= s.planar_noise_ratio * noise
+
+
 def _smooth_positions(
     times: np.ndarray, positions: np.ndarray, timeline: np.ndarray, s: RefineSettings
-) -> tuple[np.ndarray, Plane, float]:
+) -> tuple[np.ndarray, Plane, float, bool]:
     plane = fit_plane(positions)
-    coords = (positions - plane.origin) @ plane.basis.T if s.coplanar else positions - plane.origin
+    project = _projects(plane, positions, s)
+    coords = (positions - plane.origin) @ plane.basis.T if project else positions - plane.origin
     noise = max(estimate_noise(coords), s.noise_floor_m)
     m = len(times)
     clamped = coords.copy()
@@ -170,8 +193,8 @@ def _smooth_positions(
         warnings.simplefilter("ignore")  # FITPACK notes when s is met only approximately
         tck, _ = splprep(clamped.T, w=weights, u=times, k=degree, s=float(m * coords.shape[1]))
     smooth = np.stack(splev(np.clip(timeline, times[0], times[-1]), tck), axis=1)
-    out = plane.origin + (smooth @ plane.basis if s.coplanar else smooth)
-    return out, plane, noise
+    out = plane.origin + (smooth @ plane.basis if project else smooth)
+    return out, plane, noise, project
 
 
 def _pick_anchors(times: np.ndarray, errors: np.ndarray, n: int) -> np.ndarray:
@@ -199,6 +222,7 @@ def _report(
     refined: PoseTrajectory,
     plane: Plane,
     noise: float,
+    projected: bool,
     spikes: int,
     anchors: list[float],
 ) -> ArmReport:
@@ -215,6 +239,7 @@ def _report(
         finish_deviation_m=finish,
         noise_m=noise,
         plane_rms_m=plane.rms_residual_m,
+        projected=projected,
         rejected_spikes=spikes,
         anchor_times_s=anchors,
     )
@@ -233,11 +258,12 @@ def refine_arm(
         keep = position_inliers(positions)
     clipped = np.clip(timeline, times[0], times[-1])
     if settings.smooth_points and keep.sum() >= 2:
-        out_pos, plane, noise = _smooth_positions(times[keep], positions[keep], timeline, settings)
-        at_samples, _, _ = _smooth_positions(times[keep], positions[keep], times, settings)
+        out_pos, plane, noise, projected = _smooth_positions(times[keep], positions[keep], timeline, settings)
+        at_samples = _smooth_positions(times[keep], positions[keep], times, settings)[0]
     else:
         out_pos = np.stack([np.interp(clipped, times, positions[:, c]) for c in range(3)], axis=1)
         at_samples, plane, noise = positions, fit_plane(positions), estimate_noise(positions)
+        projected = False
     if settings.smooth_pose:
         errors = np.linalg.norm(positions - at_samples, axis=1)
         errors[~keep] = np.inf
@@ -253,6 +279,7 @@ def refine_arm(
         refined,
         plane,
         noise,
+        projected,
         int((~keep).sum()),
         [float(t) for t in key_times] if settings.smooth_pose else [],
     )
