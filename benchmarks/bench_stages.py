@@ -19,7 +19,7 @@ from pathlib import Path
 from binomap_core.demo.loader import load_demo
 from binomap_core.demo.testing import build_demo
 from binomap_core.stages.extract import extract
-from binomap_core.stages.refine import refine
+from binomap_core.stages.refine import refine, skill_settings
 
 
 def main() -> None:
@@ -68,7 +68,8 @@ def main() -> None:
 
 
 def accuracy(seeds: int) -> None:
-    """Print raw and refined RMSE against the synthetic ground truth per pair and seed."""
+    """Print raw and refined RMSE against the synthetic ground truth per pair and seed (stage 2 with
+    the demonstrated skill's smoothing settings, as ``learn`` runs it)."""
     from binomap_core import plugins
     from binomap_core.demo.ground_truth import trajectory_errors
     from binomap_core.demo.synth import synthesize
@@ -80,7 +81,8 @@ def accuracy(seeds: int) -> None:
                 synth = synthesize(pair, Path(tmp) / f"{pair}-{seed}", seed=seed)
                 t1 = time.perf_counter()
                 coarse = extract(load_demo(synth.folder))
-                refined = refine(coarse).refined
+                settings = skill_settings(coarse.skill)  # as learn refines it
+                refined = refine(coarse, settings).refined
                 arms = ("left", "right")
                 raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in arms})
                 ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in arms})
@@ -90,6 +92,7 @@ def accuracy(seeds: int) -> None:
                             "pair": pair,
                             "seed": seed,
                             "frames": len(coarse.frame_times),
+                            "n_anchors": settings.n_anchors,
                             "synth_s": round(t1 - t0, 2),
                             "raw": {k: round(v, 4) for k, v in raw.as_dict().items()},
                             "refined": {k: round(v, 4) for k, v in ref.as_dict().items()},

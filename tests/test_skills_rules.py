@@ -12,6 +12,7 @@ from binomap_core import plugins
 from binomap_core.models import SkillCategory
 from binomap_core.stages.adapt import SizeRule
 from binomap_core.stages.contact import ContactSettings
+from binomap_core.stages.refine import RefineSettings, skill_settings
 from binomap_skills.base import Skill, path_length, plane_residual
 from tests.test_adapt import bowl_primitive
 
@@ -59,9 +60,23 @@ def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> N
     assert s.contact_settings() == ContactSettings()
     assert s.contact_settings({"gamma": 0.7}).gamma == 0.7
     assert s.adapt_settings({"min_gap_m": 0.05}).min_gap_m == 0.05
+    assert s.refine_settings({"anchor_half_window": 2}).anchor_half_window == 2
+    assert skill_settings(name) == s.refine_settings()
     assert s.contact_rule() == {"single_arm": "single_arm", "primary_support": "primary_support"}.get(
         s.category.value, "symmetric"
     )
+
+
+def test_only_pivoting_declares_its_own_anchor_count() -> None:
+    # a pivot turns the hands 75-90 deg between two rests: n = 3 anchors cut the turn's corners
+    assert {name: skill(name).refine_settings().n_anchors for name in EXPECTED} == {
+        "poking": 3,
+        "pivoting": 8,
+        "pushing": 3,
+        "wrapping": 3,
+    }
+    assert skill_settings(None) == RefineSettings()
+    assert skill("pivoting").refine_settings({"n_anchors": 3}) == RefineSettings()
 
 
 def test_a_bad_contact_rule_is_refused() -> None:

@@ -19,10 +19,10 @@ from binomap_core.models import BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal.model import NominalMotion, TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
 from binomap_core.stages.extract import extract
-from binomap_core.stages.refine import refine
+from binomap_core.stages.refine import refine, skill_settings
 from binomap_core.verifiers_sim import SimVerifier, base_placement, with_lead
 
-PAIRS = ("wrapping-ball", "pivoting-box")
+PAIRS = ("wrapping-ball", "pivoting-box", "pivoting-bowl")
 
 
 @pytest.fixture(scope="session")
@@ -37,7 +37,7 @@ def test_synth_extract_refine_meets_the_accuracy_targets(
 ) -> None:
     synth = synth_demos[pair]
     coarse = extract(load_demo(synth.folder))
-    refined = refine(coarse).refined
+    refined = refine(coarse, skill_settings(coarse.skill)).refined
     raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in ("left", "right")})
     ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in ("left", "right")})
     assert ref.position_rmse_m <= 0.003 and ref.orientation_rmse_deg <= 5.0, (raw, ref)

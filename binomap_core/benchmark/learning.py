@@ -60,14 +60,13 @@ def learn_for_bench(
     from binomap_core.demo.synth import synthesize
     from binomap_core.stages.extract import ExtractSettings
     from binomap_core.stages.learn import LearnSettings, learn
-    from binomap_core.stages.refine import RefineSettings
     from binomap_core.tasks.model import find_task_pair
     from binomap_core.verifiers_sim import SimVerifier
 
     pair = find_task_pair(skill, category)
     settings = LearnSettings(
         extract=ExtractSettings(map_points=ablate != "map_points"),
-        refine=RefineSettings(smooth_points=ablate != "smooth_points", smooth_pose=ablate != "smooth_pose"),
+        hyperparameters={"smooth_points": ablate != "smooth_points", "smooth_pose": ablate != "smooth_pose"},
         seed=seed,
     )
     verifier: ContactVerifier = UnverifiedContact() if ablate == "adjust_contact" else SimVerifier()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -59,15 +60,17 @@ def _import(args: argparse.Namespace) -> CommandResult:
 
 def _refine(args: argparse.Namespace) -> CommandResult:
     from binomap_core.stages.plots import plot_refinement
-    from binomap_core.stages.refine import RefineSettings, refine
+    from binomap_core.stages.refine import refine, skill_settings
 
     start = time.perf_counter()
     coarse = load_model(CoarseTrajectory, args.coarse)
     loaded = time.perf_counter()
-    settings = RefineSettings(
+    declared = skill_settings(coarse.skill)
+    settings = replace(
+        declared,
         smooth_points=not args.no_smooth_points,
         smooth_pose=not args.no_smooth_pose,
-        n_anchors=args.anchors,
+        n_anchors=declared.n_anchors if args.anchors is None else args.anchors,
         rate_hz=args.rate,
     )
     result = refine(coarse, settings)
@@ -183,7 +186,11 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p = sub.add_parser("refine", help="stage 2: smooth a coarse trajectory onto one uniform timeline")
     p.add_argument("coarse", type=Path, help="a coarse_trajectory file")
     p.add_argument("--report", type=Path, help="write the JSON report (step figures, timings) here")
-    p.add_argument("--anchors", type=int, default=3, help="intermediate anchor frames n (default 3)")
+    p.add_argument(
+        "--anchors",
+        type=int,
+        help="intermediate anchor frames n (default: the demonstrated skill's, else 3 as in the paper)",
+    )
     p.add_argument("--rate", type=float, default=0.0, help="output rate [Hz] (default: the recording's fps)")
     p.add_argument("--no-smooth-points", action="store_true", help="ablation: no plane fit / B-spline")
     p.add_argument("--no-smooth-pose", action="store_true", help="ablation: no anchors / SLERP")

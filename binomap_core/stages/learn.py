@@ -37,7 +37,7 @@ from binomap_core.stages.contact import (
     measuring_directions,
 )
 from binomap_core.stages.extract import ExtractSettings, extract
-from binomap_core.stages.refine import RefineResult, RefineSettings, refine
+from binomap_core.stages.refine import RefineResult, refine
 from binomap_core.stages.trajectories import CoarseTrajectory
 from binomap_core.tasks.model import find_task_pair
 from binomap_core.verifiers import ContactVerifier
@@ -63,8 +63,10 @@ class LearnSettings:
 
     Fields:
         extract: stage 1.
-        refine: stage 2 smoothing.
-        hyperparameters: overrides of the skill's hyperparameters (``max_iterations``, ``d1_m``...).
+        hyperparameters: overrides of the skill's hyperparameters: stage 2's smoothing
+            (``n_anchors``, ``smooth_pose``... of
+            :class:`~binomap_core.stages.refine.RefineSettings`) and contact adjustment
+            (``max_iterations``, ``d1_m``...).
         seed: seed passed to the verifier.
         perceive_base: when the demo records the object's placement, take o_base from the robot's
             own two fused cameras there (as the paper does at deployment) rather than from the
@@ -72,7 +74,6 @@ class LearnSettings:
     """
 
     extract: ExtractSettings = field(default_factory=ExtractSettings)
-    refine: RefineSettings = field(default_factory=RefineSettings)
     hyperparameters: Mapping[str, HyperValue] = field(default_factory=dict)
     seed: int = 0
     perceive_base: bool = True
@@ -156,14 +157,15 @@ def learn(
         raise InputError(
             "the demo has no object cloud (no masks)", path=demo.folder / DEMO_FILE, field="has_masks"
         )
+    hyper = {**skill.default_hyperparameters(), **s.hyperparameters}
+    smoothing = skill.refine_settings(hyper)
     tic = time.perf_counter()
-    refined = refine(coarse, s.refine)
+    refined = refine(coarse, smoothing)
     timings["stage2_smooth"] = time.perf_counter() - tic
     cloud = coarse.object_cloud
     placement = meta.object_placement
     if s.perceive_base and placement is not None:
         cloud = perceive_base_cloud(category, resolved, placement, pair.initial_state, s.seed)
-    hyper = {**skill.default_hyperparameters(), **s.hyperparameters}
     arms = refined.refined.arms()
     starts = {a: refined.refined.arm(a).positions[0] for a in arms}  # type: ignore[union-attr]
     if len(arms) == 2:
@@ -191,7 +193,7 @@ def learn(
                 "extract": {
                     k: v for k, v in vars(s.extract).items() if isinstance(v, bool | int | float | str)
                 },
-                "refine": s.refine.as_hyperparameters(),
+                "refine": smoothing.as_hyperparameters(),
                 "base_placement": placement.model_dump()
                 if placement is not None
                 else {"x": float(geometry.centroid[0]), "y": float(geometry.centroid[1]), "yaw": 0.0},

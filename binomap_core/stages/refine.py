@@ -3,8 +3,8 @@
 Per arm: reject position spikes, fit the least-squares plane (Eq. 2, by SVD), project onto it,
 smooth with a cubic B-spline in plane coordinates whose smoothing factor comes from the
 estimated noise and whose ends are clamped to local linear fits; pick anchor frames (start, end
-and the top-n intermediate frames with the least positional error) and SLERP between them
-(Eq. 3); resample both arms on one uniform timeline. Each component can be switched off for the
+and the top-n intermediate frames with the least positional error; n = 3 as in the paper unless
+the skill declares its own ``n_anchors``) and SLERP between them (Eq. 3); resample both arms on one uniform timeline. Each component can be switched off for the
 ablation (``smooth_points``, ``smooth_pose``; ``map_points`` belongs to stage 1).
 """
 
@@ -259,6 +259,21 @@ def refine_arm(
     return refined, report
 
 
+def skill_settings(skill: str | None) -> RefineSettings:
+    """The smoothing settings the registered skill ``skill`` declares in its hyperparameters (for
+    example the pivoting skill's ``n_anchors``); the defaults when ``skill`` is ``None``.
+
+    Raises:
+        UnknownPluginError: no skill of that name is registered.
+    """
+    if skill is None:
+        return RefineSettings()
+    from binomap_core import plugins
+
+    settings: RefineSettings = plugins.get("skill", skill).refine_settings()
+    return settings
+
+
 def uniform_timeline(t_s: float, t_e: float, rate_hz: float) -> np.ndarray:
     """Uniform times from ``t_s`` to ``t_e`` [s] at ``rate_hz`` [Hz], both ends included."""
     n = max(2, round((t_e - t_s) * rate_hz) + 1)
@@ -266,7 +281,10 @@ def uniform_timeline(t_s: float, t_e: float, rate_hz: float) -> np.ndarray:
 
 
 def refine(coarse: CoarseTrajectory, settings: RefineSettings | None = None) -> RefineResult:
-    """Stage 2 on both arms: the refined trajectory on one uniform timeline, and the reports."""
+    """Stage 2 on both arms: the refined trajectory on one uniform timeline, and the reports.
+
+    ``settings`` default to :class:`RefineSettings` (the paper's n = 3); ``learn`` passes the
+    demonstrated skill's (:func:`skill_settings`)."""
     settings = settings or RefineSettings()
     timeline = uniform_timeline(coarse.t_s, coarse.t_e, settings.rate_hz or coarse.fps)
     arms: dict[Arm, PoseTrajectory | None] = {"left": None, "right": None}

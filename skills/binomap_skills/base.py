@@ -5,8 +5,9 @@ A skill is registered through the hook ``binomap_skills`` and declares
 - ``name``, ``category`` (:class:`SkillCategory`) and ``primary_arm`` (for a single-arm skill its
   handedness, ``"left"`` or ``"right"``; ``None`` for cooperative skills);
 - ``task_pairs``: the names of the registered task pairs it serves (hook ``binomap_task_pairs``);
-- ``hyperparameters``: its serialisable defaults (stage 2's ``d1_m``, ``gamma``, ... and stage 3's
-  bounds), turned into settings by :meth:`Skill.contact_settings` and :meth:`Skill.adapt_settings`;
+- ``hyperparameters``: its serialisable defaults (stage 2's smoothing ``n_anchors``, ... and contact
+  adjustment ``d1_m``, ``gamma``, ..., and stage 3's bounds), turned into settings by
+  :meth:`Skill.refine_settings`, :meth:`Skill.contact_settings` and :meth:`Skill.adapt_settings`;
 - its **motion-pattern constraints** (:meth:`Skill.check_constraints`: every arm coplanar, plus
   the skill's own :meth:`Skill.motion_constraints`);
 - its **parameterisation rule**: the characteristic dimension is measured on the horizontal slice
@@ -35,6 +36,7 @@ from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
 from binomap_core.stages.adapt import AdaptSettings, Resized, SizeRule, apply_size_rule, inter_arm_direction
 from binomap_core.stages.contact import DEFAULT_RULE, RULES, ContactSettings, Rule
+from binomap_core.stages.refine import RefineSettings
 
 COPLANAR_TOLERANCE_M = 0.01
 """Default largest distance of an arm's waypoint from that arm's best-fit plane [m]."""
@@ -100,10 +102,12 @@ class Skill(ABC):
 
     # ------------------------------------------------------------------ hyperparameters
     def default_hyperparameters(self) -> dict[str, HyperValue]:
-        """The defaults: stage 2's contact rule and settings, stage 3's bounds, then the skill's own."""
+        """The defaults: stage 2's smoothing settings, contact rule and contact settings, stage 3's
+        bounds, then the skill's own (which may override any of them, e.g. ``n_anchors``)."""
         contact = ContactSettings()
         adapt = AdaptSettings()
         base: dict[str, HyperValue] = {
+            **RefineSettings().as_hyperparameters(),
             "contact_rule": DEFAULT_RULE[self.category],
             "size_rule": str(self.size_rule),
             "coplanar_tolerance_m": COPLANAR_TOLERANCE_M,
@@ -131,6 +135,10 @@ class Skill(ABC):
             if rule == known:
                 return known
         raise ValueError(f"skill '{self.name}': unknown contact_rule '{rule}' (rules: {', '.join(RULES)})")
+
+    def refine_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> RefineSettings:
+        """Stage 2's smoothing settings from the hyperparameters (``overrides`` win)."""
+        return _settings(RefineSettings, self._values(overrides))
 
     def contact_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> ContactSettings:
         """Stage 2's settings from the hyperparameters (``overrides`` win, e.g. a primitive's own)."""
