@@ -69,7 +69,7 @@ def main() -> None:
 
 def accuracy(seeds: int) -> None:
     """Print raw and refined RMSE against the synthetic ground truth per pair and seed (stage 2 with
-    the demonstrated skill's smoothing settings, as ``learn`` runs it)."""
+    the demonstrated skill's and task pair's smoothing settings, as ``learn`` runs it)."""
     from binomap_core import plugins
     from binomap_core.demo.ground_truth import trajectory_errors
     from binomap_core.demo.synth import synthesize
@@ -81,7 +81,8 @@ def accuracy(seeds: int) -> None:
                 synth = synthesize(pair, Path(tmp) / f"{pair}-{seed}", seed=seed)
                 t1 = time.perf_counter()
                 coarse = extract(load_demo(synth.folder))
-                settings = skill_settings(coarse.skill)  # as learn refines it
+                task = plugins.get("task_pair", pair)
+                settings = skill_settings(task.skill, task.category)  # as learn refines it
                 refined = refine(coarse, settings).refined
                 arms = ("left", "right")
                 raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in arms})

@@ -11,6 +11,7 @@ import pytest
 from binomap_core import plugins
 from binomap_core.cli.main import main
 from binomap_core.execution import RolloutRunner, TrialSpec
+from binomap_core.execution.runner import RunnerSettings, _spawn
 from binomap_core.execution.trials import run_series, sample_placement, trial_seeds
 from binomap_core.execution.video import FrameRecorder, VideoSettings
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
@@ -39,6 +40,29 @@ def test_ball_wrap_succeeds_end_to_end_and_reports_link_frame_poses(runner: Roll
     assert np.linalg.norm(end[:2] - start[:2] - BALL_CARRY_XY_M) < 0.02
     assert 0.0 < result.peak_force_n < pair.max_force_n
     assert set(result.to_dict()) >= TRIAL_KEYS
+
+
+def test_a_resting_object_sleeps_and_a_finger_wakes_it(runner: RolloutRunner) -> None:
+    pair = get_task_pair("wrapping-ball")
+    size = get_category("ball").base
+    placement = TrialPlacement(0.0, 0.0, 0.0)
+    spec = TrialSpec(pair, size, placement, get_nominal_motion(pair.name).build(size, placement), 3)
+    backend = runner.backend(pair)
+    for allow, expect_frozen in ((False, False), (True, True)):
+        backend.reset(0)
+        scene = _spawn(backend, spec, allow)
+        backend.step(round(3.0 / pair.timestep_s))  # longer than Bullet's 2 s sleep timeout
+        speed = np.abs(np.concatenate(backend.client.getBaseVelocity(scene.body))).max()
+        assert (speed == 0.0) == expect_frozen, speed
+    awake = RolloutRunner(runner.adapter, RunnerSettings(allow_sleeping=False))
+    try:
+        results = [r.run(spec) for r in (runner, awake)]
+    finally:
+        awake.close()
+    # the approach outlasts the sleep timeout, so the sleeping ball was woken by the fingers
+    assert all(r.success for r in results), [r.failure_reason for r in results]
+    ends = [np.array(r.final_object_pose.position) for r in results]
+    assert np.linalg.norm(ends[0] - ends[1]) < 1e-3
 
 
 def test_an_unreachable_motion_is_a_failed_trial_not_an_exception(runner: RolloutRunner) -> None:

@@ -67,16 +67,15 @@ def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> N
     )
 
 
-def test_only_pivoting_declares_its_own_anchor_count() -> None:
-    # a pivot turns the hands 75-90 deg between two rests: n = 3 anchors cut the turn's corners
-    assert {name: skill(name).refine_settings().n_anchors for name in EXPECTED} == {
-        "poking": 3,
-        "pivoting": 8,
-        "pushing": 3,
-        "wrapping": 3,
+def test_only_the_bowl_flip_declares_its_own_anchor_count() -> None:
+    # the flip turns the hands 75 deg between two rests: n = 3 anchors cut the turn's corners
+    counts = {
+        name: plugins.get("task_pair", name).n_anchors for name in plugins.registry("task_pair").names()
     }
+    assert {name: n for name, n in counts.items() if n is not None} == {"pivoting-bowl": 8}
+    assert skill_settings("pivoting", "bowl").n_anchors == 8
+    assert skill_settings("pivoting", "box") == skill_settings("pivoting") == RefineSettings()
     assert skill_settings(None) == RefineSettings()
-    assert skill("pivoting").refine_settings({"n_anchors": 3}) == RefineSettings()
 
 
 def test_a_bad_contact_rule_is_refused() -> None:

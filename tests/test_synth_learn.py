@@ -37,7 +37,8 @@ def test_synth_extract_refine_meets_the_accuracy_targets(
 ) -> None:
     synth = synth_demos[pair]
     coarse = extract(load_demo(synth.folder))
-    refined = refine(coarse, skill_settings(coarse.skill)).refined
+    task = plugins.get("task_pair", pair)
+    refined = refine(coarse, skill_settings(task.skill, task.category)).refined
     raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in ("left", "right")})
     ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in ("left", "right")})
     assert ref.position_rmse_m <= 0.003 and ref.orientation_rmse_deg <= 5.0, (raw, ref)

@@ -189,7 +189,8 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument(
         "--anchors",
         type=int,
-        help="intermediate anchor frames n (default: the demonstrated skill's, else 3 as in the paper)",
+        help="intermediate anchor frames n (default: the demonstrated skill's, else 3 as in the paper;"
+        " the bowl flip's learn uses 8)",
     )
     p.add_argument("--rate", type=float, default=0.0, help="output rate [Hz] (default: the recording's fps)")
     p.add_argument("--no-smooth-points", action="store_true", help="ablation: no plane fit / B-spline")

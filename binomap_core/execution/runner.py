@@ -2,8 +2,9 @@
 
 A trial builds the scene (robot, table, the object in its initial state, settled), plans the
 approach, the primitive and the retreat on one timeline through :func:`plan_joint_trajectory`,
-executes it by position control (the object is moved by contact only), settles, and judges the
-pair's predicate on the settled state.
+executes it by position control (the object is moved by contact only; while it rests untouched,
+Bullet may deactivate it until a finger touches it: :attr:`RunnerSettings.allow_sleeping`), settles,
+and judges the pair's predicate on the settled state.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pybullet
 
 from binomap_adapters.base import RobotAdapter
 from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
@@ -37,6 +39,10 @@ IK_SETTINGS = IKSettings(position_tolerance_m=5e-4, orientation_tolerance_rad=5e
 ARM_GAP_M = 0.005
 """Smallest arm-arm distance the plan keeps: the backend's safety layer refuses closer [m]."""
 OBJECT_LABEL = "object"
+SLEEP_THRESHOLD = 1e-8
+"""Bullet lets a body sleep once the sum of its squared base velocities [m^2/s^2 + rad^2/s^2]
+stays below this for 2 s. Bullet's default, 0.05 (0.2 m/s or rad/s), froze a slowly rocking
+bowl at 42 deg; 1e-8 (1e-4 m/s or rad/s) freezes only a body at rest (a resting bowl: 3e-7)."""
 """Contact label of the task's object in the backend's logs."""
 
 
@@ -50,6 +56,10 @@ class RunnerSettings:
         collision: the pre-execution collision check (arm-arm, arm-table).
         check_collisions: run that check (off only to watch what a colliding motion would do).
         approach: approach and retreat.
+        allow_sleeping: let Bullet deactivate the trial's objects once they have been still for
+            its sleep timeout (2 s); any contact with a moving body (a finger) wakes them. A
+            deactivated object's contacts with the fixed table are not computed: the inverted
+            bowl's 120 rim contacts cost 1.0 ms of a 1.1 ms step while the arms approach.
     """
 
     initial_settle_s: float = 2.0
@@ -57,6 +67,7 @@ class RunnerSettings:
     collision: CollisionSettings = field(default_factory=lambda: CollisionSettings(min_arm_gap_m=ARM_GAP_M))
     check_collisions: bool = True
     approach: ApproachSettings = field(default_factory=ApproachSettings)
+    allow_sleeping: bool = True
 
     def __post_init__(self) -> None:
         if self.initial_settle_s <= 0.0 or self.final_settle_s < REST_DURATION_S:
@@ -114,7 +125,7 @@ class RolloutRunner:
         tic = time.perf_counter()
         backend = self.backend(spec.pair)
         backend.reset(spec.seed)
-        scene = _spawn(backend, spec)
+        scene = _spawn(backend, spec, self.settings.allow_sleeping)
         cid = backend.client._client
         bodies = [scene.body, *scene.companions]
         settle(cid, bodies, backend.physics.timestep_s, 0.2, self.settings.initial_settle_s)
@@ -198,7 +209,7 @@ class _Scene:
     table: int
 
 
-def _spawn(backend: SimBackend, spec: TrialSpec) -> _Scene:
+def _spawn(backend: SimBackend, spec: TrialSpec, allow_sleeping: bool) -> _Scene:
     category = get_category(spec.pair.category)
     T = backend.adapter.task_to_world(spec.placement.matrix())
     pose = Pose.from_matrix(T)
@@ -208,6 +219,14 @@ def _spawn(backend: SimBackend, spec: TrialSpec) -> _Scene:
     backend.labels[spawned.body_id] = OBJECT_LABEL
     for i, c in enumerate(spawned.companion_ids):
         backend.labels[c] = f"load{i}"
+    if allow_sleeping:
+        for body in (spawned.body_id, *spawned.companion_ids):
+            backend.client.changeDynamics(
+                body,
+                -1,
+                activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING,
+                sleepThreshold=SLEEP_THRESHOLD,
+            )
     table = next(b for b, label in backend.labels.items() if label == "table")
     return _Scene(spawned.body_id, spawned.companion_ids, table)
 

@@ -63,7 +63,7 @@ class LearnSettings:
 
     Fields:
         extract: stage 1.
-        hyperparameters: overrides of the skill's hyperparameters: stage 2's smoothing
+        hyperparameters: overrides of the skill's and the task pair's hyperparameters: stage 2's smoothing
             (``n_anchors``, ``smooth_pose``... of
             :class:`~binomap_core.stages.refine.RefineSettings`) and contact adjustment
             (``max_iterations``, ``d1_m``...).
@@ -157,7 +157,7 @@ def learn(
         raise InputError(
             "the demo has no object cloud (no masks)", path=demo.folder / DEMO_FILE, field="has_masks"
         )
-    hyper = {**skill.default_hyperparameters(), **s.hyperparameters}
+    hyper = {**skill.default_hyperparameters(), **pair.hyperparameter_overrides(), **s.hyperparameters}
     smoothing = skill.refine_settings(hyper)
     tic = time.perf_counter()
     refined = refine(coarse, smoothing)

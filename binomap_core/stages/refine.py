@@ -4,7 +4,7 @@ Per arm: reject position spikes, fit the least-squares plane (Eq. 2, by SVD), pr
 smooth with a cubic B-spline in plane coordinates whose smoothing factor comes from the
 estimated noise and whose ends are clamped to local linear fits; pick anchor frames (start, end
 and the top-n intermediate frames with the least positional error; n = 3 as in the paper unless
-the skill declares its own ``n_anchors``) and SLERP between them (Eq. 3); resample both arms on one uniform timeline. Each component can be switched off for the
+the skill or the task pair declares its own ``n_anchors``) and SLERP between them (Eq. 3); resample both arms on one uniform timeline. Each component can be switched off for the
 ablation (``smooth_points``, ``smooth_pose``; ``map_points`` belongs to stage 1).
 """
 
@@ -259,18 +259,21 @@ def refine_arm(
     return refined, report
 
 
-def skill_settings(skill: str | None) -> RefineSettings:
-    """The smoothing settings the registered skill ``skill`` declares in its hyperparameters (for
-    example the pivoting skill's ``n_anchors``); the defaults when ``skill`` is ``None``.
+def skill_settings(skill: str | None, category: str | None = None) -> RefineSettings:
+    """The smoothing settings ``learn`` uses for a demonstration of the registered skill ``skill``:
+    the skill's hyperparameters, overridden by those of its task pair on object ``category`` when
+    given (the bowl flip's ``n_anchors``); the defaults when ``skill`` is ``None``.
 
     Raises:
-        UnknownPluginError: no skill of that name is registered.
+        UnknownPluginError: no such skill or task pair is registered.
     """
     if skill is None:
         return RefineSettings()
     from binomap_core import plugins
+    from binomap_core.tasks.model import find_task_pair
 
-    settings: RefineSettings = plugins.get("skill", skill).refine_settings()
+    overrides = {} if category is None else find_task_pair(skill, category).hyperparameter_overrides()
+    settings: RefineSettings = plugins.get("skill", skill).refine_settings(overrides)
     return settings
 
 

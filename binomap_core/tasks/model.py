@@ -91,6 +91,8 @@ class TaskPair:
         max_force_n: over-compression bound on the object-arm contact force [N].
         timestep_s: physics step of the scene [s].
         solver_iterations: constraint-solver iterations of the scene [-].
+        n_anchors: stage 2's intermediate orientation anchors for demonstrations of this pair
+            (``None``: the skill's ``n_anchors``, by default the paper's 3) [-].
     """
 
     name: str
@@ -105,6 +107,7 @@ class TaskPair:
     max_force_n: float = DEFAULT_FORCE_BOUND_N
     timestep_s: float = 1.0 / 240.0
     solver_iterations: int = 150
+    n_anchors: int | None = None
 
     def __post_init__(self) -> None:
         if self.name != f"{self.skill}-{self.category}":
@@ -117,6 +120,12 @@ class TaskPair:
             raise ValueError("cooperative pairs have no primary arm; the others need one")
         if self.max_force_n <= 0.0 or self.timestep_s <= 0.0 or self.solver_iterations < 1:
             raise ValueError("max_force_n and timestep_s must be positive, solver_iterations >= 1")
+        if self.n_anchors is not None and self.n_anchors < 0:
+            raise ValueError("n_anchors must be non-negative")
+
+    def hyperparameter_overrides(self) -> dict[str, int]:
+        """The skill hyperparameters this pair overrides (``n_anchors`` when it declares one)."""
+        return {} if self.n_anchors is None else {"n_anchors": self.n_anchors}
 
     def judge(self, state: SettledState) -> Verdict:
         """The common conditions (force bound, at rest, on the table, released), then the goal."""

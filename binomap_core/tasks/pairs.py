@@ -16,6 +16,16 @@ on the line between the hands, so that each hand's path (squeeze, lift, carry) l
 plane [m]."""
 YAWED = PlacementRange(half_yaw_rad=math.radians(15.0))
 """Placements of objects whose yaw matters: +-3 cm and +-15 deg."""
+BOWL_ANCHORS = 8
+"""Stage 2's intermediate orientation anchors n for bowl flips [-] (the paper's default is 3).
+
+The flip rests, turns both hands 75 deg in 3 s of its 7.5 s contact window and rests again.
+Anchors are chosen by positional error, blind to where the turn starts and ends, so SLERP between
+3 of them cuts the turn's corners: over seeds 0-9 of the synthetic demonstrator the refined
+orientation error was 3.5-9.8 deg, of which SLERP through the true orientations at the same anchor
+times accounts for 2.7-9.1 deg. With n = 8 it is 2.4-4.5 deg. The box and the bottle, whose turns
+fill their windows, keep n = 3: with n = 4 to 8 the box's learn at seed 0 found no candidate
+(with n = 3 it succeeds at k = 5), though its orientation error is no larger (README)."""
 
 
 def task_pairs() -> list[TaskPair]:
@@ -54,6 +64,7 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             PlacementRange(),
             "flip an upside-down bowl upright",
+            n_anchors=BOWL_ANCHORS,
         ),
         TaskPair(
             "pivoting-box",
