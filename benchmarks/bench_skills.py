@@ -9,7 +9,7 @@ and saved in ``--dir``/primitives; every row of the pair runs that same file (``
 is written atomically to ``--dir`` as soon as it completes; rows already there are skipped, so an
 interrupted run resumes. The markdown table is built from whatever rows exist.
 
-Run: ``.venv/bin/python benchmarks/bench_skills.py [--only PAIR_OR_ROW ...] [--trials N] [--workers W]``
+Run: ``.venv/bin/python benchmarks/bench_skills.py [--only PAIR_OR_ROW ...] [--exact] [--trials N] [--workers W]``
 (``--trials`` overrides every row's trial count, e.g. 5 for first figures; ``--table`` only prints).
 """
 
@@ -97,11 +97,12 @@ def rows() -> list[Row]:
     return out
 
 
-def selected(all_rows: list[Row], only: list[str]) -> list[Row]:
-    """The rows named in ``only`` (a row name, or a pair name for all its rows); all without ``only``."""
+def selected(all_rows: list[Row], only: list[str], exact: bool = False) -> list[Row]:
+    """The rows named in ``only`` (a row name, or a pair name for all its rows; with ``exact`` only
+    rows of that name, so a pair's name picks its instance row alone); all without ``only``."""
     if not only:
         return all_rows
-    picked = [r for r in all_rows if r.name in only or r.pair in only]
+    picked = [r for r in all_rows if r.name in only or (r.pair in only and not exact)]
     unknown = [o for o in only if not any(o in (r.name, r.pair) for r in all_rows)]
     if unknown:
         raise SystemExit(f"unknown rows: {', '.join(unknown)} (rows: {', '.join(r.name for r in all_rows)})")
@@ -151,6 +152,9 @@ def load_results(folder: Path, wanted: list[Row]) -> dict[str, dict[str, Any]]:
 def run() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", action="append", default=[], help="a row or pair name; repeatable")
+    parser.add_argument(
+        "--exact", action="store_true", help="--only names rows exactly (a pair's name: its instance row)"
+    )
     parser.add_argument("--trials", type=int, help="trials of every row (default: the row's own)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
@@ -160,7 +164,7 @@ def run() -> int:
     )
     parser.add_argument("--table", action="store_true", help="only print the table of existing rows")
     args = parser.parse_args()
-    wanted = selected(rows(), args.only)
+    wanted = selected(rows(), args.only, args.exact)
     args.dir.mkdir(parents=True, exist_ok=True)
     failed = []
     fresh: set[str] | None = set() if args.redo else None

@@ -40,6 +40,7 @@ def test_rows_are_selected_by_row_or_pair_name(script: ModuleType) -> None:
         "pivoting-bowl", "pivoting-bowl@category", "pivoting-bowl@ablate-adjust_contact", "pivoting-bowl@dual_xarm6",
     }  # fmt: skip
     assert [r.name for r in script.selected(rows, ["wrapping-ball@category"])] == ["wrapping-ball@category"]
+    assert [r.name for r in script.selected(rows, ["pivoting-bowl"], exact=True)] == ["pivoting-bowl"]
     with pytest.raises(SystemExit, match="unknown rows: bowling"):
         script.selected(rows, ["bowling"])
 

@@ -26,6 +26,13 @@ orientation error was 3.5-9.8 deg, of which SLERP through the true orientations 
 times accounts for 2.7-9.1 deg. With n = 8 it is 2.4-4.5 deg. The box and the bottle, whose turns
 fill their windows, keep n = 3: with n = 4 to 8 the box's learn at seed 0 found no candidate
 (with n = 3 it succeeds at k = 5), though its orientation error is no larger (README)."""
+BASKET_ANCHORS = 22
+"""Stage 2's intermediate orientation anchors n for the face-down basket [-].
+
+Its 17 s contact window holds two grips, each turning the hands from -20 to 60 deg, and two swings
+back between them: four turns, which SLERP through 3 anchors flattens (refined orientation error
+24.3-24.6 deg on seeds 0-1). Over seeds 0-2: n = 14 gives 4.0-5.3 deg, n = 18 3.7-4.5 deg, n = 22
+2.9-3.9 deg, n = 26 3.0-3.8 deg. The ball, the other wrapping pair, keeps n = 3."""
 
 
 def task_pairs() -> list[TaskPair]:
@@ -121,5 +128,6 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             YAWED,
             "reorient a face-down basket to face-up",
+            n_anchors=BASKET_ANCHORS,
         ),
     ]
