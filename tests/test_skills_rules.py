@@ -67,20 +67,15 @@ def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> N
     )
 
 
-def test_only_the_bowl_flip_and_the_basket_declare_their_own_anchor_count() -> None:
-    # the flip turns the hands 75 deg between two rests, the basket turns them four times:
-    # n = 3 anchors cut the turns' corners
+def test_only_the_basket_declares_its_own_anchor_count() -> None:
+    # the basket turns the hands four times in its window: n = 3 anchors flatten the turns
     counts = {
         name: plugins.get("task_pair", name).n_anchors for name in plugins.registry("task_pair").names()
     }
-    assert {name: n for name, n in counts.items() if n is not None} == {
-        "pivoting-bowl": 8,
-        "wrapping-basket": 22,
-    }
-    assert skill_settings("pivoting", "bowl").n_anchors == 8
+    assert {name: n for name, n in counts.items() if n is not None} == {"wrapping-basket": 22}
     assert skill_settings("wrapping", "basket").n_anchors == 22
     assert skill_settings("wrapping", "ball") == skill_settings("wrapping") == RefineSettings()
-    assert skill_settings("pivoting", "box") == skill_settings("pivoting") == RefineSettings()
+    assert skill_settings("pivoting", "bowl") == skill_settings("pivoting") == RefineSettings()
     assert skill_settings(None) == RefineSettings()
 
 

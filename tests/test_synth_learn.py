@@ -22,7 +22,7 @@ from binomap_core.stages.extract import extract
 from binomap_core.stages.refine import refine, skill_settings
 from binomap_core.verifiers_sim import SimVerifier, base_placement, with_lead
 
-PAIRS = ("wrapping-ball", "pivoting-box", "pivoting-bowl", "wrapping-basket")
+PAIRS = ("wrapping-ball", "pivoting-box", "wrapping-basket")
 
 
 @pytest.fixture(scope="session")

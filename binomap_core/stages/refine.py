@@ -289,7 +289,7 @@ def refine_arm(
 def skill_settings(skill: str | None, category: str | None = None) -> RefineSettings:
     """The smoothing settings ``learn`` uses for a demonstration of the registered skill ``skill``:
     the skill's hyperparameters, overridden by those of its task pair on object ``category`` when
-    given (the bowl flip's ``n_anchors``); the defaults when ``skill`` is ``None``.
+    given (the face-down basket's ``n_anchors``); the defaults when ``skill`` is ``None``.
 
     Raises:
         UnknownPluginError: no such skill or task pair is registered.

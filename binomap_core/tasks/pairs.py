@@ -16,23 +16,18 @@ on the line between the hands, so that each hand's path (squeeze, lift, carry) l
 plane [m]."""
 YAWED = PlacementRange(half_yaw_rad=math.radians(15.0))
 """Placements of objects whose yaw matters: +-3 cm and +-15 deg."""
-BOWL_ANCHORS = 8
-"""Stage 2's intermediate orientation anchors n for bowl flips [-] (the paper's default is 3).
-
-The flip rests, turns both hands 75 deg in 3 s of its 7.5 s contact window and rests again.
-Anchors are chosen by positional error, blind to where the turn starts and ends, so SLERP between
-3 of them cuts the turn's corners: over seeds 0-9 of the synthetic demonstrator the refined
-orientation error was 3.5-9.8 deg, of which SLERP through the true orientations at the same anchor
-times accounts for 2.7-9.1 deg. With n = 8 it is 2.4-4.5 deg. The box and the bottle, whose turns
-fill their windows, keep n = 3: with n = 4 to 8 the box's learn at seed 0 found no candidate
-(with n = 3 it succeeds at k = 5), though its orientation error is no larger (README)."""
 BASKET_ANCHORS = 22
 """Stage 2's intermediate orientation anchors n for the face-down basket [-].
 
 Its 17 s contact window holds two grips, each turning the hands from -20 to 60 deg, and two swings
 back between them: four turns, which SLERP through 3 anchors flattens (refined orientation error
 24.3-24.6 deg on seeds 0-1). Over seeds 0-2: n = 14 gives 4.0-5.3 deg, n = 18 3.7-4.5 deg, n = 22
-2.9-3.9 deg, n = 26 3.0-3.8 deg. The ball, the other wrapping pair, keeps n = 3."""
+2.9-3.9 deg, n = 26 3.0-3.8 deg. The ball, the other wrapping pair, keeps n = 3.
+
+The pivots keep n = 3 too, although the bowl flip's refined orientation error is then 3.5-7.3 deg
+over seeds 0-2 (with n = 8: 3.5-3.6 deg): with n = 8 the learned bowl found no verified candidate
+at the skills benchmark's seed 0 (1/5 trials), with n = 3 it verified at k = 8 (3/5); with n = 4
+to 8 the box's learn at seed 0 found no candidate either, with n = 3 it succeeds at k = 5."""
 
 
 def task_pairs() -> list[TaskPair]:
@@ -71,7 +66,6 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             PlacementRange(),
             "flip an upside-down bowl upright",
-            n_anchors=BOWL_ANCHORS,
         ),
         TaskPair(
             "pivoting-box",
