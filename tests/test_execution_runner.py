@@ -54,11 +54,11 @@ def test_a_resting_object_sleeps_and_a_finger_wakes_it(runner: RolloutRunner) ->
         backend.step(round(3.0 / pair.timestep_s))  # longer than Bullet's 2 s sleep timeout
         speed = np.abs(np.concatenate(backend.client.getBaseVelocity(scene.body))).max()
         assert (speed == 0.0) == expect_frozen, speed
-    awake = RolloutRunner(runner.adapter, RunnerSettings(allow_sleeping=False))
+    sleepy = RolloutRunner(runner.adapter, RunnerSettings(allow_sleeping=True))
     try:
-        results = [r.run(spec) for r in (runner, awake)]
+        results = [r.run(spec) for r in (sleepy, runner)]
     finally:
-        awake.close()
+        sleepy.close()
     # the approach outlasts the sleep timeout, so the sleeping ball was woken by the fingers
     assert all(r.success for r in results), [r.failure_reason for r in results]
     ends = [np.array(r.final_object_pose.position) for r in results]

@@ -2,8 +2,9 @@
 
 A trial builds the scene (robot, table, the object in its initial state, settled), plans the
 approach, the primitive and the retreat on one timeline through :func:`plan_joint_trajectory`,
-executes it by position control (the object is moved by contact only; while it rests untouched,
-Bullet may deactivate it until a finger touches it: :attr:`RunnerSettings.allow_sleeping`), settles,
+executes it by position control (the object is moved by contact only; with
+:attr:`RunnerSettings.allow_sleeping`, Bullet may deactivate it while it rests untouched, until a
+finger touches it), settles,
 and judges the pair's predicate on the settled state.
 """
 
@@ -59,7 +60,10 @@ class RunnerSettings:
         allow_sleeping: let Bullet deactivate the trial's objects once they have been still for
             its sleep timeout (2 s); any contact with a moving body (a finger) wakes them. A
             deactivated object's contacts with the fixed table are not computed: the inverted
-            bowl's 120 rim contacts cost 1.0 ms of a 1.1 ms step while the arms approach.
+            bowl's 120 rim contacts cost 1.0 ms of a 1.1 ms step while the arms approach, and one
+            bowl learn took 143 s instead of 200 s. Off by default: a woken object's contacts
+            start afresh, which changes the outcome of chaotic trials (nominal bowl flip on
+            dual_xarm6 16/20 instead of 19/20, face-down basket 17/20 instead of 18/20).
     """
 
     initial_settle_s: float = 2.0
@@ -67,7 +71,7 @@ class RunnerSettings:
     collision: CollisionSettings = field(default_factory=lambda: CollisionSettings(min_arm_gap_m=ARM_GAP_M))
     check_collisions: bool = True
     approach: ApproachSettings = field(default_factory=ApproachSettings)
-    allow_sleeping: bool = True
+    allow_sleeping: bool = False
 
     def __post_init__(self) -> None:
         if self.initial_settle_s <= 0.0 or self.final_settle_s < REST_DURATION_S:
