@@ -40,11 +40,11 @@ IK_SETTINGS = IKSettings(position_tolerance_m=5e-4, orientation_tolerance_rad=5e
 ARM_GAP_M = 0.005
 """Smallest arm-arm distance the plan keeps: the backend's safety layer refuses closer [m]."""
 OBJECT_LABEL = "object"
+"""Contact label of the task's object in the backend's logs."""
 SLEEP_THRESHOLD = 1e-8
 """Bullet lets a body sleep once the sum of its squared base velocities [m^2/s^2 + rad^2/s^2]
 stays below this for 2 s. Bullet's default, 0.05 (0.2 m/s or rad/s), froze a slowly rocking
 bowl at 42 deg; 1e-8 (1e-4 m/s or rad/s) freezes only a body at rest (a resting bowl: 3e-7)."""
-"""Contact label of the task's object in the backend's logs."""
 
 
 @dataclass(frozen=True)

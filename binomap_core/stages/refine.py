@@ -1,11 +1,13 @@
 """Stage 2, motion smoothness optimisation (paper Sec. III-C-1, Eqs. 2-3).
 
 Per arm: reject position spikes, fit the least-squares plane (Eq. 2, by SVD), project onto it
-when the path is planar within its noise (``planar_noise_ratio``), smooth with a cubic B-spline in plane coordinates whose smoothing factor comes from the
-estimated noise and whose ends are clamped to local linear fits; pick anchor frames (start, end
-and the top-n intermediate frames with the least positional error; n = 3 as in the paper unless
-the skill or the task pair declares its own ``n_anchors``) and SLERP between them (Eq. 3); resample both arms on one uniform timeline. Each component can be switched off for the
-ablation (``smooth_points``, ``smooth_pose``; ``map_points`` belongs to stage 1).
+when the path is planar within its noise (``planar_noise_ratio``), smooth with a cubic B-spline in
+plane coordinates whose smoothing factor comes from the estimated noise and whose ends are clamped
+to local linear fits; pick anchor frames (start, end and the top-n intermediate frames with the
+least positional error; n = 3 as in the paper unless the skill or the task pair declares its own
+``n_anchors``) and SLERP between them (Eq. 3); resample both arms on one uniform timeline. Each
+component can be switched off for the ablation (``smooth_points``, ``smooth_pose``;
+``map_points`` belongs to stage 1).
 """
 
 from __future__ import annotations
