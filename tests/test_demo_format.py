@@ -106,6 +106,17 @@ def test_t_s_not_before_t_e(small_demo: SyntheticDemo, tmp_path: Path) -> None:
     assert main(["validate", str(folder)]) == 2
 
 
+def test_an_unknown_tracker_names_the_file_and_field(small_demo: SyntheticDemo, tmp_path: Path) -> None:
+    folder = _copy(small_demo, tmp_path)
+    meta = json.loads((folder / "demo.json").read_text())
+    meta["tracker"] = "wilor-live"
+    (folder / "demo.json").write_text(json.dumps(meta))
+    with pytest.raises(InputError, match="unknown hand tracker 'wilor-live'") as err:
+        load_demo(folder)
+    assert err.value.path == str(folder / "demo.json") and err.value.field == "tracker"
+    assert main(["validate", str(folder)]) == 2
+
+
 def _to_npz(folder: Path) -> Path:
     hands = read_keypoints(folder / "hands.json")
     n = len(hands.frames)

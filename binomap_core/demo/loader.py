@@ -11,7 +11,7 @@ from binomap_core import plugins
 from binomap_core.demo.images import png_header, read_png
 from binomap_core.demo.models import DemoMeta, HandKeypoints
 from binomap_core.demo.trackers import HandTracker
-from binomap_core.errors import InputError
+from binomap_core.errors import InputError, UnknownPluginError
 from binomap_core.io import load_model
 
 DEMO_FILE = "demo.json"
@@ -119,11 +119,15 @@ def load_demo(folder: str | Path, tracker: HandTracker | None = None) -> Demo:
     Raises:
         InputError: naming the file (and frame) of: a malformed ``demo.json`` (e.g. ``t_s >= t_e``), a
             missing or malformed frame, depth or mask not matching the RGB size, NaN joints, all
-            frames invalid, or one hand missing throughout a bimanual skill.
+            frames invalid, one hand missing throughout a bimanual skill, or an unknown ``tracker``.
     """
     root = Path(folder)
     meta = load_model(DemoMeta, root / DEMO_FILE)
-    tracker = tracker or plugins.get("hand_tracker", meta.tracker)
+    if tracker is None:
+        try:
+            tracker = plugins.get("hand_tracker", meta.tracker)
+        except UnknownPluginError as exc:
+            raise InputError(str(exc), path=root / DEMO_FILE, field="tracker") from None
     hands = tracker.track(root, meta)
     _check_hands(root / meta.hands_file, meta, hands)
     _check_frames(root, meta)
