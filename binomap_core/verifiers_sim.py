@@ -20,7 +20,7 @@ import numpy as np
 
 from binomap_core import plugins
 from binomap_core.errors import InputError
-from binomap_core.models import ARMS, Arm, BimanualPrimitive, PoseTrajectory
+from binomap_core.models import ARMS, BimanualPrimitive, PoseTrajectory, other_arm
 from binomap_core.nominal.keyframes import minimum_jerk
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.stages.adapt import PlanarMotion, move_primitive
@@ -68,10 +68,6 @@ def _outwards(point: np.ndarray, centre: np.ndarray) -> np.ndarray:
     return d / n if n > 1e-9 else np.zeros(3)
 
 
-def _other(arm: Arm) -> Arm:
-    return "right" if arm == "left" else "left"
-
-
 def _leaving(point: np.ndarray, centre: np.ndarray, other: np.ndarray) -> np.ndarray:
     """Unit horizontal direction in which a hand at ``point`` (3,) [m] lets go: away from the object's
     ``centre`` (3,) [m], unless that heads towards the other hand at ``other`` (3,) [m] (a pivot's
@@ -105,7 +101,7 @@ def with_lead(primitive: BimanualPrimitive, settings: LeadSettings | None = None
         leave = (
             np.zeros(3)
             if idle
-            else s.clearance_m * _leaving(last, centre, primitive.arm(_other(arm)).positions[-1])
+            else s.clearance_m * _leaving(last, centre, primitive.arm(other_arm(arm)).positions[-1])
         )
         rise = np.zeros(3) if idle else np.array([0.0, 0.0, s.rise_m])
         positions = np.concatenate(

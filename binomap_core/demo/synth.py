@@ -47,7 +47,7 @@ from binomap_core.demo.models import (
 from binomap_core.demo.writer import write_demo
 from binomap_core.errors import InputError, OutputExistsError
 from binomap_core.io import save_model
-from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, PoseTrajectory, SkillCategory
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, PoseTrajectory, SkillCategory, other_arm
 from binomap_core.nominal.keyframes import minimum_jerk
 from binomap_core.nominal.model import NominalMotion, TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
@@ -231,7 +231,7 @@ def _line_directions(nominal: BimanualPrimitive, at: float, idle: set[Arm]) -> d
     centre = nominal.base_object.centroid
     out = {}
     for arm in ARMS:
-        other: Arm = "right" if arm == "left" else "left"
+        other = other_arm(arm)
         ref = centre if other in idle else pos[other]
         d = pos[arm] - ref
         out[arm] = d / max(float(np.linalg.norm(d)), 1e-9)
@@ -525,7 +525,7 @@ def _frames(
             if i in missing and arm == ARMS[i % 2]:
                 continue
             noisy = joints_c + rng.normal(0.0, noise.joint_noise_m, joints_c.shape)
-            label: Arm = ("right" if arm == "left" else "left") if i in mislabelled else arm
+            label: Arm = other_arm(arm) if i in mislabelled else arm
             hands.append(
                 HandObservation(
                     handedness=label,

@@ -17,7 +17,7 @@ from scipy.spatial.transform import Rotation
 
 from binomap_core.demo.models import Camera, DemoMeta, HandKeypoints, HandObservation, Intrinsics
 from binomap_core.demo.writer import write_demo
-from binomap_core.models import Arm, PoseTrajectory
+from binomap_core.models import Arm, PoseTrajectory, other_arm
 from binomap_core.stages.hand_pose import canonical_hand_joints
 
 BALL_CENTRE = np.array([0.0, 0.0, 0.06])
@@ -154,7 +154,7 @@ def build_demo(
             disc = (uu - cu) ** 2 + (vv - cv) ** 2 <= 36.0
             depth[disc] = 2.5 if i in outliers else contact_c[2]
             noisy_3d = joints_c + rng.normal(0.0, noise.joint_noise_m, joints_c.shape)
-            label = ("right" if arm == "left" else "left") if i in swaps else arm
+            label = other_arm(arm) if i in swaps else arm
             hands.append(
                 HandObservation(
                     handedness=label,

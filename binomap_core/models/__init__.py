@@ -11,6 +11,7 @@ from binomap_core.models.primitive import (
     ContactAdjustmentStep,
     Provenance,
     SkillCategory,
+    other_arm,
 )
 
 __all__ = [
@@ -27,4 +28,5 @@ __all__ = [
     "Provenance",
     "SkillCategory",
     "VersionedFile",
+    "other_arm",
 ]

@@ -127,6 +127,10 @@ class PoseTrajectory(FrozenModel):
         """All orientations as one scipy ``Rotation``."""
         return Rotation.from_quat(self.quaternions)
 
+    def with_positions(self, positions: np.ndarray) -> PoseTrajectory:
+        """The same times and orientations with ``positions`` (T,3) [m] instead."""
+        return PoseTrajectory(times=self.times, positions=positions, quaternions=self.quaternions)
+
     def matrices(self) -> np.ndarray:
         """(T,4,4) homogeneous transforms."""
         T = np.tile(np.eye(4), (len(self), 1, 1))

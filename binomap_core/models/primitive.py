@@ -16,6 +16,12 @@ from binomap_core.models.pose import PoseTrajectory
 Arm = Literal["left", "right"]
 ARMS: tuple[Arm, Arm] = ("left", "right")
 
+
+def other_arm(arm: Arm) -> Arm:
+    """The arm that is not ``arm``."""
+    return "right" if arm == "left" else "left"
+
+
 HyperValue = float | int | str | bool
 
 

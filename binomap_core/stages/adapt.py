@@ -42,7 +42,7 @@ from binomap_core.geometry.cloud import (
     measure_geometry,
     planar_displacement,
 )
-from binomap_core.models import Arm, BimanualPrimitive, ObjectGeometry, PoseTrajectory
+from binomap_core.models import Arm, BimanualPrimitive, ObjectGeometry, PoseTrajectory, other_arm
 from binomap_core.models.primitive import HyperValue
 from binomap_core.scenes.model import SceneFile
 
@@ -291,10 +291,6 @@ def approach_direction(primitive: BimanualPrimitive, arm: Arm) -> np.ndarray:
     return horizontal_unit(_base_centroid(primitive) - primitive.arm(arm).positions[0])
 
 
-def _with_positions(traj: PoseTrajectory, positions: np.ndarray) -> PoseTrajectory:
-    return PoseTrajectory(times=traj.times, positions=positions, quaternions=traj.quaternions)
-
-
 def _gaps(primitive: BimanualPrimitive, u: np.ndarray) -> np.ndarray:
     return np.asarray((primitive.left.positions - primitive.right.positions) @ u)
 
@@ -310,7 +306,7 @@ def scale_primary(
     if primitive.primary_arm is None:
         raise InputError("the primary_scale rule needs primitive.primary_arm")
     primary: Arm = primitive.primary_arm
-    support: Arm = "left" if primary == "right" else "right"
+    support = other_arm(primary)
     p_p, p_s = primitive.arm(primary).positions, primitive.arm(support).positions
     span = float(np.linalg.norm(p_p[0] - p_s[0]))
     if span < 1e-9:
@@ -327,8 +323,8 @@ def scale_primary(
     new_s = p_s + shift
     new_p = new_s + scale * (p_p - p_s)  # Eq. 4 about the (shifted) support arm
     update: dict[str, PoseTrajectory] = {
-        support: _with_positions(primitive.arm(support), new_s),
-        primary: _with_positions(primitive.arm(primary), new_p),
+        support: primitive.arm(support).with_positions(new_s),
+        primary: primitive.arm(primary).with_positions(new_p),
     }
     return Resized(
         primitive.model_copy(update=update), SizeRule.PRIMARY_SCALE, scale, applied, scale != wanted
@@ -346,8 +342,8 @@ def shift_symmetric(
     span = float(np.linalg.norm(primitive.left.positions[0] - primitive.right.positions[0]))
     moved = primitive.model_copy(
         update={
-            "left": _with_positions(primitive.left, primitive.left.positions + offset),
-            "right": _with_positions(primitive.right, primitive.right.positions - offset),
+            "left": primitive.left.with_positions(primitive.left.positions + offset),
+            "right": primitive.right.with_positions(primitive.right.positions - offset),
         }
     )
     scale = float(np.linalg.norm(moved.left.positions[0] - moved.right.positions[0])) / max(span, 1e-12)
@@ -365,7 +361,7 @@ def shift_approach(primitive: BimanualPrimitive, delta_m: float, direction: np.n
         raise InputError("the approach_shift rule needs primitive.primary_arm")
     arm: Arm = primitive.primary_arm
     traj = primitive.arm(arm)
-    moved = _with_positions(traj, traj.positions - 0.5 * delta_m * direction)
+    moved = traj.with_positions(traj.positions - 0.5 * delta_m * direction)
     return Resized(primitive.model_copy(update={arm: moved}), SizeRule.APPROACH_SHIFT, 1.0, delta_m, False)
 
 
@@ -389,8 +385,8 @@ def scale_heights(primitive: BimanualPrimitive, ratio: float) -> BimanualPrimiti
     factor = np.array([1.0, 1.0, ratio])
     return primitive.model_copy(
         update={
-            "left": _with_positions(primitive.left, primitive.left.positions * factor),
-            "right": _with_positions(primitive.right, primitive.right.positions * factor),
+            "left": primitive.left.with_positions(primitive.left.positions * factor),
+            "right": primitive.right.with_positions(primitive.right.positions * factor),
         }
     )
 

@@ -37,6 +37,7 @@ from binomap_core.models import (
     ContactAdjustmentStep,
     PoseTrajectory,
     SkillCategory,
+    other_arm,
 )
 from binomap_core.verifiers import ContactVerifier, VerificationContext
 
@@ -135,10 +136,6 @@ def towards_nearest(point: np.ndarray, cloud: np.ndarray) -> np.ndarray:
     return out
 
 
-def _with_positions(traj: PoseTrajectory, positions: np.ndarray) -> PoseTrajectory:
-    return PoseTrajectory(times=traj.times, positions=positions, quaternions=traj.quaternions)
-
-
 def _bounded_scale(scale: float, gaps: np.ndarray, factor: float, s: ContactSettings) -> tuple[float, bool]:
     """Clamp s so that |s - 1| <= max_scale_change and min_t(factor(s) * gap_t) >= min_gap."""
     lo, hi = 1.0 - s.max_scale_change, 1.0 + s.max_scale_change
@@ -205,7 +202,7 @@ def measuring_directions(
         towards: dict[Arm, np.ndarray] = {"left": unit, "right": -unit}
         arms: list[Arm] = [primitive.primary_arm]
         if s.correct_support:
-            arms.append("left" if primitive.primary_arm == "right" else "right")
+            arms.append(other_arm(primitive.primary_arm))
         return {a: towards[a] for a in arms}
     if between_the_hands(primitive, cloud, s):
         return {"left": unit, "right": -unit}
@@ -226,7 +223,7 @@ def _translated(
     gaps = [surface_gap(primitive.arm(a).positions[0], d, cloud, s) for a, d in directions.items()]
     shift = float(np.mean(gaps)) - distance_m
     update: dict[str, PoseTrajectory] = {
-        a: _with_positions(primitive.arm(a), primitive.arm(a).positions + shift * d)
+        a: primitive.arm(a).with_positions(primitive.arm(a).positions + shift * d)
         for a, d in directions.items()
     }
     return Candidate(primitive.model_copy(update=update), 1.0, False)
@@ -243,7 +240,7 @@ def _primary_support(
     primary's initial contact moved to ``distance_m`` along its direction and its whole trajectory
     scaled by s_k relative to the support's."""
     primary: Arm = primitive.primary_arm or "right"
-    support: Arm = "left" if primary == "right" else "right"
+    support = other_arm(primary)
     if support in directions:
         primitive = _translated(primitive, {support: directions[support]}, cloud, distance_m, s).primitive
     toward = directions[primary]
@@ -252,7 +249,7 @@ def _primary_support(
     span = float(np.linalg.norm(p_primary[0] - p_support[0]))
     gaps = np.linalg.norm(p_primary - p_support, axis=1)
     scale, clamped = _bounded_scale(float(np.linalg.norm(moved - p_support[0])) / span, gaps, 1.0, s)
-    traj = _with_positions(primitive.arm(primary), scale_about(p_support, p_primary, scale))
+    traj = primitive.arm(primary).with_positions(scale_about(p_support, p_primary, scale))
     return Candidate(primitive.model_copy(update={primary: traj}), scale, clamped)
 
 
@@ -282,8 +279,8 @@ def make_candidate(
     return Candidate(
         primitive.model_copy(
             update={
-                "left": _with_positions(primitive.left, scale_about(mid, left, scale)),
-                "right": _with_positions(primitive.right, scale_about(mid, right, scale)),
+                "left": primitive.left.with_positions(scale_about(mid, left, scale)),
+                "right": primitive.right.with_positions(scale_about(mid, right, scale)),
             }
         ),
         scale,

@@ -39,11 +39,7 @@ def fit_to_fingers(primitive: BimanualPrimitive, robot: str) -> BimanualPrimitiv
         primitive, rule, robot, cloud, settings
     )
     update: dict[str, PoseTrajectory] = {
-        arm: PoseTrajectory(
-            times=primitive.arm(arm).times,
-            positions=primitive.arm(arm).positions + shift * direction,
-            quaternions=primitive.arm(arm).quaternions,
-        )
+        arm: primitive.arm(arm).with_positions(primitive.arm(arm).positions + shift * direction)
         for arm, direction in measuring_directions(primitive, cloud, rule, settings).items()
     }
     return primitive.model_copy(update=update)

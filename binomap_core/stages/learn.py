@@ -24,7 +24,7 @@ from binomap_core.demo.models import ObjectPlacement
 from binomap_core.errors import InputError
 from binomap_core.geometry.cloud import measure_geometry, voxel_downsample
 from binomap_core.io import load_model
-from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, Provenance, SkillCategory
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, Provenance, SkillCategory, other_arm
 from binomap_core.models.arrays import as_float_array
 from binomap_core.models.primitive import HyperValue
 from binomap_core.objects import get_category
@@ -177,7 +177,7 @@ def learn(
     )
     idle = None
     if len(arms) == 1:
-        idle = _idle_pose("right" if arms[0] == "left" else "left", geometry.centroid)
+        idle = _idle_pose(other_arm(arms[0]), geometry.centroid)
     primary: Arm | None = skill.primary_arm
     if skill.category is SkillCategory.SINGLE_ARM and len(arms) == 1:
         primary = arms[0]

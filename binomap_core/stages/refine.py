@@ -13,6 +13,7 @@ component can be switched off for the ablation (``smooth_points``, ``smooth_pose
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -170,19 +171,20 @@ def _end_value(times: np.ndarray, values: np.ndarray, at: float) -> np.ndarray:
     return result
 
 
-def _projects(plane: Plane, positions: np.ndarray, s: RefineSettings) -> bool:
-    """Whether Eq. 2's projection applies: on, and the path planar within its noise."""
-    noise = max(estimate_noise(positions), s.noise_floor_m)
-    return s.coplanar and plane.rms_residual_m <= s.planar_noise_ratio * noise
-
-
 def _smooth_positions(
-    times: np.ndarray, positions: np.ndarray, timeline: np.ndarray, s: RefineSettings
-) -> tuple[np.ndarray, Plane, float, bool]:
+    times: np.ndarray, positions: np.ndarray, s: RefineSettings
+) -> tuple[Callable[[np.ndarray], np.ndarray], Plane, float, bool]:
+    """Fit stage 2's position smoothing to samples at ``times`` (N,) [s]: the smooth path as a
+    function of time [s] -> (T,3) [m] (held at its ends outside ``times``), the plane, the noise
+    estimate [m] and whether the samples were projected onto the plane (Eq. 2: only when the path
+    is planar within ``planar_noise_ratio`` times its noise)."""
     plane = fit_plane(positions)
-    project = _projects(plane, positions, s)
-    coords = (positions - plane.origin) @ plane.basis.T if project else positions - plane.origin
-    noise = max(estimate_noise(coords), s.noise_floor_m)
+    centred = positions - plane.origin
+    noise = max(estimate_noise(centred), s.noise_floor_m)
+    project = s.coplanar and plane.rms_residual_m <= s.planar_noise_ratio * noise
+    coords = centred @ plane.basis.T if project else centred
+    if project:
+        noise = max(estimate_noise(coords), s.noise_floor_m)
     m = len(times)
     clamped = coords.copy()
     k = min(s.end_window, m)
@@ -194,9 +196,13 @@ def _smooth_positions(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # FITPACK notes when s is met only approximately
         tck, _ = splprep(clamped.T, w=weights, u=times, k=degree, s=float(m * coords.shape[1]))
-    smooth = np.stack(splev(np.clip(timeline, times[0], times[-1]), tck), axis=1)
-    out = plane.origin + (smooth @ plane.basis if project else smooth)
-    return out, plane, noise, project
+
+    def at(t: np.ndarray) -> np.ndarray:
+        smooth = np.stack(splev(np.clip(t, times[0], times[-1]), tck), axis=1)
+        out: np.ndarray = plane.origin + (smooth @ plane.basis if project else smooth)
+        return out
+
+    return at, plane, noise, project
 
 
 def _pick_anchors(times: np.ndarray, errors: np.ndarray, n: int) -> np.ndarray:
@@ -260,8 +266,8 @@ def refine_arm(
         keep = position_inliers(positions)
     clipped = np.clip(timeline, times[0], times[-1])
     if settings.smooth_points and keep.sum() >= 2:
-        out_pos, plane, noise, projected = _smooth_positions(times[keep], positions[keep], timeline, settings)
-        at_samples = _smooth_positions(times[keep], positions[keep], times, settings)[0]
+        path, plane, noise, projected = _smooth_positions(times[keep], positions[keep], settings)
+        out_pos, at_samples = path(timeline), path(times)
     else:
         out_pos = np.stack([np.interp(clipped, times, positions[:, c]) for c in range(3)], axis=1)
         at_samples, plane, noise = positions, fit_plane(positions), estimate_noise(positions)

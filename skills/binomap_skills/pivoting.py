@@ -3,7 +3,7 @@ to standing, help a lying bottle up."""
 
 from __future__ import annotations
 
-from binomap_core.models import Arm, BimanualPrimitive, SkillCategory
+from binomap_core.models import BimanualPrimitive, SkillCategory, other_arm
 from binomap_core.stages.adapt import SizeRule
 from binomap_skills.base import Skill, path_length
 
@@ -23,7 +23,7 @@ class PivotingSkill(Skill):
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The support arm travels no farther than the primary arm."""
         primary = primitive.primary_arm or "right"
-        support: Arm = "left" if primary == "right" else "right"
+        support = other_arm(primary)
         p, s = path_length(primitive.arm(primary).positions), path_length(primitive.arm(support).positions)
         if s > p:
             return [
