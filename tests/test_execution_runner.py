@@ -10,6 +10,7 @@ import pytest
 
 from binomap_core import plugins
 from binomap_core.cli.main import main
+from binomap_core.errors import UnsafeTrajectory
 from binomap_core.execution import RolloutRunner, TrialSpec
 from binomap_core.execution.runner import RunnerSettings, _spawn
 from binomap_core.execution.trials import run_series, sample_placement, trial_seeds
@@ -63,6 +64,35 @@ def test_a_resting_object_sleeps_and_a_finger_wakes_it(runner: RolloutRunner) ->
     assert all(r.success for r in results), [r.failure_reason for r in results]
     ends = [np.array(r.final_object_pose.position) for r in results]
     assert np.linalg.norm(ends[0] - ends[1]) < 1e-3
+
+
+def test_the_arms_approach_together_and_one_at_a_time_when_together_they_meet(
+    runner: RolloutRunner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pair = get_task_pair("wrapping-ball")
+    size = get_category("ball").base
+    placement = TrialPlacement(0.0, 0.0, 0.0)
+    motion = get_nominal_motion(pair.name).build(size, placement)
+    start = {a: runner.adapter.embodiment.arms[a].home for a in ("left", "right")}
+    together = runner.plan(start, motion).trajectory
+    moving = [np.abs(together.arms[a].positions - start[a]).max(axis=1) > 1e-3 for a in ("left", "right")]
+    assert np.any(moving[0] & moving[1])  # both arms leave home at the same instants
+    real_plan, orders = runner._plan, []
+
+    def meeting(start_q, prim, approach):  # type: ignore[no-untyped-def]
+        orders.append(approach.one_arm_at_a_time)
+        if not approach.one_arm_at_a_time:
+            raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.001, 0.005)
+        return real_plan(start_q, prim, approach)
+
+    monkeypatch.setattr(runner, "_plan", meeting)
+    planned = runner.plan(start, motion)
+    assert orders == [False, True]
+    arms = [
+        np.abs(planned.trajectory.arms[a].positions - start[a]).max(axis=1) > 1e-3 for a in ("left", "right")
+    ]
+    first_moves = [int(np.argmax(m)) for m in arms]
+    assert max(first_moves) > min(first_moves) + 10  # one arm waits for the other
 
 
 def test_an_unreachable_motion_is_a_failed_trial_not_an_exception(runner: RolloutRunner) -> None:

@@ -75,3 +75,43 @@ def test_mismatched_waypoint_counts_are_rejected() -> None:
     q["right"] = q["right"][:-1]
     with pytest.raises(ValueError, match="same number"):
         timing.time_joint_path(robot, q)
+
+
+def _dense_path(robot: Any, n: int, amplitude: float, noise: float) -> dict[str, np.ndarray]:
+    """A 30 Hz sweep of both arms with seeded joint noise [rad], like a learned primitive's IK."""
+    rng = np.random.default_rng(0)
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    sweep = amplitude * (1.0 - np.cos(2.0 * np.pi * s))
+    return {
+        arm: robot.embodiment.arms[arm].home + sweep + noise * rng.standard_normal((n, 7))
+        for arm in ("left", "right")
+    }
+
+
+def test_a_path_within_the_limits_keeps_its_input_times() -> None:
+    """Waypoints every 33 ms whose spline is well within the limits: no segment is stretched
+    (targets estimated waypoint by waypoint used to run such paths several times slower)."""
+    robot = plugins.get("robot", "dual_panda")
+    times = np.arange(240) / 30.0
+    timed = timing.time_joint_path(robot, _dense_path(robot, 240, 0.2, 0.0), times)
+    assert np.allclose(timed.waypoint_times, times, atol=1e-6)
+
+
+def test_a_path_beyond_the_limits_is_stretched_and_stays_within_them() -> None:
+    """The same sweep with centimetre-scale joint noise asks for accelerations and jerks far beyond
+    the Panda's: the timeline stretches, and the sampled result keeps every limit."""
+    robot = plugins.get("robot", "dual_panda")
+    times = np.arange(240) / 30.0
+    timed = timing.time_joint_path(
+        robot, _dense_path(robot, 240, 0.2, 5e-3), times, timing.TimingSettings(control_rate_hz=500.0)
+    )
+    assert timed.waypoint_times[-1] > 1.2 * times[-1]
+    traj = timed.trajectory
+    dt = np.diff(traj.times)
+    for arm in ("left", "right"):
+        spec = robot.embodiment.arms[arm]
+        a = traj.arms[arm]
+        assert np.all(np.abs(a.velocities) <= spec.max_velocity * (1 + 1e-6))
+        assert np.all(np.abs(a.accelerations) <= spec.max_acceleration * (1 + 1e-6))
+        jerk = np.abs(np.diff(a.accelerations, axis=0)) / dt[:, None]
+        assert np.all(jerk[:-1] <= spec.max_jerk * (1 + 1e-3))

@@ -3,8 +3,9 @@
 Approach: from the current configuration to the via pose above the pre-contact pose along a
 joint-space line (the via configuration is solved by IK with restarts, so a pre-contact pose that
 needs another wrist branch than home is still reached without a wrist flip half-way), expressed as
-the TCP poses of that line; then descend to the pre-contact pose. Retreat: back off along the
-approach axis, then rise.
+the TCP poses of that line, both arms at once (or one after the other) at the transit speed; then
+descend to the pre-contact pose at the slower approach speed. Retreat: back off along the approach
+axis, then rise.
 """
 
 from __future__ import annotations
@@ -30,14 +31,19 @@ class ApproachSettings:
         above_m: height of the via pose above the pre-contact pose [m].
         back_off_m: retreat distance along the approach axis, away from the object [m].
         rise_m: retreat rise after backing off [m].
-        speed_m_s: TCP speed of approach and retreat [m/s].
-        turn_rad_s: TCP turn rate [rad/s].
+        speed_m_s: TCP speed of the descent and the retreat, near the object [m/s].
+        turn_rad_s: TCP turn rate of the descent and the retreat [rad/s].
+        transit_speed_m_s: fastest TCP speed of the joint-space move to the via pose, above the
+            object [m/s].
+        transit_turn_rad_s: fastest TCP turn rate of that move [rad/s].
         min_segment_s: shortest segment [s].
         joint_step_rad: largest joint change between samples of the joint-space approach [rad].
         branch_candidates: random IK seeds tried for the via configuration besides the start [-].
         fallback_candidates: further random seeds tried when none of those follows the motion [-].
-        one_arm_at_a_time: the joint-space approach moves one arm after the other (the one with
-            the shorter move first), so that two swinging arms cannot meet.
+        one_arm_at_a_time: the joint-space move to the via poses moves one arm after the other
+            (the one with the shorter move first), so that two swinging arms cannot meet; when
+            off, both move at once (the rollout runner falls back to one at a time when that plan
+            brings the arms too close).
         limit_margin_rad: joint-limit margin along the motion that a via configuration should keep [rad].
         seed: seed of those IK seeds.
     """
@@ -47,18 +53,21 @@ class ApproachSettings:
     rise_m: float = 0.10
     speed_m_s: float = 0.15
     turn_rad_s: float = 1.0
+    transit_speed_m_s: float = 0.3
+    transit_turn_rad_s: float = 2.0
     min_segment_s: float = 0.25
     joint_step_rad: float = 0.06
     branch_candidates: int = 12
     fallback_candidates: int = 28
-    one_arm_at_a_time: bool = True
+    one_arm_at_a_time: bool = False
     limit_margin_rad: float = 0.15
     seed: int = 0
 
     def __post_init__(self) -> None:
         if min(self.above_m, self.back_off_m, self.rise_m) < 0.0:
             raise ValueError("approach distances must be non-negative")
-        if min(self.speed_m_s, self.turn_rad_s, self.min_segment_s) <= 0.0:
+        speeds = (self.speed_m_s, self.turn_rad_s, self.transit_speed_m_s, self.transit_turn_rad_s)
+        if min(*speeds, self.min_segment_s) <= 0.0:
             raise ValueError("approach speeds and min_segment_s must be positive")
 
 
@@ -66,17 +75,21 @@ def _key(T: np.ndarray) -> HandKey:
     return HandKey(T[:3, 3], Rotation.from_matrix(T[:3, :3]))
 
 
-def _step_duration(a: dict[Arm, HandKey], b: dict[Arm, HandKey], s: ApproachSettings) -> float:
+def _step_duration(
+    a: dict[Arm, HandKey], b: dict[Arm, HandKey], speed_m_s: float, turn_rad_s: float
+) -> float:
+    """Time [s] for both arms to go from keys ``a`` to ``b`` at ``speed_m_s`` [m/s] and
+    ``turn_rad_s`` [rad/s]."""
     longest = 1e-3
     for arm in ARMS:
-        dist = float(np.linalg.norm(b[arm].position - a[arm].position)) / s.speed_m_s
-        turn = float((a[arm].rotation.inv() * b[arm].rotation).magnitude()) / s.turn_rad_s
+        dist = float(np.linalg.norm(b[arm].position - a[arm].position)) / speed_m_s
+        turn = float((a[arm].rotation.inv() * b[arm].rotation).magnitude()) / turn_rad_s
         longest = max(longest, dist, turn)
     return longest
 
 
 def _duration(a: dict[Arm, HandKey], b: dict[Arm, HandKey], s: ApproachSettings) -> float:
-    return max(s.min_segment_s, _step_duration(a, b, s))
+    return max(s.min_segment_s, _step_duration(a, b, s.speed_m_s, s.turn_rad_s))
 
 
 def _go(line: KeyTimeline, keys: dict[Arm, HandKey], s: ApproachSettings) -> None:
@@ -276,10 +289,15 @@ def _line_configurations(
 
 def _line_times(line: dict[Arm, list[np.ndarray]], s: ApproachSettings) -> list[float]:
     """Times [s] of the poses of ``line``, evenly spaced (its samples follow the minimum-jerk law), the
-    fastest step at the approach speed and turn rate."""
+    fastest step at the transit speed and turn rate."""
     n = len(line["left"]) - 1
     fastest = max(
-        _step_duration({a: _key(line[a][k - 1]) for a in ARMS}, {a: _key(line[a][k]) for a in ARMS}, s)
+        _step_duration(
+            {a: _key(line[a][k - 1]) for a in ARMS},
+            {a: _key(line[a][k]) for a in ARMS},
+            s.transit_speed_m_s,
+            s.transit_turn_rad_s,
+        )
         for k in range(1, n + 1)
     )
     return [k * fastest for k in range(n + 1)]

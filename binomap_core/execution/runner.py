@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,13 +32,15 @@ from binomap_core.scenes.predicates import on_table, settle, stacked_on
 from binomap_core.tasks.model import REST_DURATION_S, SettledState, TaskPair
 from binomap_planners.collision import CollisionSettings
 from binomap_planners.ik import BimanualIK, IKSettings
-from binomap_planners.pipeline import plan_joint_trajectory
+from binomap_planners.pipeline import PlannedMotion, plan_joint_trajectory
 from binomap_planners.timing import TimingError
 
 IK_SETTINGS = IKSettings(position_tolerance_m=5e-4, orientation_tolerance_rad=5e-3)
 """IK tolerances of rollouts: 0.5 mm and 0.3 deg are far below the contact tolerances [m, rad]."""
 ARM_GAP_M = 0.005
 """Smallest arm-arm distance the plan keeps: the backend's safety layer refuses closer [m]."""
+ARM_ARM_CHECKS = ("arm_arm_collision", "inter_arm_gap")
+"""Collision checks that moving the arms to their via poses one at a time can cure."""
 OBJECT_LABEL = "object"
 """Contact label of the task's object in the backend's logs."""
 SLEEP_THRESHOLD = 1e-8
@@ -176,14 +178,7 @@ class RolloutRunner:
     ) -> tuple[str, float]:
         start = {a: backend.joint_positions(a) for a in ARMS}
         try:
-            motion = full_motion(self.adapter, self.ik, start, spec.motion, self.settings.approach)
-            planned = plan_joint_trajectory(
-                self.adapter,
-                motion,
-                ik=self.ik,
-                collisions=self.settings.collision,
-                check=self.settings.check_collisions,
-            )
+            planned = self.plan(start, spec.motion)
         except UnreachablePose as exc:
             return f"unreachable ({exc.arm} arm)", 0.0
         except UnsafeTrajectory as exc:
@@ -204,6 +199,33 @@ class RolloutRunner:
             default=0.0,
         )
         return "", peak
+
+    def plan(self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive) -> PlannedMotion:
+        """Approach from ``start_q`` (arm -> (n,) [rad]), ``motion`` and the retreat, timed and
+        checked. When both arms moving to their via poses at once brings them too close, they move
+        one at a time instead.
+
+        Raises:
+            UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory`.
+        """
+        approach = self.settings.approach
+        try:
+            return self._plan(start_q, motion, approach)
+        except UnsafeTrajectory as exc:
+            if approach.one_arm_at_a_time or exc.check not in ARM_ARM_CHECKS:
+                raise
+        return self._plan(start_q, motion, replace(approach, one_arm_at_a_time=True))
+
+    def _plan(
+        self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, approach: ApproachSettings
+    ) -> PlannedMotion:
+        return plan_joint_trajectory(
+            self.adapter,
+            full_motion(self.adapter, self.ik, start_q, motion, approach),
+            ik=self.ik,
+            collisions=self.settings.collision,
+            check=self.settings.check_collisions,
+        )
 
 
 @dataclass(frozen=True)

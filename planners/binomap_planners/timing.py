@@ -3,8 +3,12 @@
 Both arms' joints form one ruckig problem, so every segment starts and ends at the same instant
 for both arms: they cannot drift apart. The community ruckig has no offline intermediate
 waypoints (its waypoint feature calls a cloud service), so the path is timed as a chain of
-state-to-state segments: waypoint i -> i+1, each with a target velocity estimated from the
-neighbouring waypoints. Every ruckig result code is checked.
+state-to-state segments: waypoint i -> i+1. Each waypoint's target velocity and acceleration come
+from a clamped cubic spline (scipy) through the waypoints, on a timeline that first stretches the
+input times locally wherever that spline would exceed a velocity, acceleration or jerk limit. The
+targets then agree with each other and with the segment durations, so ruckig keeps those
+durations; targets estimated waypoint by waypoint (zero acceleration) made a learned primitive's
+30 Hz waypoints run 3-17 times slower than demonstrated. Every ruckig result code is checked.
 """
 
 from __future__ import annotations
@@ -14,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import ruckig
+from scipy.interpolate import CubicSpline
+from scipy.ndimage import maximum_filter1d
 
 from binomap_adapters.base import RobotAdapter
 from binomap_core.errors import BinomapError
@@ -47,17 +53,29 @@ class TimingSettings:
         limit_scale: share of the adapter's velocity, acceleration and jerk limits used, in (0, 1] [-].
         respect_input_times: never go faster than the input waypoint times (segments last at
             least their input duration) [-].
+        spline_margin: share of the (scaled) limits that the waypoint spline may use; the rest is
+            ruckig's room between waypoints, in (0, 1] [-].
+        stretch_window: waypoints on each side of a segment whose stretch it shares, so that the
+            timeline slows down and speeds up gradually [-].
+        stretch_rounds: most rounds of stretching (each re-fits the spline) [-].
     """
 
     control_rate_hz: float = 100.0
     limit_scale: float = 1.0
     respect_input_times: bool = True
+    spline_margin: float = 0.8
+    stretch_window: int = 3
+    stretch_rounds: int = 6
 
     def __post_init__(self) -> None:
         if not self.control_rate_hz > 0.0:
             raise ValueError("control_rate_hz must be positive")
         if not 0.0 < self.limit_scale <= 1.0:
             raise ValueError("limit_scale must be in (0, 1]")
+        if not 0.0 < self.spline_margin <= 1.0:
+            raise ValueError("spline_margin must be in (0, 1]")
+        if self.stretch_window < 0 or self.stretch_rounds < 0:
+            raise ValueError("stretch_window and stretch_rounds must be non-negative")
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,13 +101,58 @@ def _limits(adapter: RobotAdapter, scale: float) -> tuple[np.ndarray, ...]:
     )
 
 
-def _waypoint_velocities(q: np.ndarray, times: np.ndarray, vmax: np.ndarray) -> np.ndarray:
-    v = np.zeros_like(q)
-    if len(q) > 2:
-        v[1:-1] = (q[2:] - q[:-2]) / (times[2:] - times[:-2])[:, None]
-    limit: np.ndarray = 0.9 * vmax
-    clipped: np.ndarray = np.clip(v, -limit, limit)
-    return clipped
+def _spline(q: np.ndarray, times: np.ndarray) -> CubicSpline:
+    """The cubic spline through the waypoints ``q`` (N,d) [rad] at ``times`` (N,) [s], at rest at
+    both ends."""
+    return CubicSpline(times, q, axis=0, bc_type="clamped")
+
+
+def _stretch_factors(
+    spline: CubicSpline, times: np.ndarray, limits: tuple[np.ndarray, np.ndarray, np.ndarray]
+) -> np.ndarray:
+    """Per segment (N-1,), the factor [-] by which its duration must grow for the spline to keep
+    within the velocity, acceleration and jerk ``limits`` ((d,) each): time scaled by f divides
+    velocity by f, acceleration by f^2 and jerk by f^3."""
+    vmax, amax, jmax = limits
+    v = np.abs(spline(times, 1)) / vmax
+    a = np.abs(spline(times, 2)) / amax
+    jerk = np.abs(6.0 * spline.c[0]) / jmax  # the cubic's constant third derivative per segment
+    # A cubic's acceleration is linear over a segment, so it peaks at an end; its speed is taken
+    # at the ends too (``spline_margin`` leaves the room for a peak between them).
+    speed = np.maximum(v[:-1], v[1:])
+    accel = np.sqrt(np.maximum(a[:-1], a[1:]))
+    out: np.ndarray = np.max(np.maximum(np.maximum(speed, accel), np.cbrt(jerk)), axis=1)
+    return out
+
+
+def _stretched_times(
+    q: np.ndarray, times: np.ndarray, limits: tuple[np.ndarray, np.ndarray, np.ndarray], s: TimingSettings
+) -> np.ndarray:
+    """``times`` (N,) [s] with every segment lengthened where the waypoint spline through ``q``
+    would exceed ``spline_margin`` of ``limits`` (velocity, acceleration, jerk), each segment taking
+    the largest stretch within ``stretch_window`` of it."""
+    vmax, amax, jmax = (s.spline_margin * lim for lim in limits)
+    out = times
+    for _ in range(s.stretch_rounds):
+        f = _stretch_factors(_spline(q, out), out, (vmax, amax, jmax))
+        if np.all(f <= 1.0 + 1e-6):
+            break
+        f = maximum_filter1d(np.maximum(f, 1.0), size=2 * s.stretch_window + 1, mode="nearest")
+        out = np.concatenate([[0.0], np.cumsum(np.diff(out) * f)])
+    return out
+
+
+def _waypoint_states(
+    q: np.ndarray, times: np.ndarray, vmax: np.ndarray, amax: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Target velocities and accelerations (N,d) of the waypoints ``q`` at ``times``: the spline's,
+    within 0.9 of the limits, at rest at both ends [rad/s, rad/s^2]."""
+    spline = _spline(q, times)
+    v: np.ndarray = np.clip(spline(times, 1), -0.9 * vmax, 0.9 * vmax)
+    a: np.ndarray = np.clip(spline(times, 2), -0.9 * amax, 0.9 * amax)
+    v[[0, -1]] = 0.0
+    a[[0, -1]] = 0.0
+    return v, a
 
 
 def _outside_limits(traj: ruckig.Trajectory, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -135,7 +198,8 @@ def time_joint_path(
     t_in = _nominal_times(Q, vmax) if times is None else np.asarray(times, dtype=np.float64) - times[0]
     if len(t_in) != len(Q) or np.any(np.diff(t_in) <= 0.0):
         raise ValueError("times must be strictly increasing, one per waypoint")
-    V = _waypoint_velocities(Q, t_in, vmax)
+    t_plan = _stretched_times(Q, t_in, (vmax, amax, jmax), s)
+    V, A = _waypoint_states(Q, t_plan, vmax, amax)
 
     dofs = Q.shape[1]
     otg = ruckig.Ruckig(dofs)
@@ -147,16 +211,15 @@ def time_joint_path(
     inp.max_position = upper.tolist()
     inp.synchronization = ruckig.Synchronization.Phase
     segments: list[ruckig.Trajectory] = []
-    acc = np.zeros(dofs)
     calc = 0.0
     for i in range(len(Q) - 1):
         inp.current_position = Q[i].tolist()
         inp.current_velocity = V[i].tolist()
-        inp.current_acceleration = acc.tolist()
+        inp.current_acceleration = A[i].tolist()
         inp.target_position = Q[i + 1].tolist()
         inp.target_velocity = V[i + 1].tolist()
-        inp.target_acceleration = acc.tolist()
-        inp.minimum_duration = float(t_in[i + 1] - t_in[i]) if s.respect_input_times else None
+        inp.target_acceleration = A[i + 1].tolist()
+        inp.minimum_duration = float(t_plan[i + 1] - t_plan[i]) if s.respect_input_times else None
         traj = ruckig.Trajectory(dofs)
         for attempt in range(2):
             tic = time.perf_counter()
@@ -174,7 +237,9 @@ def time_joint_path(
                 raise TimingError(i, f"position limits exceeded by joints {joints.tolist()}", culprits)
             # Overshoot near a limit: arrive at rest on the joints concerned instead.
             V[i + 1, over] = 0.0
+            A[i + 1, over] = 0.0
             inp.target_velocity = V[i + 1].tolist()
+            inp.target_acceleration = A[i + 1].tolist()
         segments.append(traj)
 
     durations = np.array([seg.duration for seg in segments])
