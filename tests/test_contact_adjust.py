@@ -76,6 +76,22 @@ def test_distance_schedule_and_history() -> None:
     assert result.primitive.provenance.stage_settings["contact"]["rule"] == "primary_support"
 
 
+def test_a_press_sets_every_candidate_past_the_surface() -> None:
+    verifier = GapVerifier(limit=-0.0015)
+    settings = ContactSettings(press_m=0.004)
+    result = adjust_contact(
+        _primitive(), verifier, task_pair="pivoting_bowl", robot="fake", settings=settings
+    )
+    assert result.success
+    expected = [0.005 * 0.85**k - 0.004 for k in range(len(result.steps))]
+    assert verifier.seen == pytest.approx(expected, abs=5e-4)  # 1, 0.25, -0.39, -0.93, -1.39... mm
+    assert verifier.seen[-1] <= -0.0015 < verifier.seen[-2]
+    assert [s.distance_m for s in result.steps] == pytest.approx([d + 0.004 for d in expected])  # d_k
+    assert result.primitive.provenance.stage_settings["contact"]["press_m"] == 0.004
+    with pytest.raises(ValueError, match="press_m"):
+        ContactSettings(press_m=-0.001)
+
+
 def test_primary_support_is_eq4() -> None:
     prim = _primitive()
     settings = ContactSettings(correct_support=False)

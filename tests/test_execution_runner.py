@@ -79,11 +79,11 @@ def test_the_arms_approach_together_and_one_at_a_time_when_together_they_meet(
     assert np.any(moving[0] & moving[1])  # both arms leave home at the same instants
     real_plan, orders = runner._plan, []
 
-    def meeting(start_q, prim, approach):  # type: ignore[no-untyped-def]
+    def meeting(start_q, prim, approach, boxes):  # type: ignore[no-untyped-def]
         orders.append(approach.one_arm_at_a_time)
         if not approach.one_arm_at_a_time:
             raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.001, 0.005)
-        return real_plan(start_q, prim, approach)
+        return real_plan(start_q, prim, approach, boxes)
 
     monkeypatch.setattr(runner, "_plan", meeting)
     planned = runner.plan(start, motion)
@@ -93,6 +93,28 @@ def test_the_arms_approach_together_and_one_at_a_time_when_together_they_meet(
     ]
     first_moves = [int(np.argmax(m)) for m in arms]
     assert max(first_moves) > min(first_moves) + 10  # one arm waits for the other
+
+
+def test_a_via_configuration_whose_line_leaves_the_box_comes_last(runner: RolloutRunner) -> None:
+    from binomap_core.execution.approach import ApproachSettings, _line_configurations, via_configuration
+
+    arm, s = runner.ik.arms["right"], ApproachSettings()
+    home = runner.adapter.embodiment.arms["right"].home
+    target = arm.fk(home)
+    target[:3, 3] += [0.05, -0.10, -0.15]
+    path = target[None]
+    first = via_configuration(arm, home, path, s)
+    assert first.inside  # no box: every line counts as inside
+    line = np.stack([arm.fk(q) for q in _line_configurations(home, first.q, s)])
+
+    def not_that_line(poses: np.ndarray) -> bool:
+        return poses.shape != line.shape or not np.allclose(poses, line, atol=1e-9)
+
+    other = via_configuration(arm, home, path, s, not_that_line)
+    assert other.inside and not np.allclose(other.q, first.q, atol=1e-3)
+    assert np.allclose(arm.fk(other.q)[:3, 3], target[:3, 3], atol=1e-3)
+    nowhere = via_configuration(arm, home, path, s, lambda poses: False)
+    assert not nowhere.inside  # every line leaves: the best of them all the same
 
 
 def test_an_unreachable_motion_is_a_failed_trial_not_an_exception(runner: RolloutRunner) -> None:

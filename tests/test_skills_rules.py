@@ -67,16 +67,26 @@ def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> N
     )
 
 
-def test_only_the_basket_declares_its_own_anchor_count() -> None:
-    # the basket turns the hands four times in its window: n = 3 anchors flatten the turns
-    counts = {
-        name: plugins.get("task_pair", name).n_anchors for name in plugins.registry("task_pair").names()
+def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
+    # the basket turns the hands four times in its window and the bowl once, briefly: n = 3 anchors
+    # flatten those turns; the bottle is lifted by friction, which needs a press
+    declared = {
+        name: plugins.get("task_pair", name).hyperparameter_overrides()
+        for name in plugins.registry("task_pair").names()
     }
-    assert {name: n for name, n in counts.items() if n is not None} == {"wrapping-basket": 22}
+    assert {name: h for name, h in declared.items() if h} == {
+        "wrapping-basket": {"n_anchors": 22},
+        "pivoting-bowl": {"n_anchors": 8},
+        "pivoting-bottle": {"press_m": 0.005},
+    }
     assert skill_settings("wrapping", "basket").n_anchors == 22
+    assert skill_settings("pivoting", "bowl").n_anchors == 8
     assert skill_settings("wrapping", "ball") == skill_settings("wrapping") == RefineSettings()
-    assert skill_settings("pivoting", "bowl") == skill_settings("pivoting") == RefineSettings()
+    assert skill_settings("pivoting", "box") == skill_settings("pivoting") == RefineSettings()
     assert skill_settings(None) == RefineSettings()
+    skill = plugins.get("skill", "pivoting")
+    assert skill.contact_settings(declared["pivoting-bottle"]).press_m == 0.005
+    assert skill.contact_settings().press_m == 0.0
 
 
 def test_a_bad_contact_rule_is_refused() -> None:

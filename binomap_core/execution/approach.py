@@ -10,12 +10,13 @@ axis, then rise.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from binomap_adapters.base import RobotAdapter
+from binomap_adapters.base import RobotAdapter, WorkspaceBox
 from binomap_core.errors import UnreachablePose
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal.keyframes import PEAK_SPEED_RATIO, HandKey, KeyTimeline, minimum_jerk
@@ -45,6 +46,8 @@ class ApproachSettings:
             off, both move at once (the rollout runner falls back to one at a time when that plan
             brings the arms too close).
         limit_margin_rad: joint-limit margin along the motion that a via configuration should keep [rad].
+        box_margin_m: how far inside the arm's box (``keep_in`` of :func:`full_motion`) a via
+            configuration's joint line should keep the TCP, for the timed path between its samples [m].
         seed: seed of those IK seeds.
     """
 
@@ -61,6 +64,7 @@ class ApproachSettings:
     fallback_candidates: int = 28
     one_arm_at_a_time: bool = False
     limit_margin_rad: float = 0.15
+    box_margin_m: float = 0.02
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -102,9 +106,14 @@ def full_motion(
     start_q: dict[Arm, np.ndarray],
     primitive: BimanualPrimitive,
     settings: ApproachSettings | None = None,
+    keep_in: Mapping[Arm, WorkspaceBox] | None = None,
 ) -> WorldMotion:
     """Approach from the joint positions ``start_q`` (arm -> (n,) [rad]), the primitive, then the
     retreat, as world TCP trajectories on one timeline.
+
+    ``keep_in`` (arm -> task-frame box [m], e.g. the safety layer's) steers the choice of via
+    configuration towards one whose joint-space line keeps the TCP inside the arm's box; when every
+    line leaves it, the best of them is taken all the same (and the safety layer will refuse it).
 
     Raises:
         UnreachablePose: no IK branch reaches the via pose above the pre-contact pose and follows the
@@ -130,9 +139,12 @@ def full_motion(
     _go(tail, {a: back[a].moved(s.rise_m * up) for a in ARMS}, s)
     t_tail, m_tail = tail.dense()
     goal: dict[Arm, np.ndarray] = {}
+    T_task_world = np.linalg.inv(T_world_task)
     for a in ARMS:
         whole = np.concatenate([m_descent[a], prim[a][1:], m_tail[a][1:]])
-        flip, goal[a] = _best_entry(ik.arms[a], start_q[a], whole, s)
+        box = keep_in.get(a) if keep_in is not None else None
+        inside = None if box is None else _inside_check(box, T_task_world, s.box_margin_m)
+        flip, goal[a] = _best_entry(ik.arms[a], start_q[a], whole, s, inside)
         m_descent[a] = m_descent[a] @ flip
         prim[a] = prim[a] @ flip
         m_tail[a] = m_tail[a] @ flip
@@ -161,44 +173,86 @@ def _append(
             line[a].append(poses[a][k])
 
 
+InsideCheck = Callable[[np.ndarray], bool]
+"""Whether all of some world TCP poses (K,4,4) [m] lie inside an arm's box."""
+
+
+def _inside_check(box: WorkspaceBox, T_task_world: np.ndarray, margin_m: float) -> InsideCheck:
+    def inside(poses: np.ndarray) -> bool:
+        points = poses[:, :3, 3] @ T_task_world[:3, :3].T + T_task_world[:3, 3]
+        return bool(np.all((points >= box.lower + margin_m) & (points <= box.upper - margin_m)))
+
+    return inside
+
+
+@dataclass(frozen=True, eq=False)
+class ViaCandidate:
+    """A via configuration that the IK follows through the joint-space line and the whole motion.
+
+    Fields:
+        q: the configuration (n,) [rad].
+        margin_rad: its smallest joint-limit margin along the line and the motion [rad].
+        swing_rad: its largest joint change from the start configuration [rad].
+        inside: whether its line keeps the TCP inside the arm's box (true without a box).
+    """
+
+    q: np.ndarray
+    margin_rad: float
+    swing_rad: float
+    inside: bool
+
+
 def _best_entry(
-    arm: ArmIK, start_q: np.ndarray, path: np.ndarray, s: ApproachSettings
+    arm: ArmIK, start_q: np.ndarray, path: np.ndarray, s: ApproachSettings, inside: InsideCheck | None
 ) -> tuple[np.ndarray, np.ndarray]:
     """The TCP flip (identity, or a half turn about the approach axis when the arm's jaws are
-    symmetric; 4x4, applied on the right of every pose) and the via configuration (n,) [rad] with
-    the largest joint-limit margin along ``path`` (K,4,4) [m].
+    symmetric; 4x4, applied on the right of every pose) and the via configuration (n,) [rad] along
+    ``path`` (K,4,4) [m]: of the two flips' :func:`via_configuration`, one whose line stays inside
+    the box before one that leaves it, then the one with the larger joint-limit margin.
 
     Raises:
         UnreachablePose: neither flip can follow the path.
     """
     flips = [np.eye(4), HALF_TURN_ABOUT_APPROACH] if arm.spec.symmetric_jaws else [np.eye(4)]
-    best: tuple[float, np.ndarray, np.ndarray] | None = None
+    best: tuple[ViaCandidate, np.ndarray] | None = None
     error: UnreachablePose | None = None
     for flip in flips:
         try:
-            margin, q = via_configuration(arm, start_q, path @ flip, s)
+            via = via_configuration(arm, start_q, path @ flip, s, inside)
         except UnreachablePose as exc:
             error = error or exc
             continue
-        if best is None or margin > best[0]:
-            best = (margin, flip, q)
+        if best is None or (via.inside, via.margin_rad) > (best[0].inside, best[0].margin_rad):
+            best = (via, flip)
     if best is None:
         assert error is not None
         raise error
-    return best[1], best[2]
+    return best[1], best[0].q
+
+
+def _least_swing(candidates: list[ViaCandidate], s: ApproachSettings) -> ViaCandidate:
+    """The candidate with the least swing among those with at least ``limit_margin_rad`` of margin,
+    else the one with the most margin."""
+    roomy = [c for c in candidates if c.margin_rad >= s.limit_margin_rad]
+    return min(roomy, key=lambda c: c.swing_rad) if roomy else max(candidates, key=lambda c: c.margin_rad)
 
 
 def via_configuration(
-    arm: ArmIK, start_q: np.ndarray, path: np.ndarray, s: ApproachSettings
-) -> tuple[float, np.ndarray]:
-    """The configuration (n,) [rad] at the first of the world TCP poses ``path`` (K,4,4) [m] from which
-    the IK follows the joint-space line from ``start_q`` and then the whole path, with its margin [rad]
-    to the joint limits (returned first),
-    among IK solutions seeded from ``start_q`` (n,) [rad] and ``branch_candidates`` random seeds; of
-    those whose margin is at least ``limit_margin_rad``, the one nearest ``start_q`` (the least
-    swing). A pose that is reachable on several wrist branches is so entered on one that reaches the
-    rest of the motion. When none of them follows the path, ``fallback_candidates`` further random
-    seeds are tried (a path near the arm's limits is followed from only a few branches).
+    arm: ArmIK,
+    start_q: np.ndarray,
+    path: np.ndarray,
+    s: ApproachSettings,
+    inside: InsideCheck | None = None,
+) -> ViaCandidate:
+    """The configuration at the first of the world TCP poses ``path`` (K,4,4) [m] from which the IK
+    follows the joint-space line from ``start_q`` (n,) [rad] and then the whole path, among IK
+    solutions seeded from ``start_q`` and ``branch_candidates`` random seeds; of those whose margin
+    is at least ``limit_margin_rad``, the one nearest ``start_q`` (the least swing). A pose that is
+    reachable on several wrist branches is so entered on one that reaches the rest of the motion.
+    When none of them follows the path, ``fallback_candidates`` further random seeds are tried (a
+    path near the arm's limits is followed from only a few branches). With ``inside``, candidates
+    whose joint-space line keeps the TCP inside the arm's box come first (the further seeds are
+    tried when only others follow the path).
 
     Raises:
         UnreachablePose: no candidate follows the path (the error of the first that failed).
@@ -207,17 +261,17 @@ def via_configuration(
     spec = arm.spec
     error: UnreachablePose | None = None
     tried: list[np.ndarray] = []
+    leaving: list[ViaCandidate] = []
     for first, count in ((True, s.branch_candidates), (False, s.fallback_candidates)):
         seeds = [start_q] if first else []
         seeds += [rng.uniform(spec.lower, spec.upper) for _ in range(count)]
-        followed, error = _followed(arm, start_q, path, seeds, tried, s, error)
-        if followed:
-            roomy = [f for f in followed if f[0] >= s.limit_margin_rad]
-            if roomy:
-                margin, _, q = min(roomy, key=lambda f: f[1])
-            else:
-                margin, _, q = max(followed, key=lambda f: f[0])
-            return margin, q
+        followed, error = _followed(arm, start_q, path, seeds, tried, s, inside, error)
+        leaving += [c for c in followed if not c.inside]
+        within = [c for c in followed if c.inside]
+        if within:
+            return _least_swing(within, s)
+    if leaving:
+        return _least_swing(leaving, s)
     assert error is not None
     raise error
 
@@ -229,11 +283,11 @@ def _followed(
     seeds: list[np.ndarray],
     tried: list[np.ndarray],
     s: ApproachSettings,
+    inside: InsideCheck | None,
     error: UnreachablePose | None,
-) -> tuple[list[tuple[float, float, np.ndarray]], UnreachablePose | None]:
+) -> tuple[list[ViaCandidate], UnreachablePose | None]:
     """The IK solutions at ``path[0]`` from ``seeds`` (other than those in ``tried``, which they are
-    added to) that follow the joint line from ``start_q`` and the path, as (joint-limit margin [rad],
-    largest joint swing from ``start_q`` [rad], configuration), and the first error met."""
+    added to) that follow the joint line from ``start_q`` and the path, and the first error met."""
     candidates: list[np.ndarray] = []
     for seed in seeds:
         try:
@@ -244,7 +298,7 @@ def _followed(
         if not any(np.allclose(q, c, atol=1e-2) for c in [*tried, *candidates]):
             candidates.append(q)
     tried.extend(candidates)
-    followed: list[tuple[float, float, np.ndarray]] = []
+    followed: list[ViaCandidate] = []
     for q in candidates:
         entry = np.stack([arm.fk(p) for p in _line_configurations(start_q, q, s)])
         try:
@@ -253,7 +307,8 @@ def _followed(
             error = error or exc
             continue
         margin = float(np.min(np.minimum(qs - arm.spec.lower, arm.spec.upper - qs)))
-        followed.append((margin, float(np.max(np.abs(q - start_q))), q))
+        within = inside is None or inside(entry)
+        followed.append(ViaCandidate(q, margin, float(np.max(np.abs(q - start_q))), within))
     return followed, error
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pybullet
 
-from binomap_adapters.base import RobotAdapter
+from binomap_adapters.base import RobotAdapter, WorkspaceBox
 from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
 from binomap_core.execution.approach import ApproachSettings, full_motion
@@ -33,6 +33,7 @@ from binomap_core.tasks.model import REST_DURATION_S, SettledState, TaskPair
 from binomap_planners.collision import CollisionSettings
 from binomap_planners.ik import BimanualIK, IKSettings
 from binomap_planners.pipeline import PlannedMotion, plan_joint_trajectory
+from binomap_planners.safety import SafetySettings, safety_box
 from binomap_planners.timing import TimingError
 
 IK_SETTINGS = IKSettings(position_tolerance_m=5e-4, orientation_tolerance_rad=5e-3)
@@ -178,7 +179,7 @@ class RolloutRunner:
     ) -> tuple[str, float]:
         start = {a: backend.joint_positions(a) for a in ARMS}
         try:
-            planned = self.plan(start, spec.motion)
+            planned = self.plan(start, spec.motion, backend.safety)
         except UnreachablePose as exc:
             return f"unreachable ({exc.arm} arm)", 0.0
         except UnsafeTrajectory as exc:
@@ -200,28 +201,36 @@ class RolloutRunner:
         )
         return "", peak
 
-    def plan(self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive) -> PlannedMotion:
+    def plan(
+        self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, safety: SafetySettings | None = None
+    ) -> PlannedMotion:
         """Approach from ``start_q`` (arm -> (n,) [rad]), ``motion`` and the retreat, timed and
-        checked. When both arms moving to their via poses at once brings them too close, they move
-        one at a time instead.
+        checked, the approach kept inside the workspace boxes of ``safety`` (the backend's safety
+        settings; default ones if omitted). When both arms moving to their via poses at once brings
+        them too close, they move one at a time instead.
 
         Raises:
             UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory`.
         """
         approach = self.settings.approach
+        boxes = {a: safety_box(self.adapter, a, safety or SafetySettings()) for a in ARMS}
         try:
-            return self._plan(start_q, motion, approach)
+            return self._plan(start_q, motion, approach, boxes)
         except UnsafeTrajectory as exc:
             if approach.one_arm_at_a_time or exc.check not in ARM_ARM_CHECKS:
                 raise
-        return self._plan(start_q, motion, replace(approach, one_arm_at_a_time=True))
+        return self._plan(start_q, motion, replace(approach, one_arm_at_a_time=True), boxes)
 
     def _plan(
-        self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, approach: ApproachSettings
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        approach: ApproachSettings,
+        boxes: dict[Arm, WorkspaceBox],
     ) -> PlannedMotion:
         return plan_joint_trajectory(
             self.adapter,
-            full_motion(self.adapter, self.ik, start_q, motion, approach),
+            full_motion(self.adapter, self.ik, start_q, motion, approach, boxes),
             ik=self.ik,
             collisions=self.settings.collision,
             check=self.settings.check_collisions,

@@ -67,6 +67,11 @@ class ContactSettings:
         correct_support: the ``primary_support`` rule also puts the support arm's initial contact
             at d_k, by translation along the inter-arm line (false: Eq. 4 as written, the support
             as demonstrated).
+        press_m: how far past o_base's surface every candidate's contact is set: its target gap is
+            d_k - press_m [m]. Zero is Eq. 4 as written, where d_k > 0 always leaves a gap. A
+            contact that must carry the object by friction (the bottle's cap end, lifted round its
+            base) needs a normal force, which the simulator's soft contacts give only when
+            pressed; a task pair declares its press through its hyperparameters.
     """
 
     d1_m: float = 0.005
@@ -77,12 +82,15 @@ class ContactSettings:
     min_gap_m: float = 0.03
     max_scale_change: float = 0.5
     correct_support: bool = True
+    press_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.d1_m <= 0.0 or not 0.0 < self.gamma < 1.0 or self.max_iterations < 1:
             raise ValueError("need d1_m > 0, 0 < gamma < 1 and max_iterations >= 1")
         if self.surface_offset_m < 0.0 or self.ray_radius_m <= 0.0 or self.min_gap_m < 0.0:
             raise ValueError("surface_offset_m >= 0, ray_radius_m > 0 and min_gap_m >= 0 are required")
+        if self.press_m < 0.0:
+            raise ValueError("press_m must be non-negative")
         if not 0.0 < self.max_scale_change < 1.0:
             raise ValueError("max_scale_change must be in (0, 1)")
 
@@ -326,7 +334,7 @@ def adjust_contact(
     success = False
     for k in range(1, s.max_iterations + 1):
         d_k = s.distance(k)
-        made = make_candidate(primitive, points, d_k, rule, s)
+        made = make_candidate(primitive, points, d_k - s.press_m, rule, s)
         verdict = verifier.verify(made.primitive, VerificationContext(task_pair, robot, k, d_k, seed))
         reason = verdict.reason + (" (scale clamped by the gap bounds)" if made.clamped else "")
         steps.append(
@@ -350,6 +358,7 @@ def adjust_contact(
                     "gamma": s.gamma,
                     "max_iterations": s.max_iterations,
                     "surface_offset_m": s.surface_offset_m,
+                    "press_m": s.press_m,
                 },
             },
         }

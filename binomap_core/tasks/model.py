@@ -7,12 +7,14 @@ the placement region's centre (PyBullet's centre-of-mass frame already undone).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from binomap_core.errors import UnknownPluginError
 from binomap_core.models import Arm, SkillCategory
+from binomap_core.models.primitive import HyperValue
 from binomap_core.objects.category import OBJECT_STATES
 from binomap_core.tasks.predicates import Goal, judge_common
 from binomap_core.verifiers import Verdict
@@ -91,8 +93,8 @@ class TaskPair:
         max_force_n: over-compression bound on the object-arm contact force [N].
         timestep_s: physics step of the scene [s].
         solver_iterations: constraint-solver iterations of the scene [-].
-        n_anchors: stage 2's intermediate orientation anchors for demonstrations of this pair
-            (``None``: the skill's ``n_anchors``, by default the paper's 3) [-].
+        hyperparameters: skill hyperparameters this pair overrides for its demonstrations, e.g.
+            stage 2's ``n_anchors`` or Eq. 4's ``press_m`` (the skill's defaults otherwise).
     """
 
     name: str
@@ -107,7 +109,7 @@ class TaskPair:
     max_force_n: float = DEFAULT_FORCE_BOUND_N
     timestep_s: float = 1.0 / 240.0
     solver_iterations: int = 150
-    n_anchors: int | None = None
+    hyperparameters: Mapping[str, HyperValue] = field(default_factory=dict, hash=False)
 
     def __post_init__(self) -> None:
         if self.name != f"{self.skill}-{self.category}":
@@ -120,12 +122,10 @@ class TaskPair:
             raise ValueError("cooperative pairs have no primary arm; the others need one")
         if self.max_force_n <= 0.0 or self.timestep_s <= 0.0 or self.solver_iterations < 1:
             raise ValueError("max_force_n and timestep_s must be positive, solver_iterations >= 1")
-        if self.n_anchors is not None and self.n_anchors < 0:
-            raise ValueError("n_anchors must be non-negative")
 
-    def hyperparameter_overrides(self) -> dict[str, int]:
-        """The skill hyperparameters this pair overrides (``n_anchors`` when it declares one)."""
-        return {} if self.n_anchors is None else {"n_anchors": self.n_anchors}
+    def hyperparameter_overrides(self) -> dict[str, HyperValue]:
+        """The skill hyperparameters this pair overrides (a copy of :attr:`hyperparameters`)."""
+        return dict(self.hyperparameters)
 
     def judge(self, state: SettledState) -> Verdict:
         """The common conditions (force bound, at rest, on the table, released), then the goal."""

@@ -22,12 +22,24 @@ BASKET_ANCHORS = 22
 Its 17 s contact window holds two grips, each turning the hands from -20 to 60 deg, and two swings
 back between them: four turns, which SLERP through 3 anchors flattens (refined orientation error
 24.3-24.6 deg on seeds 0-1). Over seeds 0-2: n = 14 gives 4.0-5.3 deg, n = 18 3.7-4.5 deg, n = 22
-2.9-3.9 deg, n = 26 3.0-3.8 deg. The ball, the other wrapping pair, keeps n = 3.
+2.9-3.9 deg, n = 26 3.0-3.8 deg. The ball, the other wrapping pair, keeps n = 3."""
+BOWL_ANCHORS = 8
+"""Stage 2's intermediate orientation anchors n for the bowl flip [-].
 
-The pivots keep n = 3 too, although the bowl flip's refined orientation error is then 3.5-7.3 deg
-over seeds 0-2 (with n = 8: 3.5-3.6 deg): with n = 8 the learned bowl found no verified candidate
-at the skills benchmark's seed 0 (1/5 trials), with n = 3 it verified at k = 8 (3/5); with n = 4
-to 8 the box's learn at seed 0 found no candidate either, with n = 3 it succeeds at k = 5."""
+Its motion rests, turns both hands 75 deg in 3 s and rests again; anchors chosen by positional
+error say nothing about where that turn starts and ends, and with n = 3 SLERP cuts its corners
+(refined orientation error 3.5-7.3 deg over seeds 0-2; n = 8: 3.5-3.6 deg). With n = 8 the learned
+bowl used to fail, while the joint timing ran its faster turns several times slower than
+demonstrated; since the timing keeps the demonstrated pace it verifies at seed 0 and runs 4/5 on
+dual_panda and 3/5 on dual_xarm6 (n = 3: 4/5 and 0/5)."""
+BOTTLE_PRESS_M = 0.005
+"""Eq. 4's press for the lying bottle: every candidate's contact is set this far past the measured
+surface (target gap d_k - 5 mm, from 0 to -3.8 mm over k = 1..10) [m].
+
+The primary lifts the cap end round the base by friction, which needs a normal force; with Eq. 4's
+gaps of 5 to 1.2 mm no candidate lifted it (not upright at every k, seed 0). Candidates at fixed
+gaps on that demonstration: +1.2 mm not upright, -1 mm unreachable at one of the verifier's
+placements, -2, -3 and -4 mm verified at all three."""
 
 
 def task_pairs() -> list[TaskPair]:
@@ -66,6 +78,7 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             PlacementRange(),
             "flip an upside-down bowl upright",
+            hyperparameters={"n_anchors": BOWL_ANCHORS},
         ),
         TaskPair(
             "pivoting-box",
@@ -88,6 +101,7 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             YAWED,
             "help a lying bottle up onto its base",
+            hyperparameters={"press_m": BOTTLE_PRESS_M},
         ),
         TaskPair(
             "pushing-heavy_basket",
@@ -122,6 +136,6 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             YAWED,
             "reorient a face-down basket to face-up",
-            n_anchors=BASKET_ANCHORS,
+            hyperparameters={"n_anchors": BASKET_ANCHORS},
         ),
     ]
