@@ -206,9 +206,19 @@ def test_contact_height_follows_the_new_object() -> None:
     ratio = float(record(out)["height_ratio"])
     assert ratio == pytest.approx(0.8, abs=0.01)
     for arm in ("left", "right"):
-        np.testing.assert_allclose(
-            out.arm(arm).positions[:, 2], ratio * base.arm(arm).positions[:, 2], atol=1e-12
-        )
+        z = base.arm(arm).positions[:, 2]
+        np.testing.assert_allclose(out.arm(arm).positions[:, 2], np.maximum(ratio * z, z.min()), atol=1e-12)
+        assert out.arm(arm).positions[:, 2].min() == pytest.approx(z.min())  # never below the verified low
+        assert np.any(out.arm(arm).positions[:, 2] < z - 1e-3)  # the rest follows the smaller object
+
+
+def test_a_taller_object_raises_every_waypoint() -> None:
+    base = bowl_primitive("wrapping")
+    out = adapt_category(base, 1.2 * bowl_cloud())
+    ratio = float(record(out)["height_ratio"])
+    for arm in ("left", "right"):
+        z = base.arm(arm).positions[:, 2]
+        np.testing.assert_allclose(out.arm(arm).positions[:, 2], ratio * z, atol=1e-12)
 
 
 def test_symmetric_rule_keeps_the_midpoint_and_widens_every_gap_by_delta() -> None:

@@ -381,14 +381,17 @@ def apply_size_rule(
 
 
 def scale_heights(primitive: BimanualPrimitive, ratio: float) -> BimanualPrimitive:
-    """Every waypoint's height above the table (task z) multiplied by ``ratio`` [-]."""
-    factor = np.array([1.0, 1.0, ratio])
-    return primitive.model_copy(
-        update={
-            "left": primitive.left.with_positions(primitive.left.positions * factor),
-            "right": primitive.right.with_positions(primitive.right.positions * factor),
-        }
-    )
+    """Every waypoint's height above the table (task z) multiplied by ``ratio`` [-], but never
+    lowered below the lowest height its arm reaches in ``primitive``: that height was verified clear
+    of the table, and a lower one may not be (the bowl's fingertips grip its dome 12 mm above the
+    table; scaled to a 5 cm bowl they would come within the collision check's clearance)."""
+
+    def scaled(traj: PoseTrajectory) -> PoseTrajectory:
+        p = traj.positions.copy()
+        p[:, 2] = np.maximum(ratio * p[:, 2], p[:, 2].min())
+        return traj.with_positions(p)
+
+    return primitive.model_copy(update={"left": scaled(primitive.left), "right": scaled(primitive.right)})
 
 
 class SkillRules(Protocol):
