@@ -207,9 +207,15 @@ def test_contact_height_follows_the_new_object() -> None:
     assert ratio == pytest.approx(0.8, abs=0.01)
     for arm in ("left", "right"):
         z = base.arm(arm).positions[:, 2]
-        np.testing.assert_allclose(out.arm(arm).positions[:, 2], np.maximum(ratio * z, z.min()), atol=1e-12)
-        assert out.arm(arm).positions[:, 2].min() == pytest.approx(z.min())  # never below the verified low
-        assert np.any(out.arm(arm).positions[:, 2] < z - 1e-3)  # the rest follows the smaller object
+        assert z.min() * ratio > AdaptSettings().min_height_m  # the default floor leaves it alone
+        np.testing.assert_allclose(out.arm(arm).positions[:, 2], ratio * z, atol=1e-12)
+        low = adapt_category(base, 0.8 * bowl_cloud(), settings=AdaptSettings(min_height_m=z.max()))
+        # a floor above the whole motion: no waypoint is lowered
+        np.testing.assert_allclose(low.arm(arm).positions[:, 2], z, atol=1e-12)
+        mid = float(np.median(z))
+        part = adapt_category(base, 0.8 * bowl_cloud(), settings=AdaptSettings(min_height_m=mid))
+        expected = np.maximum(ratio * z, np.minimum(z, mid))
+        np.testing.assert_allclose(part.arm(arm).positions[:, 2], expected, atol=1e-12)
 
 
 def test_a_taller_object_raises_every_waypoint() -> None:

@@ -85,6 +85,10 @@ class AdaptSettings:
             at any waypoint (it never closes a gap below this) [m].
         max_scale_change: |s - 1| of ``primary_scale`` is clamped to this [-].
         max_height_ratio_change: |H_new / H_base - 1| is clamped to this [-].
+        min_height_m: the contact-height rule lowers no waypoint below this height above the table
+            (nor below its own height, if lower): a verified low contact, such as the bowl's
+            fingertip grip with the TCP 21 mm up, scaled to a 5 cm bowl, would come within the
+            arm-table collision check's clearance [m].
     """
 
     slice_thickness_m: float = SLICE_THICKNESS_M
@@ -93,14 +97,15 @@ class AdaptSettings:
     min_gap_m: float = 0.03
     max_scale_change: float = 0.5
     max_height_ratio_change: float = 0.5
+    min_height_m: float = 0.025
 
     def __post_init__(self) -> None:
         if self.slice_thickness_m <= 0.0 or self.icp_max_distance_m <= 0.0 or self.icp_yaw_candidates < 1:
             raise ValueError(
                 "slice_thickness_m and icp_max_distance_m must be positive, icp_yaw_candidates >= 1"
             )
-        if self.min_gap_m < 0.0:
-            raise ValueError("min_gap_m must be non-negative")
+        if self.min_gap_m < 0.0 or self.min_height_m < 0.0:
+            raise ValueError("min_gap_m and min_height_m must be non-negative")
         if not 0.0 < self.max_scale_change < 1.0 or not 0.0 < self.max_height_ratio_change < 1.0:
             raise ValueError("max_scale_change and max_height_ratio_change must be in (0, 1)")
 
@@ -380,15 +385,13 @@ def apply_size_rule(
     return shift_approach(primitive, delta_m, direction)
 
 
-def scale_heights(primitive: BimanualPrimitive, ratio: float) -> BimanualPrimitive:
+def scale_heights(primitive: BimanualPrimitive, ratio: float, floor_m: float = 0.0) -> BimanualPrimitive:
     """Every waypoint's height above the table (task z) multiplied by ``ratio`` [-], but never
-    lowered below the lowest height its arm reaches in ``primitive``: that height was verified clear
-    of the table, and a lower one may not be (the bowl's fingertips grip its dome 12 mm above the
-    table; scaled to a 5 cm bowl they would come within the collision check's clearance)."""
+    lowered below ``floor_m`` [m] (a waypoint already below it keeps its own height)."""
 
     def scaled(traj: PoseTrajectory) -> PoseTrajectory:
         p = traj.positions.copy()
-        p[:, 2] = np.maximum(ratio * p[:, 2], p[:, 2].min())
+        p[:, 2] = np.maximum(ratio * p[:, 2], np.minimum(p[:, 2], floor_m))
         return traj.with_positions(p)
 
     return primitive.model_copy(update={"left": scaled(primitive.left), "right": scaled(primitive.right)})
@@ -583,7 +586,7 @@ def adapt_category(
     size = measure_size(primitive, o_new, direction, s)
     ratio = _clamped_ratio(size.height_ratio, s)
     resized = rules.resize(primitive, size.delta_size_m, direction, s)
-    out = scale_heights(resized.primitive, ratio)
+    out = scale_heights(resized.primitive, ratio, s.min_height_m)
     geo = primitive.base_object
     if isinstance(o_new, ObjectGeometry):
         new_geo, new_cloud = o_new, None
