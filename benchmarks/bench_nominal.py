@@ -17,7 +17,6 @@ from pathlib import Path
 from binomap_core import plugins
 from binomap_core.execution.runner import RolloutRunner, TrialSpec
 from binomap_core.execution.trials import SeriesResult, run_series
-from binomap_core.execution.video import VideoSettings
 from binomap_core.io import write_json
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
@@ -30,14 +29,8 @@ FRAME_AT = (0.45, 0.6, 0.75, 0.95)
 approach from home takes about the first half) [-]."""
 
 
-FRAME_EYE_TASK_M = {"dual_xarm6": (0.55, -0.35, 0.40)}
-"""Camera eye of the saved frames per robot, task frame [m], where the default (from -x) looks
-through the robot: the xArm's torso stands on that side of the table."""
-
-
 def series(robot: str, pairs: list[str], trials: int, seed: int, frames: Path | None) -> list[SeriesResult]:
-    eye = FRAME_EYE_TASK_M.get(robot)
-    runner = RolloutRunner(plugins.get("robot", robot), video=VideoSettings(eye_task_m=eye) if eye else None)
+    runner = RolloutRunner(plugins.get("robot", robot))
     out = []
     try:
         for name in pairs:

@@ -98,7 +98,8 @@ class RolloutRunner:
     Args:
         adapter: the robot.
         settings: settling, collision check and approach settings.
-        video: frame settings; frames are rendered only when a trial asks for a video.
+        video: frame settings (default: :meth:`VideoSettings.for_robot`); frames are rendered only
+            when a trial asks for a video.
     """
 
     def __init__(
@@ -109,7 +110,7 @@ class RolloutRunner:
     ) -> None:
         self.adapter = adapter
         self.settings = settings or RunnerSettings()
-        self.video = video or VideoSettings()
+        self.video = video or VideoSettings.for_robot(adapter.name)
         self.ik = BimanualIK(adapter, IK_SETTINGS)
         self._backends: dict[tuple[float, int], SimBackend] = {}
 

@@ -10,6 +10,10 @@ import numpy as np
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core.io import atomic_open
 
+ROBOT_EYES_TASK_M: dict[str, tuple[float, float, float]] = {"dual_xarm6": (0.55, -0.35, 0.40)}
+"""Camera eyes (task frame [m]) of robots for which the default, from -x, looks through the robot:
+the xArm's torso stands on that side of the table."""
+
 
 @dataclass(frozen=True)
 class VideoSettings:
@@ -24,6 +28,12 @@ class VideoSettings:
     def __post_init__(self) -> None:
         if min(self.width, self.height) < 16 or not self.frame_period_s > 0.0:
             raise ValueError("video frames must be at least 16 px and the frame period positive")
+
+    @classmethod
+    def for_robot(cls, robot: str) -> VideoSettings:
+        """The defaults, with the camera eye of :data:`ROBOT_EYES_TASK_M` for ``robot`` if it has one."""
+        eye = ROBOT_EYES_TASK_M.get(robot)
+        return cls() if eye is None else cls(eye_task_m=eye)
 
     @property
     def fps(self) -> float:
