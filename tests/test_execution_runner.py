@@ -157,6 +157,13 @@ def test_series_result_has_the_bench_keys(runner: RolloutRunner) -> None:
     assert data["trials"] == 1 and data["level"] == "category" and len(data["per_trial"]) == 1
 
 
+def test_videos_of_the_xarm_look_from_its_open_side() -> None:
+    assert VideoSettings.for_robot("dual_panda") == VideoSettings()
+    xarm = VideoSettings.for_robot("dual_xarm6")
+    assert xarm.eye_task_m[0] > 0.0 > VideoSettings().eye_task_m[0]  # its torso stands on -x
+    assert RolloutRunner(plugins.get("robot", "dual_xarm6")).video == xarm
+
+
 def test_frame_recorder_writes_an_mp4(runner: RolloutRunner, tmp_path: Path) -> None:
     backend = runner.backend(get_task_pair("wrapping-ball"))
     recorder = FrameRecorder(backend, VideoSettings(width=64, height=48))
