@@ -190,7 +190,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         "--anchors",
         type=int,
         help="intermediate anchor frames n (default: the demonstrated skill's, else 3 as in the paper;"
-        " the face-down basket's learn uses 22)",
+        " learn also applies the task pair's: the face-down basket 22, the bowl flip 8)",
     )
     p.add_argument("--rate", type=float, default=0.0, help="output rate [Hz] (default: the recording's fps)")
     p.add_argument("--no-smooth-points", action="store_true", help="ablation: no plane fit / B-spline")

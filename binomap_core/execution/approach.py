@@ -178,9 +178,11 @@ InsideCheck = Callable[[np.ndarray], bool]
 
 
 def _inside_check(box: WorkspaceBox, T_task_world: np.ndarray, margin_m: float) -> InsideCheck:
+    shrunk = WorkspaceBox(box.lower + margin_m, box.upper - margin_m)
+
     def inside(poses: np.ndarray) -> bool:
         points = poses[:, :3, 3] @ T_task_world[:3, :3].T + T_task_world[:3, 3]
-        return bool(np.all((points >= box.lower + margin_m) & (points <= box.upper - margin_m)))
+        return bool(np.all(shrunk.contains(points)))
 
     return inside
 

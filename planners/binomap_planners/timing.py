@@ -127,27 +127,28 @@ def _stretch_factors(
 
 def _stretched_times(
     q: np.ndarray, times: np.ndarray, limits: tuple[np.ndarray, np.ndarray, np.ndarray], s: TimingSettings
-) -> np.ndarray:
+) -> tuple[np.ndarray, CubicSpline]:
     """``times`` (N,) [s] with every segment lengthened where the waypoint spline through ``q``
     would exceed ``spline_margin`` of ``limits`` (velocity, acceleration, jerk), each segment taking
-    the largest stretch within ``stretch_window`` of it."""
+    the largest stretch within ``stretch_window`` of it; and the spline on those times."""
     vmax, amax, jmax = (s.spline_margin * lim for lim in limits)
     out = times
+    spline = _spline(q, out)
     for _ in range(s.stretch_rounds):
-        f = _stretch_factors(_spline(q, out), out, (vmax, amax, jmax))
+        f = _stretch_factors(spline, out, (vmax, amax, jmax))
         if np.all(f <= 1.0 + 1e-6):
             break
         f = maximum_filter1d(np.maximum(f, 1.0), size=2 * s.stretch_window + 1, mode="nearest")
         out = np.concatenate([[0.0], np.cumsum(np.diff(out) * f)])
-    return out
+        spline = _spline(q, out)
+    return out, spline
 
 
 def _waypoint_states(
-    q: np.ndarray, times: np.ndarray, vmax: np.ndarray, amax: np.ndarray
+    spline: CubicSpline, times: np.ndarray, vmax: np.ndarray, amax: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Target velocities and accelerations (N,d) of the waypoints ``q`` at ``times``: the spline's,
-    within 0.9 of the limits, at rest at both ends [rad/s, rad/s^2]."""
-    spline = _spline(q, times)
+    """Target velocities and accelerations (N,d) of the waypoints at ``times``: those of the waypoint
+    ``spline``, within 0.9 of the limits, at rest at both ends [rad/s, rad/s^2]."""
     v: np.ndarray = np.clip(spline(times, 1), -0.9 * vmax, 0.9 * vmax)
     a: np.ndarray = np.clip(spline(times, 2), -0.9 * amax, 0.9 * amax)
     v[[0, -1]] = 0.0
@@ -198,8 +199,8 @@ def time_joint_path(
     t_in = _nominal_times(Q, vmax) if times is None else np.asarray(times, dtype=np.float64) - times[0]
     if len(t_in) != len(Q) or np.any(np.diff(t_in) <= 0.0):
         raise ValueError("times must be strictly increasing, one per waypoint")
-    t_plan = _stretched_times(Q, t_in, (vmax, amax, jmax), s)
-    V, A = _waypoint_states(Q, t_plan, vmax, amax)
+    t_plan, spline = _stretched_times(Q, t_in, (vmax, amax, jmax), s)
+    V, A = _waypoint_states(spline, t_plan, vmax, amax)
 
     dofs = Q.shape[1]
     otg = ruckig.Ruckig(dofs)
