@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -201,30 +202,72 @@ def test_bowl_scaled_by_1_2_gives_delta_size_of_0_2_d() -> None:
 
 
 def test_contact_height_follows_the_new_object() -> None:
+    """The default rule moves each arm by (ratio - 1) times its first height: the contact lands at
+    the same fraction of the new height, the motion above it keeps its shape."""
     base = bowl_primitive("wrapping")
     out = adapt_category(base, 0.8 * bowl_cloud())
     ratio = float(record(out)["height_ratio"])
-    assert ratio == pytest.approx(0.8, abs=0.01)
+    assert ratio == pytest.approx(0.8, abs=0.01) and record(out)["height_rule"] == "shift"
+    for arm in ("left", "right"):
+        z = base.arm(arm).positions[:, 2]
+        moved = out.arm(arm).positions[:, 2]
+        assert moved[0] == pytest.approx(ratio * z[0], abs=1e-12)
+        np.testing.assert_allclose(np.diff(moved), np.diff(z), atol=1e-12)
+
+
+def test_scale_rule_scales_every_height_above_its_floor() -> None:
+    base = bowl_primitive("wrapping")
+    scaled = AdaptSettings(height_rule="scale")
+    out = adapt_category(base, 0.8 * bowl_cloud(), settings=scaled)
+    ratio = float(record(out)["height_ratio"])
     for arm in ("left", "right"):
         z = base.arm(arm).positions[:, 2]
         assert z.min() * ratio > AdaptSettings().min_height_m  # the default floor leaves it alone
         np.testing.assert_allclose(out.arm(arm).positions[:, 2], ratio * z, atol=1e-12)
-        low = adapt_category(base, 0.8 * bowl_cloud(), settings=AdaptSettings(min_height_m=z.max()))
+        high = replace(scaled, min_height_m=float(z.max()))
+        low = adapt_category(base, 0.8 * bowl_cloud(), settings=high)
         # a floor above the whole motion: no waypoint is lowered
         np.testing.assert_allclose(low.arm(arm).positions[:, 2], z, atol=1e-12)
         mid = float(np.median(z))
-        part = adapt_category(base, 0.8 * bowl_cloud(), settings=AdaptSettings(min_height_m=mid))
+        part = adapt_category(base, 0.8 * bowl_cloud(), settings=replace(scaled, min_height_m=mid))
         expected = np.maximum(ratio * z, np.minimum(z, mid))
         np.testing.assert_allclose(part.arm(arm).positions[:, 2], expected, atol=1e-12)
 
 
+def test_unknown_height_rule_is_refused() -> None:
+    with pytest.raises(ValueError, match="height_rule"):
+        AdaptSettings(height_rule="stretch")
+
+
 def test_a_taller_object_raises_every_waypoint() -> None:
     base = bowl_primitive("wrapping")
-    out = adapt_category(base, 1.2 * bowl_cloud())
-    ratio = float(record(out)["height_ratio"])
+    for rule in ("shift", "scale"):
+        out = adapt_category(base, 1.2 * bowl_cloud(), settings=AdaptSettings(height_rule=rule))
+        for arm in ("left", "right"):
+            assert np.all(out.arm(arm).positions[:, 2] > base.arm(arm).positions[:, 2])
+
+
+def test_an_arm_behind_a_longer_object_follows_its_far_wall() -> None:
+    """Depth rule: a hand 2 cm behind the far wall of a 20 cm long box stays 2 cm behind the far wall
+    of a 24 cm one (E_new / E_base across the measuring direction); a hand beside it keeps its place."""
+    cloud = box_cloud((0.20, 0.14, 0.10), step=0.002)
+    beside = synthetic_primitive("wrapping", cloud, "box", 0.05, "cooperative", None)
+    longer = box_cloud((0.24, 0.14, 0.10), step=0.002)
+    kept = adapt_category(beside, longer)
+    assert float(record(kept)["depth_ratio"]) == pytest.approx(1.2, abs=0.03)
     for arm in ("left", "right"):
-        z = base.arm(arm).positions[:, 2]
-        np.testing.assert_allclose(out.arm(arm).positions[:, 2], ratio * z, atol=1e-12)
+        np.testing.assert_allclose(kept.arm(arm).positions[:, 0], beside.arm(arm).positions[:, 0], atol=1e-6)
+    # both hands 2 cm behind the wall at x = -0.10, as in a push
+    behind = beside.model_copy(
+        update={
+            a: beside.arm(a).with_positions(beside.arm(a).positions - [0.12, 0.0, 0.0])
+            for a in ("left", "right")
+        }
+    )
+    out = adapt_category(behind, longer)
+    for arm in ("left", "right"):
+        moved = out.arm(arm).positions[:, 0] - behind.arm(arm).positions[:, 0]
+        np.testing.assert_allclose(moved, -0.12 * 0.2, atol=0.004)
 
 
 def test_symmetric_rule_keeps_the_midpoint_and_widens_every_gap_by_delta() -> None:
@@ -242,7 +285,9 @@ def test_symmetric_rule_keeps_the_midpoint_and_widens_every_gap_by_delta() -> No
 
 def test_pivoting_keeps_the_support_arm_and_scales_the_primary() -> None:
     base = bowl_primitive("pivoting")
-    out = adapt_category(base, 1.2 * bowl_cloud(), settings=AdaptSettings(max_height_ratio_change=0.01))
+    out = adapt_category(
+        base, 1.2 * bowl_cloud(), settings=AdaptSettings(max_height_ratio_change=0.01, height_rule="scale")
+    )
     rec = record(out)
     s, delta = float(rec["scale"]), float(rec["applied_delta_m"])
     ratio = float(rec["height_ratio"])
@@ -261,7 +306,9 @@ def test_pivoting_keeps_the_support_arm_and_scales_the_primary() -> None:
 
 def test_poking_shifts_the_arm_along_its_approach() -> None:
     base = bowl_primitive("poking")
-    out = adapt_category(base, 1.2 * bowl_cloud(), settings=AdaptSettings(max_height_ratio_change=0.01))
+    out = adapt_category(
+        base, 1.2 * bowl_cloud(), settings=AdaptSettings(max_height_ratio_change=0.01, height_rule="scale")
+    )
     rec = record(out)
     delta, ratio = float(rec["applied_delta_m"]), float(rec["height_ratio"])
     assert rec["size_rule"] == "approach_shift" and delta == pytest.approx(
@@ -332,3 +379,26 @@ def test_moved_rotated_and_wider_box_combines_yaw_and_size() -> None:
     assert float(rec["yaw_rad"]) == pytest.approx(math.radians(10.0), abs=math.radians(1.0))
     assert (float(rec["dx_m"]), float(rec["dy_m"])) == pytest.approx((0.02, 0.01), abs=2e-3)
     assert float(rec["delta_size_m"]) == pytest.approx(0.02, abs=3e-3)
+
+
+def test_box_of_other_proportions_is_registered_at_its_own_size() -> None:
+    """A box half as wide and 1.5 times as tall as o_base: o_base scaled by its height alone matches
+    no surface; scaled by the footprint rectangles' sides too, ICP finds the yaw."""
+    base = synthetic_primitive("wrapping", box_cloud(step=0.002), "box", 0.1, "cooperative", None)
+    truth = PlanarMotion(-0.01, 0.02, math.radians(-15.0), (0.0, 0.0))
+    T = truth.matrix()
+    o_new = box_cloud((0.06, 0.08, 0.3), step=0.002) @ T[:3, :3].T + T[:3, 3]
+    rec = record(adapt(base, o_new))
+    assert float(rec["icp_fitness"]) > 0.5
+    assert float(rec["yaw_rad"]) == pytest.approx(math.radians(-15.0), abs=math.radians(2.0))
+    assert (float(rec["dx_m"]), float(rec["dy_m"])) == pytest.approx((-0.01, 0.02), abs=3e-3)
+
+
+def test_footprint_rectangle_of_a_yawed_box() -> None:
+    from binomap_core.geometry.cloud import footprint
+
+    R = Rotation.from_euler("z", 0.3).as_matrix()
+    rect = footprint(box_cloud((0.06, 0.2, 0.05)) @ R.T)
+    assert (rect.length, rect.width) == pytest.approx((0.2, 0.06), abs=1e-3)
+    # the long side was along y: yaw 0.3 + pi/2, modulo pi
+    assert math.cos(2 * (rect.yaw - 0.3 - math.pi / 2)) == pytest.approx(1.0, abs=1e-4)

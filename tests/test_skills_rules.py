@@ -69,7 +69,8 @@ def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> N
 
 def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     # the basket turns the hands four times in its window and the bowl once, briefly: n = 3 anchors
-    # flatten those turns; the bottle is lifted by friction, which needs a press
+    # flatten those turns; the bottle is lifted by friction, which needs a press, and its lift follows
+    # a new bottle's height
     declared = {
         name: plugins.get("task_pair", name).hyperparameter_overrides()
         for name in plugins.registry("task_pair").names()
@@ -77,7 +78,7 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     assert {name: h for name, h in declared.items() if h} == {
         "wrapping-basket": {"n_anchors": 22},
         "pivoting-bowl": {"n_anchors": 8},
-        "pivoting-bottle": {"press_m": 0.005},
+        "pivoting-bottle": {"press_m": 0.005, "height_rule": "scale"},
     }
     assert skill_settings("wrapping", "basket").n_anchors == 22
     assert skill_settings("pivoting", "bowl").n_anchors == 8

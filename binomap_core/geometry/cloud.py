@@ -76,6 +76,32 @@ def bounds(points: np.ndarray, support_height_m: float | None = None, what: str 
     return Bounds(lower, upper)
 
 
+@dataclass(frozen=True)
+class Footprint:
+    """The smallest rectangle holding a cloud seen from above: its ``centre_xy`` [m], the ``yaw`` of
+    its long side [rad] (modulo pi), its ``length`` (long side) and ``width`` [m]."""
+
+    centre_xy: np.ndarray
+    yaw: float
+    length: float
+    width: float
+
+    def frame(self) -> np.ndarray:
+        """The 3x3 rotation whose x axis is the long side, z vertical [-]."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def footprint(points: np.ndarray, what: str = "cloud") -> Footprint:
+    """The cloud's minimum-area footprint rectangle (OpenCV ``minAreaRect`` of the points' x, y)."""
+    import cv2
+
+    arr = check_cloud(points, what)
+    (cx, cy), (w, h), angle = cv2.minAreaRect(arr[:, :2].astype(np.float32))
+    yaw = math.radians(angle) if w >= h else math.radians(angle + 90.0)
+    return Footprint(np.array([cx, cy]), yaw, float(max(w, h)), float(min(w, h)))
+
+
 def horizontal_slice(
     points: np.ndarray, height_m: float, thickness_m: float = SLICE_THICKNESS_M, what: str = "cloud"
 ) -> np.ndarray:

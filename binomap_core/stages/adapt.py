@@ -8,10 +8,14 @@ placement and a new instance of its object category.
 - **Category level** (:func:`adapt_category`): the horizontal slice of o_new at the initial
   contact height gives the characteristic dimension along the inter-arm direction
   p^L_ts - p^R_ts; δ_size is its difference from o_base's (Eq. 5). It is applied once,
-  non-iteratively, through the skill's size rule (:data:`SizeRule`). The contact *height* follows
-  the new object: every waypoint's height above the table (task z) is scaled by the height ratio
-  H_new / H_base, so a contact at a fraction of the base object's height lands at the same fraction
-  of the new one's, and no waypoint is pushed below the table top (a shift could be).
+  non-iteratively, through the skill's size rule (:data:`SizeRule`). Beyond the paper:
+  - the contact *height* follows the new object's height ratio H_new / H_base
+    (:class:`HeightRule`; by default each arm is raised or lowered by (ratio - 1) times its first
+    height, so that the contact lands at the same fraction of the new height and the motion above
+    it keeps its shape), never below ``min_height_m`` or the table top;
+  - the contact *depth* follows the object across the measuring direction
+    (:func:`follow_depth`): an arm that starts behind the object, such as a push on a basket's
+    far wall, follows that wall on a longer one.
 - :func:`adapt` does both, instance first, then category.
 
 Every function works in the primitive's task frame (table top at z = 0). The new object is given
@@ -38,6 +42,7 @@ from binomap_core.geometry.cloud import (
     bounds,
     characteristic_dimension,
     check_cloud,
+    footprint,
     horizontal_slice,
     measure_geometry,
     planar_displacement,
@@ -73,6 +78,21 @@ class SizeRule(StrEnum):
     APPROACH_SHIFT = "approach_shift"
 
 
+class HeightRule(StrEnum):
+    """How the contact height follows the new object's height ratio H_new / H_base.
+
+    - ``shift``: every waypoint of an arm is raised (or lowered) by (ratio - 1) z_c, z_c being that
+      arm's height above the table at its first waypoint (the initial contact): the contact moves
+      to the same fraction of the new object's height and the motion from it keeps its shape (its
+      size is the size rule's).
+    - ``scale``: every waypoint's height is multiplied by the ratio: the motion's vertical extent
+      follows the object's height too.
+    """
+
+    SHIFT = "shift"
+    SCALE = "scale"
+
+
 @dataclass(frozen=True)
 class AdaptSettings:
     """Settings of stage 3.
@@ -85,6 +105,7 @@ class AdaptSettings:
             at any waypoint (it never closes a gap below this) [m].
         max_scale_change: |s - 1| of ``primary_scale`` is clamped to this [-].
         max_height_ratio_change: |H_new / H_base - 1| is clamped to this [-].
+        height_rule: the contact-height rule, a :class:`HeightRule` name.
         min_height_m: the contact-height rule lowers no waypoint below this height above the table
             (nor below its own height, if lower): a verified low contact, such as the bowl's
             fingertip grip with the TCP 21 mm up, scaled to a 5 cm bowl, would come within the
@@ -97,6 +118,7 @@ class AdaptSettings:
     min_gap_m: float = 0.03
     max_scale_change: float = 0.5
     max_height_ratio_change: float = 0.5
+    height_rule: str = HeightRule.SHIFT.value
     min_height_m: float = 0.025
 
     def __post_init__(self) -> None:
@@ -108,6 +130,10 @@ class AdaptSettings:
             raise ValueError("min_gap_m and min_height_m must be non-negative")
         if not 0.0 < self.max_scale_change < 1.0 or not 0.0 < self.max_height_ratio_change < 1.0:
             raise ValueError("max_scale_change and max_height_ratio_change must be in (0, 1)")
+        if self.height_rule not in tuple(HeightRule):
+            raise ValueError(
+                f"unknown height_rule '{self.height_rule}' (rules: {', '.join(HeightRule)})"
+            )
 
 
 # ------------------------------------------------------------------------------------ placement
@@ -192,6 +218,19 @@ def _clamped_ratio(ratio: float, settings: AdaptSettings) -> float:
     return min(max(ratio, 1.0 - settings.max_height_ratio_change), 1.0 + settings.max_height_ratio_change)
 
 
+def _prescale(base: np.ndarray, new: np.ndarray, ratio: float, settings: AdaptSettings) -> np.ndarray:
+    """The 3x3 scaling that makes o_base the size of o_new [-]: along the long and the short side of
+    o_base's footprint rectangle by the ratios of the two footprints' sides, vertically by the height
+    ``ratio``; each ratio clamped like the height ratio. The identity when ``ratio`` is 1 (same
+    instance)."""
+    if ratio == 1.0:
+        return np.eye(3)
+    fb, fn = footprint(base, "o_base"), footprint(new, "o_new")
+    sides = (_clamped_ratio(fn.length / fb.length, settings), _clamped_ratio(fn.width / fb.width, settings))
+    R = fb.frame()
+    return np.asarray(R @ np.diag([*sides, ratio]) @ R.T)
+
+
 def estimate_placement(
     primitive: BimanualPrimitive,
     o_new: ObjectInput,
@@ -202,11 +241,13 @@ def estimate_placement(
     """dx, dy [m] (and yaw [rad] if ``with_yaw``) of o_new relative to o_base.
 
     With a cloud and a ``base_cloud``, ICP (:func:`planar_displacement`) decides. With ``prescale``
-    (the new object may be another size) o_base is first scaled about its footprint centre by the
-    height ratio H_new / H_base, so that ICP matches surfaces of similar size, and ICP gives only
+    (the new object may be another size) o_base is first scaled about its footprint centre to o_new's
+    size (:func:`_prescale`: the footprint rectangles' sides and the height ratio H_new / H_base), so
+    that ICP matches surfaces of similar size (a box of other proportions scaled by its height alone
+    matched no surface), and ICP gives only
     the yaw: dx, dy move the footprint centre (the middle of the bounding box in the yawed object
     frame) onto o_new's, since a rigid fit of two different sizes may align one face instead of
-    the middle; a body of revolution then needs no ICP at all (``footprint``). Without two clouds
+    the middle; a body of revolution then needs no ICP at all (``middle``). Without two clouds
     the centroids decide, which cannot see a yaw.
 
     Raises:
@@ -224,14 +265,14 @@ def estimate_placement(
         motion = PlanarMotion(float(d[0]), float(d[1]), 0.0, (float(c0[0]), float(c0[1])))
         return PlacementEstimate(motion, "centroid", 1.0)
     new = check_cloud(o_new, "o_new")
-    footprint = bounds(base, 0.0, "o_base").centre * [1.0, 1.0, 0.0]
+    middle = bounds(base, 0.0, "o_base").centre * [1.0, 1.0, 0.0]
     if prescale and not with_yaw:
         # Another instance of a body of revolution: only the footprint centres matter.
-        d = bounds(new, 0.0, "o_new").centre - footprint
-        motion = PlanarMotion(float(d[0]), float(d[1]), 0.0, (float(footprint[0]), float(footprint[1])))
+        d = bounds(new, 0.0, "o_new").centre - middle
+        motion = PlanarMotion(float(d[0]), float(d[1]), 0.0, (float(middle[0]), float(middle[1])))
         return PlacementEstimate(motion, "footprint", 1.0)
     ratio = _clamped_ratio(_top(new, "o_new") / _top(base, "o_base"), settings) if prescale else 1.0
-    source = footprint + ratio * (np.asarray(base) - footprint)
+    source = middle + (np.asarray(base) - middle) @ _prescale(base, new, ratio, settings).T
     found = planar_displacement(
         source,
         new,
@@ -248,10 +289,10 @@ def estimate_placement(
     R = Rotation.from_euler("z", yaw)
     c1 = R.apply(bounds(R.inv().apply(new), 0.0, "o_new").centre)
     motion = PlanarMotion(
-        float(c1[0] - footprint[0]),
-        float(c1[1] - footprint[1]),
+        float(c1[0] - middle[0]),
+        float(c1[1] - middle[1]),
         yaw,
-        (float(footprint[0]), float(footprint[1])),
+        (float(middle[0]), float(middle[1])),
     )
     return PlacementEstimate(motion, "icp_footprint", found.fitness, ratio)
 
@@ -385,16 +426,37 @@ def apply_size_rule(
     return shift_approach(primitive, delta_m, direction)
 
 
-def scale_heights(primitive: BimanualPrimitive, ratio: float, floor_m: float = 0.0) -> BimanualPrimitive:
-    """Every waypoint's height above the table (task z) multiplied by ``ratio`` [-], but never
-    lowered below ``floor_m`` [m] (a waypoint already below it keeps its own height)."""
+def follow_height(
+    primitive: BimanualPrimitive, ratio: float, rule: HeightRule, floor_m: float = 0.0
+) -> BimanualPrimitive:
+    """The contact height made to follow the height ratio H_new / H_base ``ratio`` [-] by ``rule``
+    (see :class:`HeightRule`); no waypoint is lowered below ``floor_m`` [m] (a waypoint already
+    below it keeps its own height)."""
 
-    def scaled(traj: PoseTrajectory) -> PoseTrajectory:
+    def followed(traj: PoseTrajectory) -> PoseTrajectory:
         p = traj.positions.copy()
-        p[:, 2] = np.maximum(ratio * p[:, 2], np.minimum(p[:, 2], floor_m))
+        z = p[:, 2]
+        moved = ratio * z if rule is HeightRule.SCALE else z + (ratio - 1.0) * z[0]
+        p[:, 2] = np.maximum(moved, np.minimum(z, floor_m))
         return traj.with_positions(p)
 
-    return primitive.model_copy(update={"left": scaled(primitive.left), "right": scaled(primitive.right)})
+    return primitive.model_copy(update={"left": followed(primitive.left), "right": followed(primitive.right)})
+
+
+def follow_depth(primitive: BimanualPrimitive, ratio: float, direction: np.ndarray) -> BimanualPrimitive:
+    """Every arm moved across the measuring ``direction`` [-] (horizontally) so that its first
+    waypoint's offset from o_base's centre across it is multiplied by the depth ratio E_new / E_base
+    ``ratio`` [-]; the motion keeps its shape. An arm that starts beside the object (offset ~0, e.g.
+    squeezing it along ``direction``) barely moves; one behind it (a push on the far wall of a
+    longer basket) follows the wall."""
+    across = np.array([-direction[1], direction[0], 0.0])
+    centre = _base_centroid(primitive)
+
+    def followed(traj: PoseTrajectory) -> PoseTrajectory:
+        offset = float((traj.positions[0] - centre) @ across)
+        return traj.with_positions(traj.positions + (ratio - 1.0) * offset * across)
+
+    return primitive.model_copy(update={"left": followed(primitive.left), "right": followed(primitive.right)})
 
 
 class SkillRules(Protocol):
@@ -497,7 +559,9 @@ def adapt_instance(
 
 @dataclass(frozen=True)
 class SizeMeasure:
-    """Eq. 5 on both objects: characteristic dimensions D [m], slice heights [m], heights H [m]."""
+    """Eq. 5 on both objects: characteristic dimensions D [m], slice heights [m], heights H [m], and
+    the depths E [m], the same slices' longest chords across the measuring direction (horizontal;
+    equal when a geometry, which has no slice, is given)."""
 
     base_dimension_m: float
     new_dimension_m: float
@@ -505,6 +569,13 @@ class SizeMeasure:
     new_slice_m: float
     base_height_m: float
     new_height_m: float
+    base_depth_m: float = 1.0
+    new_depth_m: float = 1.0
+
+    @property
+    def depth_ratio(self) -> float:
+        """E_new / E_base [-]."""
+        return self.new_depth_m / self.base_depth_m
 
     @property
     def delta_size_m(self) -> float:
@@ -541,19 +612,32 @@ def measure_size(
     h_new = _top(o_new, "o_new")
     base_slice = geo.slice_height_m
     new_slice = base_slice * h_new / h_base
-    if base is None:
-        d_base = geo.characteristic_dimension_m
-    else:
-        d_base = characteristic_dimension(
-            horizontal_slice(base, base_slice, settings.slice_thickness_m, "o_base"), direction
+    across = np.array([-direction[1], direction[0], 0.0])
+    if base is None or isinstance(o_new, ObjectGeometry):
+        d_base = geo.characteristic_dimension_m if base is None else _chord(base, base_slice, direction, settings)
+        d_new = (
+            o_new.characteristic_dimension_m
+            if isinstance(o_new, ObjectGeometry)
+            else _chord(o_new, new_slice, direction, settings, "o_new")
         )
-    if isinstance(o_new, ObjectGeometry):
-        d_new = o_new.characteristic_dimension_m
-    else:
-        d_new = characteristic_dimension(
-            horizontal_slice(o_new, new_slice, settings.slice_thickness_m, "o_new"), direction
-        )
-    return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new)
+        return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new)
+    return SizeMeasure(
+        _chord(base, base_slice, direction, settings),
+        _chord(o_new, new_slice, direction, settings, "o_new"),
+        base_slice,
+        new_slice,
+        h_base,
+        h_new,
+        _chord(base, base_slice, across, settings),
+        _chord(o_new, new_slice, across, settings, "o_new"),
+    )
+
+
+def _chord(
+    cloud: np.ndarray, height_m: float, direction: np.ndarray, settings: AdaptSettings, what: str = "o_base"
+) -> float:
+    """The longest chord along ``direction`` of the cloud's slice at ``height_m`` (Eq. 5) [m]."""
+    return characteristic_dimension(horizontal_slice(cloud, height_m, settings.slice_thickness_m, what), direction)
 
 
 def _verified(primitive: BimanualPrimitive) -> tuple[float, float]:
@@ -585,8 +669,10 @@ def adapt_category(
     direction = rules.measuring_direction(primitive)
     size = measure_size(primitive, o_new, direction, s)
     ratio = _clamped_ratio(size.height_ratio, s)
+    depth = _clamped_ratio(size.depth_ratio, s)
     resized = rules.resize(primitive, size.delta_size_m, direction, s)
-    out = scale_heights(resized.primitive, ratio, s.min_height_m)
+    out = follow_height(resized.primitive, ratio, HeightRule(s.height_rule), s.min_height_m)
+    out = follow_depth(out, depth, direction)
     geo = primitive.base_object
     if isinstance(o_new, ObjectGeometry):
         new_geo, new_cloud = o_new, None
@@ -612,6 +698,8 @@ def adapt_category(
             "base_slice_m": size.base_slice_m,
             "new_slice_m": size.new_slice_m,
             "height_ratio": ratio,
+            "height_rule": s.height_rule,
+            "depth_ratio": depth,
         },
     )
 
