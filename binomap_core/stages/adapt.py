@@ -131,9 +131,7 @@ class AdaptSettings:
         if not 0.0 < self.max_scale_change < 1.0 or not 0.0 < self.max_height_ratio_change < 1.0:
             raise ValueError("max_scale_change and max_height_ratio_change must be in (0, 1)")
         if self.height_rule not in tuple(HeightRule):
-            raise ValueError(
-                f"unknown height_rule '{self.height_rule}' (rules: {', '.join(HeightRule)})"
-            )
+            raise ValueError(f"unknown height_rule '{self.height_rule}' (rules: {', '.join(HeightRule)})")
 
 
 # ------------------------------------------------------------------------------------ placement
@@ -614,7 +612,9 @@ def measure_size(
     new_slice = base_slice * h_new / h_base
     across = np.array([-direction[1], direction[0], 0.0])
     if base is None or isinstance(o_new, ObjectGeometry):
-        d_base = geo.characteristic_dimension_m if base is None else _chord(base, base_slice, direction, settings)
+        d_base = (
+            geo.characteristic_dimension_m if base is None else _chord(base, base_slice, direction, settings)
+        )
         d_new = (
             o_new.characteristic_dimension_m
             if isinstance(o_new, ObjectGeometry)
@@ -637,7 +637,9 @@ def _chord(
     cloud: np.ndarray, height_m: float, direction: np.ndarray, settings: AdaptSettings, what: str = "o_base"
 ) -> float:
     """The longest chord along ``direction`` of the cloud's slice at ``height_m`` (Eq. 5) [m]."""
-    return characteristic_dimension(horizontal_slice(cloud, height_m, settings.slice_thickness_m, what), direction)
+    return characteristic_dimension(
+        horizontal_slice(cloud, height_m, settings.slice_thickness_m, what), direction
+    )
 
 
 def _verified(primitive: BimanualPrimitive) -> tuple[float, float]:
