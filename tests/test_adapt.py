@@ -270,6 +270,29 @@ def test_an_arm_behind_a_longer_object_follows_its_far_wall() -> None:
         np.testing.assert_allclose(moved, -0.12 * 0.2, atol=0.004)
 
 
+def test_scale_depth_rule_scales_every_offset_across_the_direction() -> None:
+    cloud = box_cloud((0.20, 0.14, 0.10), step=0.002)
+    base = synthetic_primitive("wrapping", cloud, "box", 0.05, "cooperative", None)
+    sweep = np.outer(np.linspace(-0.12, 0.05, len(base.left.times)), [1.0, 0.0, 0.0])
+    base = base.model_copy(
+        update={a: base.arm(a).with_positions(base.arm(a).positions + sweep) for a in ("left", "right")}
+    )
+    out = adapt_category(
+        base, box_cloud((0.24, 0.14, 0.10), step=0.002), settings=AdaptSettings(depth_rule="scale")
+    )
+    ratio = float(record(out)["depth_ratio"])
+    assert ratio == pytest.approx(1.2, abs=0.03) and record(out)["depth_rule"] == "scale"
+    c = float(base.base_object.centroid[0])
+    for arm in ("left", "right"):
+        x = base.arm(arm).positions[:, 0]
+        np.testing.assert_allclose(out.arm(arm).positions[:, 0] - c, ratio * (x - c), atol=1e-9)
+
+
+def test_unknown_depth_rule_is_refused() -> None:
+    with pytest.raises(ValueError, match="depth_rule"):
+        AdaptSettings(depth_rule="stretch")
+
+
 def test_symmetric_rule_keeps_the_midpoint_and_widens_every_gap_by_delta() -> None:
     base = bowl_primitive("wrapping")
     out = adapt_category(base, 1.25 * bowl_cloud())
@@ -304,7 +327,7 @@ def test_pivoting_keeps_the_support_arm_and_scales_the_primary() -> None:
     assert s == pytest.approx((span + float(rec["delta_size_m"])) / span)
 
 
-def test_poking_shifts_the_arm_along_its_approach() -> None:
+def test_poking_shifts_the_arm_along_its_approach_and_scales_its_arc() -> None:
     base = bowl_primitive("poking")
     out = adapt_category(
         base, 1.2 * bowl_cloud(), settings=AdaptSettings(max_height_ratio_change=0.01, height_rule="scale")
@@ -315,9 +338,11 @@ def test_poking_shifts_the_arm_along_its_approach() -> None:
         0.2 * base.base_object.characteristic_dimension_m, abs=0.002
     )
     approach = np.array([0.0, 1.0, 0.0])  # the right arm starts on -y of the bowl
-    np.testing.assert_allclose(
-        out.right.positions, base.right.positions * [1, 1, ratio] - 0.5 * delta * approach, atol=1e-12
-    )
+    P = base.right.positions
+    arc = 1.0 + delta / base.base_object.characteristic_dimension_m
+    assert float(rec["scale"]) == pytest.approx(arc, abs=1e-12)
+    expected = P[0] - 0.5 * delta * approach + arc * (P - P[0])
+    np.testing.assert_allclose(out.right.positions, expected * [1, 1, ratio], atol=1e-12)
     np.testing.assert_allclose(out.left.positions, base.left.positions * [1, 1, ratio], atol=1e-12)
 
 

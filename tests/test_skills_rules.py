@@ -69,15 +69,15 @@ def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> N
 
 def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     # the basket turns the hands four times in its window and the bowl once, briefly: n = 3 anchors
-    # flatten those turns; the bottle is lifted by friction, which needs a press, and its lift follows
-    # a new bottle's height
+    # flatten those turns; both hands carry the bowl (its size rule keeps their squeeze); the bottle
+    # is lifted by friction, which needs a press, and its lift follows a new bottle's height
     declared = {
         name: plugins.get("task_pair", name).hyperparameter_overrides()
         for name in plugins.registry("task_pair").names()
     }
     assert {name: h for name, h in declared.items() if h} == {
-        "wrapping-basket": {"n_anchors": 22},
-        "pivoting-bowl": {"n_anchors": 8},
+        "wrapping-basket": {"n_anchors": 22, "height_rule": "scale", "depth_rule": "scale"},
+        "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric"},
         "pivoting-bottle": {"press_m": 0.005, "height_rule": "scale"},
     }
     assert skill_settings("wrapping", "basket").n_anchors == 22
@@ -194,3 +194,12 @@ def test_a_skill_must_be_consistent() -> None:
 
     with pytest.raises(ValueError, match="cooperative skills have no primary arm"):
         Broken()
+
+
+def test_a_primitive_s_size_rule_hyperparameter_picks_the_rule() -> None:
+    base = bowl_primitive("pivoting")
+    direction = np.array([0.0, 1.0, 0.0])
+    settings = skill("pivoting").adapt_settings()
+    assert skill("pivoting").resize(base, 0.01, direction, settings).rule == SizeRule.PRIMARY_SCALE
+    declared = base.model_copy(update={"hyperparameters": {"size_rule": "symmetric"}})
+    assert skill("pivoting").resize(declared, 0.01, direction, settings).rule == SizeRule.SYMMETRIC

@@ -69,8 +69,9 @@ class SizeRule(StrEnum):
       away from the object's centre, so that both contacts follow the new surface.
     - ``symmetric``: both arms move apart (or together) by δ/2 each along the inter-arm
       direction at every waypoint; the midpoint is unchanged.
-    - ``approach_shift``: the primary arm is translated by -δ/2 along its approach direction
-      (towards the object's centre): a larger object's surface is δ/2 nearer.
+    - ``approach_shift``: the primary arm's contact is translated by -δ/2 along its approach
+      direction (towards the object's centre): a larger object's surface is δ/2 nearer; the motion
+      from the contact is scaled by (D + δ) / D, as the arc of a turn about the object's far edge.
     """
 
     PRIMARY_SCALE = "primary_scale"
@@ -93,6 +94,19 @@ class HeightRule(StrEnum):
     SCALE = "scale"
 
 
+class DepthRule(StrEnum):
+    """How the motion follows the depth ratio E_new / E_base, across the measuring direction.
+
+    - ``offset``: each arm moves by (ratio - 1) times its first offset from o_base's centre across
+      the direction; the motion keeps its shape (a push moves a longer basket the same distance).
+    - ``scale``: every waypoint's offset across the direction is multiplied by the ratio; the
+      motion's extent across it follows the object (a turn about the inter-arm axis).
+    """
+
+    OFFSET = "offset"
+    SCALE = "scale"
+
+
 @dataclass(frozen=True)
 class AdaptSettings:
     """Settings of stage 3.
@@ -106,10 +120,11 @@ class AdaptSettings:
         max_scale_change: |s - 1| of ``primary_scale`` is clamped to this [-].
         max_height_ratio_change: |H_new / H_base - 1| is clamped to this [-].
         height_rule: the contact-height rule, a :class:`HeightRule` name.
-        min_height_m: the contact-height rule lowers no waypoint below this height above the table
-            (nor below its own height, if lower): a verified low contact, such as the bowl's
-            fingertip grip with the TCP 21 mm up, scaled to a 5 cm bowl, would come within the
-            arm-table collision check's clearance [m].
+        depth_rule: the contact-depth rule, a :class:`DepthRule` name.
+        min_height_m: the contact-height rules lower no waypoint below this height above the table
+            (nor below its own height, if lower). The default is the table top: a 25 mm floor,
+            needed while every height was scaled, kept a shallow bowl's grip (TCP 21 mm up)
+            above where the rule put it, on a narrower part of the wall, and the grip slipped [m].
     """
 
     slice_thickness_m: float = SLICE_THICKNESS_M
@@ -119,7 +134,8 @@ class AdaptSettings:
     max_scale_change: float = 0.5
     max_height_ratio_change: float = 0.5
     height_rule: str = HeightRule.SHIFT.value
-    min_height_m: float = 0.025
+    depth_rule: str = DepthRule.OFFSET.value
+    min_height_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.slice_thickness_m <= 0.0 or self.icp_max_distance_m <= 0.0 or self.icp_yaw_candidates < 1:
@@ -130,6 +146,8 @@ class AdaptSettings:
             raise ValueError("min_gap_m and min_height_m must be non-negative")
         if not 0.0 < self.max_scale_change < 1.0 or not 0.0 < self.max_height_ratio_change < 1.0:
             raise ValueError("max_scale_change and max_height_ratio_change must be in (0, 1)")
+        if self.depth_rule not in tuple(DepthRule):
+            raise ValueError(f"unknown depth_rule '{self.depth_rule}' (rules: {', '.join(DepthRule)})")
         if self.height_rule not in tuple(HeightRule):
             raise ValueError(f"unknown height_rule '{self.height_rule}' (rules: {', '.join(HeightRule)})")
 
@@ -394,9 +412,17 @@ def shift_symmetric(
     return Resized(moved, SizeRule.SYMMETRIC, scale, applied, applied != delta_m)
 
 
-def shift_approach(primitive: BimanualPrimitive, delta_m: float, direction: np.ndarray) -> Resized:
+def shift_approach(
+    primitive: BimanualPrimitive, delta_m: float, direction: np.ndarray, settings: AdaptSettings
+) -> Resized:
     """:data:`SizeRule.APPROACH_SHIFT` for δ_size ``delta_m`` [m]; ``direction`` is the primary arm's
     approach direction (towards the object) [-].
+
+    The arm's first waypoint moves by -δ/2 along the approach (onto the new surface), and its motion
+    from there is scaled by r = (D + δ) / D (|r - 1| clamped to ``settings.max_scale_change``), D
+    being o_base's characteristic dimension: a poke turns
+    the object about a far edge, and a contact r times as far from that edge travels an arc r times
+    as large (a longer cup's mouth is lifted higher).
 
     Raises:
         InputError: the primitive has no primary arm.
@@ -405,8 +431,14 @@ def shift_approach(primitive: BimanualPrimitive, delta_m: float, direction: np.n
         raise InputError("the approach_shift rule needs primitive.primary_arm")
     arm: Arm = primitive.primary_arm
     traj = primitive.arm(arm)
-    moved = traj.with_positions(traj.positions - 0.5 * delta_m * direction)
-    return Resized(primitive.model_copy(update={arm: moved}), SizeRule.APPROACH_SHIFT, 1.0, delta_m, False)
+    dimension = primitive.base_object.characteristic_dimension_m
+    wanted = (dimension + delta_m) / dimension
+    ratio = min(max(wanted, 1.0 - settings.max_scale_change), 1.0 + settings.max_scale_change)
+    start = traj.positions[0]
+    moved = traj.with_positions(start + ratio * (traj.positions - start) - 0.5 * delta_m * direction)
+    return Resized(
+        primitive.model_copy(update={arm: moved}), SizeRule.APPROACH_SHIFT, ratio, delta_m, ratio != wanted
+    )
 
 
 def apply_size_rule(
@@ -421,7 +453,7 @@ def apply_size_rule(
         return scale_primary(primitive, delta_m, direction, settings)
     if rule is SizeRule.SYMMETRIC:
         return shift_symmetric(primitive, delta_m, direction, settings)
-    return shift_approach(primitive, delta_m, direction)
+    return shift_approach(primitive, delta_m, direction, settings)
 
 
 def follow_height(
@@ -441,18 +473,22 @@ def follow_height(
     return primitive.model_copy(update={"left": followed(primitive.left), "right": followed(primitive.right)})
 
 
-def follow_depth(primitive: BimanualPrimitive, ratio: float, direction: np.ndarray) -> BimanualPrimitive:
-    """Every arm moved across the measuring ``direction`` [-] (horizontally) so that its first
-    waypoint's offset from o_base's centre across it is multiplied by the depth ratio E_new / E_base
-    ``ratio`` [-]; the motion keeps its shape. An arm that starts beside the object (offset ~0, e.g.
-    squeezing it along ``direction``) barely moves; one behind it (a push on the far wall of a
-    longer basket) follows the wall."""
+def follow_depth(
+    primitive: BimanualPrimitive, ratio: float, direction: np.ndarray, rule: DepthRule = DepthRule.OFFSET
+) -> BimanualPrimitive:
+    """The arms made to follow the depth ratio E_new / E_base ``ratio`` [-] across the measuring
+    ``direction`` [-] (horizontally) by ``rule`` (see :class:`DepthRule`), about o_base's centre.
+
+    An arm that starts beside the object (offset ~0, e.g. squeezing it along ``direction``) barely
+    moves; one behind it (a push on the far wall of a longer basket) follows that wall."""
     across = np.array([-direction[1], direction[0], 0.0])
     centre = _base_centroid(primitive)
 
     def followed(traj: PoseTrajectory) -> PoseTrajectory:
-        offset = float((traj.positions[0] - centre) @ across)
-        return traj.with_positions(traj.positions + (ratio - 1.0) * offset * across)
+        offsets = (traj.positions - centre) @ across
+        if rule is DepthRule.OFFSET:
+            offsets = np.full_like(offsets, offsets[0])
+        return traj.with_positions(traj.positions + (ratio - 1.0) * np.outer(offsets, across))
 
     return primitive.model_copy(update={"left": followed(primitive.left), "right": followed(primitive.right)})
 
@@ -558,8 +594,8 @@ def adapt_instance(
 @dataclass(frozen=True)
 class SizeMeasure:
     """Eq. 5 on both objects: characteristic dimensions D [m], slice heights [m], heights H [m], and
-    the depths E [m], the same slices' longest chords across the measuring direction (horizontal;
-    equal when a geometry, which has no slice, is given)."""
+    the depths E [m], the same slices' extents across the measuring direction (horizontal; equal
+    when a geometry, which has no slice, is given)."""
 
     base_dimension_m: float
     new_dimension_m: float
@@ -628,9 +664,18 @@ def measure_size(
         new_slice,
         h_base,
         h_new,
-        _chord(base, base_slice, across, settings),
-        _chord(o_new, new_slice, across, settings, "o_new"),
+        _extent(base, base_slice, across, settings),
+        _extent(o_new, new_slice, across, settings, "o_new"),
     )
+
+
+def _extent(
+    cloud: np.ndarray, height_m: float, direction: np.ndarray, settings: AdaptSettings, what: str = "o_base"
+) -> float:
+    """The extent along ``direction`` of the cloud's slice at ``height_m`` [m] (the depth: unlike the
+    longest chord, it does not need one strip of a sparse, partly seen slice to span the object)."""
+    along = horizontal_slice(cloud, height_m, settings.slice_thickness_m, what) @ direction
+    return float(along.max() - along.min())
 
 
 def _chord(
@@ -674,7 +719,7 @@ def adapt_category(
     depth = _clamped_ratio(size.depth_ratio, s)
     resized = rules.resize(primitive, size.delta_size_m, direction, s)
     out = follow_height(resized.primitive, ratio, HeightRule(s.height_rule), s.min_height_m)
-    out = follow_depth(out, depth, direction)
+    out = follow_depth(out, depth, direction, DepthRule(s.depth_rule))
     geo = primitive.base_object
     if isinstance(o_new, ObjectGeometry):
         new_geo, new_cloud = o_new, None
@@ -702,6 +747,7 @@ def adapt_category(
             "height_ratio": ratio,
             "height_rule": s.height_rule,
             "depth_ratio": depth,
+            "depth_rule": s.depth_rule,
         },
     )
 

@@ -23,6 +23,14 @@ Its 17 s contact window holds two grips, each turning the hands from -20 to 60 d
 back between them: four turns, which SLERP through 3 anchors flattens (refined orientation error
 24.3-24.6 deg on seeds 0-1). Over seeds 0-2: n = 14 gives 4.0-5.3 deg, n = 18 3.7-4.5 deg, n = 22
 2.9-3.9 deg, n = 26 3.0-3.8 deg. The ball, the other wrapping pair, keeps n = 3."""
+BASKET_SECTION_RULES = {"height_rule": "scale", "depth_rule": "scale"}
+"""Stage 3's height and depth rules for the face-down basket: its whole motion in the vertical plane
+across the hands follows the basket's section.
+
+The hands turn the basket about the axis between them, twice; the lift must clear the turning
+corner and the second grip sits near the top of the standing basket, so both scale with the
+basket's length and height, not with the contact alone. Over a 4-per-instance screening at seed 0:
+the defaults (``shift``, ``offset``) 3/20, both ``scale`` 7/20."""
 BOWL_ANCHORS = 8
 """Stage 2's intermediate orientation anchors n for the bowl flip [-].
 
@@ -32,6 +40,13 @@ error say nothing about where that turn starts and ends, and with n = 3 SLERP cu
 bowl used to fail, while the joint timing ran its faster turns several times slower than
 demonstrated; since the timing keeps the demonstrated pace it verifies at seed 0 and runs 4/5 on
 dual_panda and 3/5 on dual_xarm6 (n = 3: 4/5 and 0/5)."""
+BOWL_SIZE_RULE = "symmetric"
+"""Stage 3's size rule for the bowl flip: both hands move δ/2 each with the new surface.
+
+Both hands squeeze the bowl and carry it through the flip, so that the inter-arm vector holds
+their squeeze; ``primary_scale``, pivoting's default, scales that vector by s and so the squeeze
+too (a smaller bowl's grip slipped at s = 0.79: 0/4 on the small bowl, 4-per-instance screening at
+seed 0; ``symmetric``: 2/4)."""
 BOTTLE_PRESS_M = 0.005
 """Eq. 4's press for the lying bottle: every candidate's contact is set this far past the measured
 surface (target gap d_k - 5 mm, from 0 to -3.8 mm over k = 1..10) [m].
@@ -86,7 +101,7 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             PlacementRange(),
             "flip an upside-down bowl upright",
-            hyperparameters={"n_anchors": BOWL_ANCHORS},
+            hyperparameters={"n_anchors": BOWL_ANCHORS, "size_rule": BOWL_SIZE_RULE},
         ),
         TaskPair(
             "pivoting-box",
@@ -144,6 +159,6 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             YAWED,
             "reorient a face-down basket to face-up",
-            hyperparameters={"n_anchors": BASKET_ANCHORS},
+            hyperparameters={"n_anchors": BASKET_ANCHORS, **BASKET_SECTION_RULES},
         ),
     ]

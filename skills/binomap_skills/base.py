@@ -208,7 +208,8 @@ class Skill(ABC):
         Raises:
             ValueError: ``size_rule`` is not a built-in :class:`SizeRule` (override this method).
         """
-        return apply_size_rule(SizeRule(self.size_rule), primitive, delta_size_m, direction, settings)
+        rule = SizeRule(str(self._values(primitive.hyperparameters)["size_rule"]))
+        return apply_size_rule(rule, primitive, delta_size_m, direction, settings)
 
     def summary(self) -> dict[str, HyperValue]:
         """The skill's declarations as JSON-ready values (for ``binomap show`` and docs)."""

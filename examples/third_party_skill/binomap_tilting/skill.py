@@ -9,7 +9,7 @@ import numpy as np
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
-from binomap_core.stages.adapt import AdaptSettings, Resized, approach_direction, shift_approach
+from binomap_core.stages.adapt import AdaptSettings, Resized, approach_direction
 from binomap_skills.base import Skill
 
 
@@ -41,15 +41,16 @@ class TiltingSkill(Skill):
         direction: np.ndarray,
         settings: AdaptSettings,
     ) -> Resized:
-        """Shift back by δ/2 along the approach, then scale the horizontal stroke by (D + δ) / D."""
+        """Shift back by δ/2 along the approach, then scale the horizontal stroke by (D + δ) / D; the
+        stroke's height profile is kept (the top edge's height is the contact-height rule's)."""
         arm = primitive.primary_arm or "right"
-        shifted = shift_approach(primitive, delta_size_m, direction).primitive
         ratio = 1.0 + delta_size_m / primitive.base_object.characteristic_dimension_m
-        traj = shifted.arm(arm)
+        traj = primitive.arm(arm)
         stroke = traj.positions - traj.positions[0]
-        positions = traj.positions[0] + stroke * np.array([ratio, ratio, 1.0])
+        start = traj.positions[0] - 0.5 * delta_size_m * direction
+        positions = start + stroke * np.array([ratio, ratio, 1.0])
         moved = traj.model_copy(update={"positions": positions})
-        return Resized(shifted.model_copy(update={arm: moved}), self.size_rule, ratio, delta_size_m, False)
+        return Resized(primitive.model_copy(update={arm: moved}), self.size_rule, ratio, delta_size_m, False)
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The arm's stroke advances at least ``min_stroke_m`` [m] towards the box."""
