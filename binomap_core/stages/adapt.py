@@ -594,8 +594,8 @@ def adapt_instance(
 @dataclass(frozen=True)
 class SizeMeasure:
     """Eq. 5 on both objects: characteristic dimensions D [m], slice heights [m], heights H [m], and
-    the depths E [m], the same slices' extents across the measuring direction (horizontal; equal
-    when a geometry, which has no slice, is given)."""
+    the depths E [m], the clouds' extents across the measuring direction (horizontal; equal when a
+    geometry is given)."""
 
     base_dimension_m: float
     new_dimension_m: float
@@ -664,17 +664,15 @@ def measure_size(
         new_slice,
         h_base,
         h_new,
-        _extent(base, base_slice, across, settings),
-        _extent(o_new, new_slice, across, settings, "o_new"),
+        _extent(base, across, "o_base"),
+        _extent(o_new, across, "o_new"),
     )
 
 
-def _extent(
-    cloud: np.ndarray, height_m: float, direction: np.ndarray, settings: AdaptSettings, what: str = "o_base"
-) -> float:
-    """The extent along ``direction`` of the cloud's slice at ``height_m`` [m] (the depth: unlike the
-    longest chord, it does not need one strip of a sparse, partly seen slice to span the object)."""
-    along = horizontal_slice(cloud, height_m, settings.slice_thickness_m, what) @ direction
+def _extent(cloud: np.ndarray, direction: np.ndarray, what: str) -> float:
+    """The extent of the whole cloud along ``direction`` [m] (the depth: a slice of o_base's stored,
+    thinned cloud can hold too few points to span the object, e.g. 48 on a lying cup)."""
+    along = check_cloud(cloud, what) @ direction
     return float(along.max() - along.min())
 
 
