@@ -16,7 +16,8 @@ from binomap_skills.base import Skill, path_length
 
 class PokingSkill(Skill):
     """Single-arm poking. Size rule: the arm is translated along its approach direction by -δ/2
-    (δ measured along that direction); placement: dx, dy, and yaw for a mug (its handle)."""
+    (δ measured along that direction) and its arc scaled by (D + δ) / D; placement: dx, dy and yaw
+    (the toppled object's mouth direction)."""
 
     name = "poking"
     description = "upright a toppled cup or mug by hooking the inner wall through the mouth (one arm)"
@@ -25,6 +26,11 @@ class PokingSkill(Skill):
     task_pairs = ("poking-cup", "poking-mug")
     size_rule = SizeRule.APPROACH_SHIFT
     hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"idle_travel_m": 0.02}
+
+    def yaw_matters(self, category: str | None) -> bool:
+        """Always: a toppled cup or mug lies on its side, and which way its mouth faces on the table
+        is where the hook must enter (an upright cup's yaw would not matter)."""
+        return True
 
     def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
         """The primary arm's horizontal approach direction towards o_base's centroid (3,) [-]."""
