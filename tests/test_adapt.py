@@ -343,6 +343,13 @@ def test_poking_shifts_the_arm_along_its_approach_and_scales_its_arc() -> None:
     assert float(rec["scale"]) == pytest.approx(arc, abs=1e-12)
     expected = P[0] - 0.5 * delta * approach + arc * (P - P[0])
     np.testing.assert_allclose(out.right.positions, expected * [1, 1, ratio], atol=1e-12)
+    flat = adapt_category(
+        base,
+        1.2 * bowl_cloud(),
+        settings=AdaptSettings(max_height_ratio_change=0.01, height_rule="scale", arc_scale=False),
+    )
+    translated = P - 0.5 * delta * approach
+    np.testing.assert_allclose(flat.right.positions, translated * [1, 1, ratio], atol=1e-12)
     np.testing.assert_allclose(out.left.positions, base.left.positions * [1, 1, ratio], atol=1e-12)
 
 

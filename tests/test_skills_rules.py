@@ -79,6 +79,7 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
         "wrapping-basket": {"n_anchors": 22, "height_rule": "scale", "depth_rule": "scale"},
         "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric"},
         "pivoting-bottle": {"press_m": 0.005, "height_rule": "scale"},
+        "poking-mug": {"arc_scale": False},
     }
     assert skill_settings("wrapping", "basket").n_anchors == 22
     assert skill_settings("pivoting", "bowl").n_anchors == 8

@@ -117,7 +117,10 @@ class AdaptSettings:
         icp_max_distance_m: ICP correspondence distance [m].
         min_gap_m: smallest inter-arm distance along the inter-arm direction a size rule may leave
             at any waypoint (it never closes a gap below this) [m].
-        max_scale_change: |s - 1| of ``primary_scale`` is clamped to this [-].
+        max_scale_change: |s - 1| of ``primary_scale`` and of ``approach_shift``'s arc is clamped
+            to this [-].
+        arc_scale: ``approach_shift`` scales the motion from the contact by (D + δ) / D (else it
+            only translates it).
         max_height_ratio_change: |H_new / H_base - 1| is clamped to this [-].
         height_rule: the contact-height rule, a :class:`HeightRule` name.
         depth_rule: the contact-depth rule, a :class:`DepthRule` name.
@@ -132,6 +135,7 @@ class AdaptSettings:
     icp_max_distance_m: float = 0.01
     min_gap_m: float = 0.03
     max_scale_change: float = 0.5
+    arc_scale: bool = True
     max_height_ratio_change: float = 0.5
     height_rule: str = HeightRule.SHIFT.value
     depth_rule: str = DepthRule.OFFSET.value
@@ -419,7 +423,8 @@ def shift_approach(
     approach direction (towards the object) [-].
 
     The arm's first waypoint moves by -δ/2 along the approach (onto the new surface), and its motion
-    from there is scaled by r = (D + δ) / D (|r - 1| clamped to ``settings.max_scale_change``), D
+    from there is scaled by r = (D + δ) / D (|r - 1| clamped to ``settings.max_scale_change``; r = 1
+    without ``settings.arc_scale``), D
     being o_base's characteristic dimension: a poke turns
     the object about a far edge, and a contact r times as far from that edge travels an arc r times
     as large (a longer cup's mouth is lifted higher).
@@ -432,7 +437,7 @@ def shift_approach(
     arm: Arm = primitive.primary_arm
     traj = primitive.arm(arm)
     dimension = primitive.base_object.characteristic_dimension_m
-    wanted = (dimension + delta_m) / dimension
+    wanted = (dimension + delta_m) / dimension if settings.arc_scale else 1.0
     ratio = min(max(wanted, 1.0 - settings.max_scale_change), 1.0 + settings.max_scale_change)
     start = traj.positions[0]
     moved = traj.with_positions(start + ratio * (traj.positions - start) - 0.5 * delta_m * direction)

@@ -31,6 +31,12 @@ The hands turn the basket about the axis between them, twice; the lift must clea
 corner and the second grip sits near the top of the standing basket, so both scale with the
 basket's length and height, not with the contact alone. Over a 4-per-instance screening at seed 0:
 the defaults (``shift``, ``offset``) 3/20, both ``scale`` 7/20."""
+MUG_ARC_SCALE = False
+"""Whether stage 3 scales the mug's poke arc with its length ((D + δ) / D): not.
+
+The toppled cup's poke gains from it; the mug's, over its category (10 trials per instance, seed
+0), does not: with it 38/60 (the tall and slim mugs 0/10, not upright; the jumbo 9/10), without it
+50/60 (the jumbo 0/10, over-compression). Why the mug differs from the cup was not found."""
 BOWL_ANCHORS = 8
 """Stage 2's intermediate orientation anchors n for the bowl flip [-].
 
@@ -90,6 +96,7 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             YAWED,
             "upright a toppled ceramic mug with a handle",
+            hyperparameters={"arc_scale": MUG_ARC_SCALE},
         ),
         TaskPair(
             "pivoting-bowl",
