@@ -267,7 +267,7 @@ def estimate_placement(
     matched no surface), and ICP gives only
     the yaw: dx, dy move the footprint centre (the middle of the bounding box in the yawed object
     frame) onto o_new's, since a rigid fit of two different sizes may align one face instead of
-    the middle; a body of revolution then needs no ICP at all (``middle``). Without two clouds
+    the middle; a body of revolution then needs no ICP at all (``footprint``). Without two clouds
     the centroids decide, which cannot see a yaw.
 
     Raises:
@@ -423,9 +423,8 @@ def shift_approach(
     approach direction (towards the object) [-].
 
     The arm's first waypoint moves by -δ/2 along the approach (onto the new surface), and its motion
-    from there is scaled by r = (D + δ) / D (|r - 1| clamped to ``settings.max_scale_change``; r = 1
-    without ``settings.arc_scale``), D
-    being o_base's characteristic dimension: a poke turns
+    from there is scaled by r = (D + δ) / D, D being o_base's characteristic dimension (|r - 1|
+    clamped to ``settings.max_scale_change``; r = 1 without ``settings.arc_scale``): a poke turns
     the object about a far edge, and a contact r times as far from that edge travels an arc r times
     as large (a longer cup's mouth is lifted higher).
 
@@ -651,27 +650,16 @@ def measure_size(
     h_new = _top(o_new, "o_new")
     base_slice = geo.slice_height_m
     new_slice = base_slice * h_new / h_base
-    across = np.array([-direction[1], direction[0], 0.0])
+    d_base = geo.characteristic_dimension_m if base is None else _chord(base, base_slice, direction, settings)
+    if isinstance(o_new, ObjectGeometry):
+        d_new = o_new.characteristic_dimension_m
+    else:
+        d_new = _chord(o_new, new_slice, direction, settings, "o_new")
     if base is None or isinstance(o_new, ObjectGeometry):
-        d_base = (
-            geo.characteristic_dimension_m if base is None else _chord(base, base_slice, direction, settings)
-        )
-        d_new = (
-            o_new.characteristic_dimension_m
-            if isinstance(o_new, ObjectGeometry)
-            else _chord(o_new, new_slice, direction, settings, "o_new")
-        )
         return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new)
-    return SizeMeasure(
-        _chord(base, base_slice, direction, settings),
-        _chord(o_new, new_slice, direction, settings, "o_new"),
-        base_slice,
-        new_slice,
-        h_base,
-        h_new,
-        _extent(base, across, "o_base"),
-        _extent(o_new, across, "o_new"),
-    )
+    across = np.array([-direction[1], direction[0], 0.0])
+    depths = (_extent(base, across, "o_base"), _extent(o_new, across, "o_new"))
+    return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new, *depths)
 
 
 def _extent(cloud: np.ndarray, direction: np.ndarray, what: str) -> float:
