@@ -10,7 +10,8 @@ is written atomically to ``--dir`` as soon as it completes; rows already there a
 interrupted run resumes. The markdown table is built from whatever rows exist.
 
 Run: ``.venv/bin/python benchmarks/bench_skills.py [--only PAIR_OR_ROW ...] [--exact] [--trials N] [--workers W]``
-(``--trials`` overrides every row's trial count, e.g. 5 for first figures; ``--table`` only prints).
+(``--trials`` overrides every row's trial count, e.g. 5 for first figures; ``--table`` only prints;
+``--plot PNG`` also draws the category rows' success per instance).
 """
 
 from __future__ import annotations
@@ -139,6 +140,52 @@ def table(results: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def instance_rates(result: dict[str, Any]) -> list[tuple[str, int, int]]:
+    """(instance name, successes, trials) of a category row, in trial order; a size that is no
+    registered instance is shown by its parameters."""
+    from binomap_core.objects import get_category
+
+    category = get_category(result["object"])
+    names = {json.dumps(dict(v), sort_keys=True): k for k, v in category.instances.items()}
+    counts: dict[str, list[int]] = {}
+    for t in result["per_trial"]:
+        key = json.dumps(t["size"], sort_keys=True)
+        entry = counts.setdefault(names.get(key, key), [0, 0])
+        entry[0] += int(t["success"])
+        entry[1] += 1
+    return [(name, ok, n) for name, (ok, n) in counts.items()]
+
+
+def plot_category(results: dict[str, dict[str, Any]], path: Path) -> None:
+    """A PNG of every category row's success rate per unseen instance (written atomically)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from binomap_core.io import atomic_open
+
+    rows = {n: instance_rates(r) for n, r in results.items() if n.endswith("@category")}
+    fig, axes = plt.subplots(2, 4, figsize=(14, 6), sharex=True)
+    for ax, (name, rates) in zip(axes.ravel(), rows.items(), strict=False):
+        labels = [f"{inst} ({ok}/{n})" for inst, ok, n in rates]
+        ax.barh(labels, [100.0 * ok / n for _, ok, n in rates], color="tab:blue")
+        ax.axvline(76.2, color="tab:red", linestyle="--", linewidth=1)
+        ax.set_title(name.split("@")[0], fontsize=10)
+        ax.invert_yaxis()
+        ax.set_xlim(0, 100)
+        ax.tick_params(labelsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("success per unseen instance [%]")
+    fig.suptitle(
+        "Category level: one learned primitive per pair, adapted by stage 3 (dashed: the paper's 76.2 %)"
+    )
+    fig.tight_layout()
+    with atomic_open(path, force=True, binary=True) as f:
+        fig.savefig(f, format="png", dpi=90)
+    plt.close(fig)
+
+
 def load_results(folder: Path, wanted: list[Row]) -> dict[str, dict[str, Any]]:
     """The row results present in ``folder``, in table order."""
     out = {}
@@ -163,6 +210,7 @@ def run() -> int:
         "--redo", action="store_true", help="relearn the primitives and run rows even if their result exists"
     )
     parser.add_argument("--table", action="store_true", help="only print the table of existing rows")
+    parser.add_argument("--plot", type=Path, help="also write a PNG of the category rows per instance")
     args = parser.parse_args()
     wanted = selected(rows(), args.only, args.exact)
     args.dir.mkdir(parents=True, exist_ok=True)
@@ -185,6 +233,8 @@ def run() -> int:
                 failed.append(r.name)
     results = load_results(args.dir, wanted)
     print(table(results))
+    if args.plot is not None:
+        plot_category(results, args.plot)
     if failed:
         print(f"rows that did not run: {', '.join(failed)}", file=sys.stderr)
     return 1 if failed else 0
