@@ -28,7 +28,7 @@ describe the object it is now fit for.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Literal, Protocol
@@ -121,7 +121,8 @@ class AdaptSettings:
             to this [-].
         arc_scale: ``approach_shift`` scales the motion from the contact by (D + δ) / D (else it
             only translates it).
-        max_height_ratio_change: |H_new / H_base - 1| is clamped to this [-].
+        max_height_ratio_change: |H_new / H_base - 1| is clamped to this, and so are the depth
+            ratio and the footprint sides' ratios of the registration [-].
         height_rule: the contact-height rule, a :class:`HeightRule` name.
         depth_rule: the contact-depth rule, a :class:`DepthRule` name.
         min_height_m: the contact-height rules lower no waypoint below this height above the table
@@ -241,10 +242,7 @@ def _clamped_ratio(ratio: float, settings: AdaptSettings) -> float:
 def _prescale(base: np.ndarray, new: np.ndarray, ratio: float, settings: AdaptSettings) -> np.ndarray:
     """The 3x3 scaling that makes o_base the size of o_new [-]: along the long and the short side of
     o_base's footprint rectangle by the ratios of the two footprints' sides, vertically by the height
-    ``ratio``; each ratio clamped like the height ratio. The identity when ``ratio`` is 1 (same
-    instance)."""
-    if ratio == 1.0:
-        return np.eye(3)
+    ``ratio``; each ratio clamped like the height ratio."""
     fb, fn = footprint(base, "o_base"), footprint(new, "o_new")
     sides = (_clamped_ratio(fn.length / fb.length, settings), _clamped_ratio(fn.width / fb.width, settings))
     R = fb.frame()
@@ -291,8 +289,11 @@ def estimate_placement(
         d = bounds(new, 0.0, "o_new").centre - middle
         motion = PlanarMotion(float(d[0]), float(d[1]), 0.0, (float(middle[0]), float(middle[1])))
         return PlacementEstimate(motion, "footprint", 1.0)
-    ratio = _clamped_ratio(_top(new, "o_new") / _top(base, "o_base"), settings) if prescale else 1.0
-    source = middle + (np.asarray(base) - middle) @ _prescale(base, new, ratio, settings).T
+    ratio = 1.0
+    source = np.asarray(base)
+    if prescale:
+        ratio = _clamped_ratio(_top(new, "o_new") / _top(base, "o_base"), settings)
+        source = middle + (source - middle) @ _prescale(base, new, ratio, settings).T
     found = planar_displacement(
         source,
         new,
@@ -460,6 +461,22 @@ def apply_size_rule(
     return shift_approach(primitive, delta_m, direction, settings)
 
 
+def _across(direction: np.ndarray) -> np.ndarray:
+    """The horizontal unit (3,) across the horizontal ``direction`` (turned +90 deg about z) [-]."""
+    return np.array([-direction[1], direction[0], 0.0])
+
+
+def _with_positions(
+    primitive: BimanualPrimitive, moved: Callable[[PoseTrajectory], np.ndarray]
+) -> BimanualPrimitive:
+    """``primitive`` with each arm's positions replaced by ``moved(trajectory)`` (T,3) [m]."""
+    return primitive.model_copy(
+        update={
+            arm: primitive.arm(arm).with_positions(moved(primitive.arm(arm))) for arm in ("left", "right")
+        }
+    )
+
+
 def follow_height(
     primitive: BimanualPrimitive, ratio: float, rule: HeightRule, floor_m: float = 0.0
 ) -> BimanualPrimitive:
@@ -467,14 +484,14 @@ def follow_height(
     (see :class:`HeightRule`); no waypoint is lowered below ``floor_m`` [m] (a waypoint already
     below it keeps its own height)."""
 
-    def followed(traj: PoseTrajectory) -> PoseTrajectory:
+    def followed(traj: PoseTrajectory) -> np.ndarray:
         p = traj.positions.copy()
         z = p[:, 2]
         moved = ratio * z if rule is HeightRule.SCALE else z + (ratio - 1.0) * z[0]
         p[:, 2] = np.maximum(moved, np.minimum(z, floor_m))
-        return traj.with_positions(p)
+        return p
 
-    return primitive.model_copy(update={"left": followed(primitive.left), "right": followed(primitive.right)})
+    return _with_positions(primitive, followed)
 
 
 def follow_depth(
@@ -485,16 +502,16 @@ def follow_depth(
 
     An arm that starts beside the object (offset ~0, e.g. squeezing it along ``direction``) barely
     moves; one behind it (a push on the far wall of a longer basket) follows that wall."""
-    across = np.array([-direction[1], direction[0], 0.0])
+    across = _across(direction)
     centre = _base_centroid(primitive)
 
-    def followed(traj: PoseTrajectory) -> PoseTrajectory:
+    def followed(traj: PoseTrajectory) -> np.ndarray:
         offsets = (traj.positions - centre) @ across
         if rule is DepthRule.OFFSET:
             offsets = np.full_like(offsets, offsets[0])
-        return traj.with_positions(traj.positions + (ratio - 1.0) * np.outer(offsets, across))
+        return np.asarray(traj.positions + (ratio - 1.0) * np.outer(offsets, across))
 
-    return primitive.model_copy(update={"left": followed(primitive.left), "right": followed(primitive.right)})
+    return _with_positions(primitive, followed)
 
 
 class SkillRules(Protocol):
@@ -657,7 +674,7 @@ def measure_size(
         d_new = _chord(o_new, new_slice, direction, settings, "o_new")
     if base is None or isinstance(o_new, ObjectGeometry):
         return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new)
-    across = np.array([-direction[1], direction[0], 0.0])
+    across = _across(direction)
     depths = (_extent(base, across, "o_base"), _extent(o_new, across, "o_new"))
     return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new, *depths)
 
