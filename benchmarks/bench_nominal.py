@@ -5,7 +5,7 @@ Run: ``.venv/bin/python benchmarks/bench_nominal.py [--trials N] [--seed K] [--o
 Prints the feasibility table (markdown); ``--out`` writes every series (the ``binomap nominal``
 result keys) as JSON; ``--frames`` re-runs the first successful trial of each pair with video and
 saves four PNG frames of it as ``DIR/<pair>-<robot>-<k>.png``; ``--pairs`` restricts the run to
-some pairs (on both robots where they apply).
+some pairs (on both robots where they apply) and ``--robots`` to some robots.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
 
 CROSS_EMBODIMENT = ("pivoting-bowl", "wrapping-basket")
+ROBOTS = ("dual_panda", "dual_xarm6")
 
 
 FRAME_AT = (0.45, 0.6, 0.75, 0.95)
@@ -81,13 +82,19 @@ def main() -> None:
     parser.add_argument("--out", type=Path)
     parser.add_argument("--frames", type=Path)
     parser.add_argument("--pairs", nargs="+", help="only these task pairs (default: all)")
+    parser.add_argument(
+        "--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS), help="only these robots (default: both)"
+    )
     args = parser.parse_args()
     print("| pair | robot | successes | rate | wall s / trial | main failure reasons |")
     print("|---|---|---|---|---|---|", flush=True)
     chosen = args.pairs or plugins.registry("task_pair").names()
-    results = series("dual_panda", chosen, args.trials, args.seed, args.frames)
-    cross = [name for name in CROSS_EMBODIMENT if name in chosen]
-    results += series("dual_xarm6", cross, args.trials, args.seed, args.frames)
+    results = []
+    if "dual_panda" in args.robots:
+        results += series("dual_panda", chosen, args.trials, args.seed, args.frames)
+    if "dual_xarm6" in args.robots:
+        cross = [name for name in CROSS_EMBODIMENT if name in chosen]
+        results += series("dual_xarm6", cross, args.trials, args.seed, args.frames)
     if args.out is not None:
         write_json(args.out, {"series": [s.to_dict() for s in results]}, force=True)
 

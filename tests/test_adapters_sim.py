@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pybullet_data
 import pytest
 
+from binomap_adapters.base import Embodiment, FingerPads
+from binomap_adapters.robots.dual_xarm6 import DualXarm6
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins
-from binomap_core.models import ArmJoints, JointTrajectory, Pose
+from binomap_core.errors import SimulationError
+from binomap_core.models import ARMS, Arm, ArmJoints, JointTrajectory, Pose
 
 ROBOTS = ("dual_panda", "dual_xarm6")
 
@@ -81,3 +86,48 @@ def test_gripper_opening_moves_the_jaws() -> None:
         assert sim.client.getJointState(sim.robots["left"], joint)[0] < 0.2
     finally:
         sim.close()
+
+
+def _friction(sim: SimBackend, arm: Arm, link_name: str) -> tuple[float, float]:
+    c, body = sim.client, sim.robots[arm]
+    link = next(j for j in range(c.getNumJoints(body)) if c.getJointInfo(body, j)[12].decode() == link_name)
+    info = c.getDynamicsInfo(body, link)
+    return float(info[1]), float(info[7])
+
+
+def test_declared_finger_pads_set_the_fingers_friction_after_every_reset() -> None:
+    robot = plugins.get("robot", "dual_xarm6")
+    pads = robot.embodiment.arms["left"].finger_pads
+    assert pads is not None
+    sim = SimBackend(robot)
+    try:
+        for seed in (0, 1):
+            sim.reset(seed)
+            for arm in ARMS:
+                for link in pads.links:
+                    lateral, spinning = _friction(sim, arm, link)
+                    assert lateral == pytest.approx(pads.lateral_friction)
+                    assert spinning == pytest.approx(pads.spinning_friction)
+                assert _friction(sim, arm, "link6")[0] == pytest.approx(0.5), "only the pads change"
+    finally:
+        sim.close()
+
+
+def test_finger_pads_on_a_link_the_urdf_lacks_are_refused() -> None:
+    class Padded(DualXarm6):
+        def build_embodiment(self) -> Embodiment:
+            emb = super().build_embodiment()
+            arm = replace(emb.arms["left"], finger_pads=FingerPads(("no_such_link",), 1.0))
+            return replace(emb, arms={"left": arm, "right": emb.arms["right"]})
+
+    with pytest.raises(SimulationError, match="no_such_link"):
+        SimBackend(Padded())
+
+
+@pytest.mark.parametrize(
+    ("links", "lateral", "spinning"),
+    [((), 1.0, 0.0), (("a", "a"), 1.0, 0.0), (("a",), 0.0, 0.0), (("a",), 1.0, -0.1)],
+)
+def test_finger_pads_are_validated(links: tuple[str, ...], lateral: float, spinning: float) -> None:
+    with pytest.raises(ValueError, match="finger pad"):
+        FingerPads(links, lateral, spinning)

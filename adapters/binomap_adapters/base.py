@@ -67,6 +67,30 @@ class GripperSpec:
         return out
 
 
+@dataclass(frozen=True)
+class FingerPads:
+    """The contact material of the fingers' pads, set in simulation over what the URDF declares.
+
+    Fields:
+        links: the URDF links the pads are on.
+        lateral_friction: Coulomb friction coefficient [-] (PyBullet combines two bodies'
+            coefficients by multiplying them).
+        spinning_friction: torsional friction about the contact normal [m] (PyBullet's unit).
+    """
+
+    links: tuple[str, ...]
+    lateral_friction: float
+    spinning_friction: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.links or len(set(self.links)) != len(self.links):
+            raise ValueError("finger pad links must be non-empty and unique")
+        if not (np.isfinite(self.lateral_friction) and self.lateral_friction > 0.0):
+            raise ValueError("finger pad lateral_friction must be positive")
+        if not (np.isfinite(self.spinning_friction) and self.spinning_friction >= 0.0):
+            raise ValueError("finger pad spinning_friction must be non-negative")
+
+
 @dataclass(frozen=True, eq=False)
 class ArmSpec:
     """One arm: joints, limits, end effector, TCP and gripper.
@@ -89,6 +113,8 @@ class ArmSpec:
             palm) sticks out past the closed fingers' side faces by more than their half depth, so
             that it presses a flat wall those faces touch [m]; ``None`` if it is not declared. A
             side grip keeps a flat wall's edge below that height.
+        finger_pads: the fingers' contact material, for a URDF that declares none (PyBullet then
+            uses a friction of 0.5); ``None`` keeps the URDF's.
     """
 
     joint_names: tuple[str, ...]
@@ -104,6 +130,7 @@ class ArmSpec:
     finger_half_extents_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
     symmetric_jaws: bool = True
     palm_above_tcp_m: float | None = None
+    finger_pads: FingerPads | None = None
 
     def __post_init__(self) -> None:
         n = len(self.joint_names)

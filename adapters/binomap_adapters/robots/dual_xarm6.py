@@ -10,7 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from binomap_adapters.base import ArmSpec, BoxSpec, Embodiment, GripperSpec, RobotAdapter, WorkspaceBox
+from binomap_adapters.base import (
+    ArmSpec,
+    BoxSpec,
+    Embodiment,
+    FingerPads,
+    GripperSpec,
+    RobotAdapter,
+    WorkspaceBox,
+)
 from binomap_adapters.frames import TaskFrameMapping, rigid
 from binomap_adapters.robots.common import data_path, translation, yaw_pose
 
@@ -32,6 +40,11 @@ against the closed fingers in PyBullet (near the tip). The arm declares no ``pal
 gripper base sticks out 2-10 mm past those side faces from 70 mm above the TCP (up to 19 mm at 140 mm
 on one side) and touches the standing basket's wall at only 25-33 N, and a grip raised as the
 Panda's is puts the end of the basket's second turn out of the xArm's reach."""
+FINGER_PADS = FingerPads(("left_finger", "right_finger"), lateral_friction=1.0, spinning_friction=0.1)
+"""The fingers' pads: pybullet_data's xArm URDF declares no contact material for them, so PyBullet
+would use a friction of 0.5. They get the values the Panda URDF declares for its fingers, so that the
+two robots differ in kinematics and finger geometry, not in an undeclared default. At 0.5 the
+Panda-learned bowl slipped out of the xArm's squeeze during the turn (6/30 upright)."""
 
 JOINTS = tuple(f"joint{i}" for i in range(1, 7))
 GRIPPER = (
@@ -62,6 +75,7 @@ def xarm6_arm() -> ArmSpec:
             joint_names=GRIPPER, closed=np.full(6, 0.85), opened=np.zeros(6), max_opening_m=0.085
         ),
         finger_half_extents_m=np.array(FINGER_HALF_EXTENTS_M),
+        finger_pads=FINGER_PADS,
     )
 
 

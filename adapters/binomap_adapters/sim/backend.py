@@ -93,7 +93,7 @@ class SimBackend(ExecutionBackend):
 
     # ------------------------------------------------------------------ scene
     def reset(self, seed: int = 0) -> None:
-        """Rebuild the scene (embodiment, table, mounts) at home with closed grippers; reseed
+        """Rebuild the scene (embodiment with its finger pads, table, mounts) at home with closed grippers; reseed
         :attr:`rng`. Objects added before are removed: add them again after a reset."""
         c = self.client
         c.resetSimulation()
@@ -129,8 +129,17 @@ class SimBackend(ExecutionBackend):
                 self._effort[arm] = [
                     self._effort_limit(c.getJointInfo(body, j)[10]) for j in self._joints[arm]
                 ]
+                pads = [index[n] for n in spec.finger_pads.links] if spec.finger_pads else []
             except KeyError as exc:
                 raise SimulationError(f"{emb.urdfs[arm]}: no joint or link {exc} for the {arm} arm") from None
+            if spec.finger_pads is not None:
+                for link in pads:
+                    c.changeDynamics(
+                        body,
+                        link,
+                        lateralFriction=spec.finger_pads.lateral_friction,
+                        spinningFriction=spec.finger_pads.spinning_friction,
+                    )
             self.set_arm_joints(arm, spec.home)
             for j, v in zip(self._grip[arm], spec.gripper.closed, strict=True):
                 c.resetJointState(body, j, float(v))
