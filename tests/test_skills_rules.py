@@ -70,7 +70,8 @@ def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> N
 def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     # the basket turns the hands four times in its window and the bowl once, briefly: n = 3 anchors
     # flatten those turns; both hands carry the bowl (its size rule keeps their squeeze); the bottle
-    # is lifted by friction, which needs a press, and its lift follows a new bottle's height
+    # is lifted by friction, which needs a press; the lying box's and bottle's hands ride points of
+    # them as they turn about an edge
     declared = {
         name: plugins.get("task_pair", name).hyperparameter_overrides()
         for name in plugins.registry("task_pair").names()
@@ -78,7 +79,8 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     assert {name: h for name, h in declared.items() if h} == {
         "wrapping-basket": {"n_anchors": 22, "height_rule": "scale", "depth_rule": "scale"},
         "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric"},
-        "pivoting-bottle": {"press_m": 0.005, "height_rule": "scale"},
+        "pivoting-box": {"size_rule": "pivot_frame"},
+        "pivoting-bottle": {"press_m": 0.005, "size_rule": "pivot_frame"},
         "poking-mug": {"arc_scale": False},
     }
     assert skill_settings("wrapping", "basket").n_anchors == 22

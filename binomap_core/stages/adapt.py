@@ -50,6 +50,7 @@ from binomap_core.geometry.cloud import (
 from binomap_core.models import Arm, BimanualPrimitive, ObjectGeometry, PoseTrajectory, other_arm
 from binomap_core.models.primitive import HyperValue
 from binomap_core.scenes.model import SceneFile
+from binomap_core.stages.turning import BodyMap, map_in_turning_frame, turn_angles
 
 ObjectInput = np.ndarray | ObjectGeometry
 """The new object o_new: a cloud (N,3) in the task frame [m] or its measured geometry."""
@@ -72,11 +73,18 @@ class SizeRule(StrEnum):
     - ``approach_shift``: the primary arm's contact is translated by -δ/2 along its approach
       direction (towards the object's centre): a larger object's surface is δ/2 nearer; the motion
       from the contact is scaled by (D + δ) / D, as the arc of a turn about the object's far edge.
+    - ``pivot_frame``: for an object raised about its bottom edge on the support's side (a lying
+      box): both arms are mapped in the frame of the object as it turns (:mod:`.turning`, the turn
+      taken from the primary's angle about that edge). The primary keeps its offset from the near
+      face along the measuring direction, and its height in that frame is scaled by H_new / H_base,
+      so that it rides the same point of the new object; the support keeps its offset from the far
+      top corner. The rule follows the height itself (no :class:`HeightRule` is applied after it).
     """
 
     PRIMARY_SCALE = "primary_scale"
     SYMMETRIC = "symmetric"
     APPROACH_SHIFT = "approach_shift"
+    PIVOT_FRAME = "pivot_frame"
 
 
 class HeightRule(StrEnum):
@@ -322,14 +330,16 @@ def estimate_placement(
 @dataclass(frozen=True)
 class Resized:
     """The outcome of a size rule: the ``primitive``, the rule's name (a :class:`SizeRule` or a
-    skill's own), the inter-arm scale s at t_s it amounts to [-], the δ_size actually applied [m]
-    and whether a bound clamped it."""
+    skill's own), the inter-arm scale s at t_s it amounts to [-], the δ_size actually applied [m],
+    whether a bound clamped it, and whether the rule made the heights follow the height ratio
+    itself (then stage 3 applies no :class:`HeightRule` after it)."""
 
     primitive: BimanualPrimitive
     rule: str
     scale: float
     applied_delta_m: float
     clamped: bool
+    follows_height: bool = False
 
 
 def horizontal_unit(vector: np.ndarray) -> np.ndarray:
@@ -446,18 +456,71 @@ def shift_approach(
     )
 
 
+def turn_with_pivot(
+    primitive: BimanualPrimitive,
+    delta_m: float,
+    direction: np.ndarray,
+    settings: AdaptSettings,
+    height_ratio: float = 1.0,
+) -> Resized:
+    """:data:`SizeRule.PIVOT_FRAME` for δ_size ``delta_m`` [m] along ``direction`` (L - R) [-] and
+    the height ratio H_new / H_base ``height_ratio`` [-] (already clamped).
+
+    The pivot edge is o_base's bottom edge on the support's side; it moves out by δ/2 with the new
+    object's face (o_new's centre is o_base's after the instance level). |s - 1|, s = (D + δ) / D, is
+    clamped to ``settings.max_scale_change``.
+
+    Raises:
+        InputError: the primitive has no primary arm.
+    """
+    if primitive.primary_arm is None:
+        raise InputError("the pivot_frame rule needs primitive.primary_arm")
+    primary: Arm = primitive.primary_arm
+    support = other_arm(primary)
+    outward = direction if support == "left" else -direction
+    centre = _base_centroid(primitive)
+    base = primitive.base_cloud
+    geo = primitive.base_object
+    dimension = geo.characteristic_dimension_m
+    reach = 0.5 * dimension if base is None else float(np.max((base - centre) @ outward))
+    top = _top(geo if base is None else base, "o_base")
+    wanted = (dimension + delta_m) / dimension
+    scale = min(max(wanted, 1.0 - settings.max_scale_change), 1.0 + settings.max_scale_change)
+    applied = (scale - 1.0) * dimension
+    pivot = np.array([centre[0], centre[1], 0.0]) + reach * outward
+    new_pivot = pivot + 0.5 * applied * outward
+    angles = turn_angles(primitive.arm(primary).positions, pivot, outward)
+    maps = {
+        primary: BodyMap(shift_a_m=-applied, scale_b=height_ratio),
+        support: BodyMap(shift_b_m=(height_ratio - 1.0) * top),
+    }
+    update: dict[str, PoseTrajectory] = {
+        arm: primitive.arm(arm).with_positions(
+            map_in_turning_frame(primitive.arm(arm).positions, pivot, new_pivot, outward, angles, body)
+        )
+        for arm, body in maps.items()
+    }
+    return Resized(
+        primitive.model_copy(update=update), SizeRule.PIVOT_FRAME, scale, applied, scale != wanted, True
+    )
+
+
 def apply_size_rule(
     rule: SizeRule,
     primitive: BimanualPrimitive,
     delta_m: float,
     direction: np.ndarray,
     settings: AdaptSettings,
+    height_ratio: float = 1.0,
 ) -> Resized:
-    """Apply one of the built-in size rules (see :class:`SizeRule`)."""
+    """Apply one of the built-in size rules (see :class:`SizeRule`); ``height_ratio`` (H_new / H_base
+    [-]) is used by the rules that follow the height themselves."""
     if rule is SizeRule.PRIMARY_SCALE:
         return scale_primary(primitive, delta_m, direction, settings)
     if rule is SizeRule.SYMMETRIC:
         return shift_symmetric(primitive, delta_m, direction, settings)
+    if rule is SizeRule.PIVOT_FRAME:
+        return turn_with_pivot(primitive, delta_m, direction, settings, height_ratio)
     return shift_approach(primitive, delta_m, direction, settings)
 
 
@@ -533,8 +596,10 @@ class SkillRules(Protocol):
         delta_size_m: float,
         direction: np.ndarray,
         settings: AdaptSettings,
+        height_ratio: float = 1.0,
     ) -> Resized:
-        """The parameterisation rule: the primitive modulated by δ_size [m] (Eq. 5), applied once."""
+        """The parameterisation rule: the primitive modulated by δ_size [m] (Eq. 5), applied once;
+        ``height_ratio`` is H_new / H_base [-], for a rule that follows the height itself."""
         ...
 
     def adapt_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> AdaptSettings:
@@ -725,8 +790,10 @@ def adapt_category(
     size = measure_size(primitive, o_new, direction, s)
     ratio = _clamped_ratio(size.height_ratio, s)
     depth = _clamped_ratio(size.depth_ratio, s)
-    resized = rules.resize(primitive, size.delta_size_m, direction, s)
-    out = follow_height(resized.primitive, ratio, HeightRule(s.height_rule), s.min_height_m)
+    resized = rules.resize(primitive, size.delta_size_m, direction, s, height_ratio=ratio)
+    out = resized.primitive
+    if not resized.follows_height:
+        out = follow_height(out, ratio, HeightRule(s.height_rule), s.min_height_m)
     out = follow_depth(out, depth, direction, DepthRule(s.depth_rule))
     geo = primitive.base_object
     if isinstance(o_new, ObjectGeometry):
@@ -753,7 +820,7 @@ def adapt_category(
             "base_slice_m": size.base_slice_m,
             "new_slice_m": size.new_slice_m,
             "height_ratio": ratio,
-            "height_rule": s.height_rule,
+            "height_rule": str(resized.rule) if resized.follows_height else s.height_rule,
             "depth_ratio": depth,
             "depth_rule": s.depth_rule,
         },

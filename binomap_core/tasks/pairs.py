@@ -53,6 +53,22 @@ Both hands squeeze the bowl and carry it through the flip, so that the inter-arm
 their squeeze; ``primary_scale``, pivoting's default, scales that vector by s and so the squeeze
 too (a smaller bowl's grip slipped at s = 0.79: 0/4 on the small bowl, 4-per-instance screening at
 seed 0; ``symmetric``: 2/4)."""
+RAISE_SIZE_RULE = "pivot_frame"
+"""Stage 3's size rule for the objects raised about a bottom edge, the lying box and bottle: both
+hands are mapped in the frame of the object as it turns about its edge at the support.
+
+The learned box primary rides one point of the box, 5 mm inside its near face at 75 % of its
+thickness, through the whole 87 deg turn, and the support pins the far top corner. ``primary_scale``
+with the ``shift`` height rule scales the arc about the support and raises it as a whole, so that on
+a box of another thickness the primary ends above or inside the standing box's top. Over each
+category, 10 trials per instance at seed 0:
+
+- box: ``primary_scale`` 4/70, ``pivot_frame`` 19/70. A thicker or wider box works (cereal 9/10,
+  shoe 10/10); the thin ones (book, flat, slim: 3 and 2.5 cm against 4 cm) are raised to about
+  45 deg and fall back, and on the narrow ones (tea, small) the two wrists meet (inter-arm gap).
+- bottle: ``primary_scale`` with ``scale`` heights 14/70 (small 8, slim 6), ``pivot_frame`` 17/70
+  (slim 9, litre 8: the heavier litre bottle, dropped at about 40 deg before, is raised; the small
+  bottle is not, 0/10)."""
 BOTTLE_PRESS_M = 0.005
 """Eq. 4's press for the lying bottle: every candidate's contact is set this far past the measured
 surface (target gap d_k - 5 mm, from 0 to -3.8 mm over k = 1..10) [m].
@@ -61,15 +77,6 @@ The primary lifts the cap end round the base by friction, which needs a normal f
 gaps of 5 to 1.2 mm no candidate lifted it (not upright at every k, seed 0). Candidates at fixed
 gaps on that demonstration: +1.2 mm not upright, -1 mm unreachable at one of the verifier's
 placements, -2, -3 and -4 mm verified at all three."""
-
-BOTTLE_HEIGHT_RULE = "scale"
-"""Stage 3's contact-height rule for the lying bottle (see :class:`HeightRule`).
-
-The default, ``shift``, keeps the shape of the lift above the contact; on the bottle's unseen
-instances it made every trial of a 4-per-instance screening fail (0/28, not upright: the lift no
-longer pressed a thinner bottle's cap end), where ``scale``, which lowers the lift with a thinner
-bottle, reached 16/70 over 10 per instance (seed 0)."""
-
 
 def task_pairs() -> list[TaskPair]:
     """The eight built-in task pairs."""
@@ -120,6 +127,7 @@ def task_pairs() -> list[TaskPair]:
             FaceGoal(),
             YAWED,
             "raise a thin box lying flat to standing on a narrow face",
+            hyperparameters={"size_rule": RAISE_SIZE_RULE},
         ),
         TaskPair(
             "pivoting-bottle",
@@ -131,7 +139,7 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             YAWED,
             "help a lying bottle up onto its base",
-            hyperparameters={"press_m": BOTTLE_PRESS_M, "height_rule": BOTTLE_HEIGHT_RULE},
+            hyperparameters={"press_m": BOTTLE_PRESS_M, "size_rule": RAISE_SIZE_RULE},
         ),
         TaskPair(
             "pushing-heavy_basket",

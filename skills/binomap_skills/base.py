@@ -202,14 +202,16 @@ class Skill(ABC):
         delta_size_m: float,
         direction: np.ndarray,
         settings: AdaptSettings,
+        height_ratio: float = 1.0,
     ) -> Resized:
-        """The parameterisation rule: ``size_rule`` applied once with δ_size [m] along ``direction``.
+        """The parameterisation rule: ``size_rule`` applied once with δ_size [m] along ``direction``
+        (``height_ratio``, H_new / H_base [-], for a rule that follows the height itself).
 
         Raises:
             ValueError: ``size_rule`` is not a built-in :class:`SizeRule` (override this method).
         """
         rule = SizeRule(str(self._values(primitive.hyperparameters)["size_rule"]))
-        return apply_size_rule(rule, primitive, delta_size_m, direction, settings)
+        return apply_size_rule(rule, primitive, delta_size_m, direction, settings, height_ratio)
 
     def summary(self) -> dict[str, HyperValue]:
         """The skill's declarations as JSON-ready values (for ``binomap show`` and docs)."""

@@ -40,9 +40,11 @@ class TiltingSkill(Skill):
         delta_size_m: float,
         direction: np.ndarray,
         settings: AdaptSettings,
+        height_ratio: float = 1.0,
     ) -> Resized:
         """Shift back by δ/2 along the approach, then scale the horizontal stroke by (D + δ) / D; the
-        stroke's height profile is kept (the top edge's height is the contact-height rule's)."""
+        stroke's height profile is kept (the top edge's height is the contact-height rule's, so
+        ``height_ratio`` is not used here)."""
         arm = primitive.primary_arm or "right"
         ratio = 1.0 + delta_size_m / primitive.base_object.characteristic_dimension_m
         traj = primitive.arm(arm)
