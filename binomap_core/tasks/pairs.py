@@ -78,6 +78,7 @@ gaps of 5 to 1.2 mm no candidate lifted it (not upright at every k, seed 0). Can
 gaps on that demonstration: +1.2 mm not upright, -1 mm unreachable at one of the verifier's
 placements, -2, -3 and -4 mm verified at all three."""
 
+
 def task_pairs() -> list[TaskPair]:
     """The eight built-in task pairs."""
     single, primary, coop = SkillCategory.SINGLE_ARM, SkillCategory.PRIMARY_SUPPORT, SkillCategory.COOPERATIVE
