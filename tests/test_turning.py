@@ -103,3 +103,31 @@ def test_pivot_frame_needs_a_primary_arm() -> None:
     base = lying_box_primitive().model_copy(update={"primary_arm": None})
     with pytest.raises(InputError, match="primary_arm"):
         adapt_category(base, wider_thicker_box())
+
+
+def _with_low_end(body: np.ndarray, end_m: float) -> np.ndarray:
+    """``body`` with a low block (2 cm high) sticking out ``end_m`` [m] past its -y face, moved so that
+    its bounding-box centre is the body's (as the instance level leaves it) (N,3) [m]."""
+    xs, ys, zs = np.meshgrid(
+        np.arange(-0.02, 0.0201, 0.002),
+        np.arange(-0.07 - end_m, -0.0699, 0.002),
+        np.arange(0.0, 0.0201, 0.002),
+    )
+    cloud = np.vstack([body, np.stack([xs.ravel(), ys.ravel(), zs.ravel()], axis=1)])
+    lo, hi = cloud.min(axis=0), cloud.max(axis=0)
+    return cloud - [0.0, 0.5 * (lo[1] + hi[1]), 0.0]
+
+
+def test_pivot_frame_follows_the_whole_length_that_the_slice_misses() -> None:
+    # A bottle's cap end lies below the slice at the contact height: Eq. 5's delta is 0, but the
+    # near end the primary rides is 1 cm further out.
+    body = box_cloud(LYING_BOX_M, step=0.002)
+    base_cloud = _with_low_end(body, 0.02)
+    base = lying_box_primitive().model_copy(update={"base_cloud": base_cloud})
+    out = adapt_category(base, _with_low_end(body, 0.03))
+    rec = out.provenance.stage_settings[ADAPT_KEY]
+    assert float(rec["delta_size_m"]) == pytest.approx(0.0, abs=1e-9)
+    assert float(rec["applied_delta_m"]) == pytest.approx(0.01, abs=1e-9)
+    moved = out.right.positions[0] - base.right.positions[0]
+    np.testing.assert_allclose(moved, [0.0, -0.005, 0.0], atol=1e-9)
+    np.testing.assert_allclose(out.left.positions[0] - base.left.positions[0], [0.0, 0.005, 0.0], atol=1e-9)

@@ -461,14 +461,17 @@ def turn_with_pivot(
     delta_m: float,
     direction: np.ndarray,
     settings: AdaptSettings,
-    height_ratio: float = 1.0,
+    size: SizeMeasure | None = None,
 ) -> Resized:
-    """:data:`SizeRule.PIVOT_FRAME` for δ_size ``delta_m`` [m] along ``direction`` (L - R) [-] and
-    the height ratio H_new / H_base ``height_ratio`` [-] (already clamped).
+    """:data:`SizeRule.PIVOT_FRAME` along ``direction`` (L - R) [-], with the objects' measures
+    ``size``: the near face moves by the change of the whole object's length along the direction,
+    L_new - L_base (a bottle's cap end, which the slice of Eq. 5 may miss), and heights follow the
+    height ratio, clamped by ``settings.max_height_ratio_change``. Without ``size``: δ_size
+    ``delta_m`` [m] and heights kept.
 
-    The pivot edge is o_base's bottom edge on the support's side; it moves out by δ/2 with the new
-    object's face (o_new's centre is o_base's after the instance level). |s - 1|, s = (D + δ) / D, is
-    clamped to ``settings.max_scale_change``.
+    The pivot edge is o_base's bottom edge on the support's side; it moves out by half the length
+    change with the new object's face (o_new's centre is o_base's after the instance level).
+    |s - 1|, s = L_new / L_base, is clamped to ``settings.max_scale_change``.
 
     Raises:
         InputError: the primitive has no primary arm.
@@ -481,12 +484,14 @@ def turn_with_pivot(
     centre = _base_centroid(primitive)
     base = primitive.base_cloud
     geo = primitive.base_object
-    dimension = geo.characteristic_dimension_m
-    reach = 0.5 * dimension if base is None else float(np.max((base - centre) @ outward))
+    length = geo.characteristic_dimension_m if size is None else size.base_length_m
+    change = delta_m if size is None else size.new_length_m - size.base_length_m
+    height_ratio = 1.0 if size is None else _clamped_ratio(size.height_ratio, settings)
+    reach = 0.5 * length if base is None else float(np.max((base - centre) @ outward))
     top = _top(geo if base is None else base, "o_base")
-    wanted = (dimension + delta_m) / dimension
+    wanted = (length + change) / length
     scale = min(max(wanted, 1.0 - settings.max_scale_change), 1.0 + settings.max_scale_change)
-    applied = (scale - 1.0) * dimension
+    applied = (scale - 1.0) * length
     pivot = np.array([centre[0], centre[1], 0.0]) + reach * outward
     new_pivot = pivot + 0.5 * applied * outward
     angles = turn_angles(primitive.arm(primary).positions, pivot, outward)
@@ -511,16 +516,16 @@ def apply_size_rule(
     delta_m: float,
     direction: np.ndarray,
     settings: AdaptSettings,
-    height_ratio: float = 1.0,
+    size: SizeMeasure | None = None,
 ) -> Resized:
-    """Apply one of the built-in size rules (see :class:`SizeRule`); ``height_ratio`` (H_new / H_base
-    [-]) is used by the rules that follow the height themselves."""
+    """Apply one of the built-in size rules (see :class:`SizeRule`); ``size``, both objects'
+    measures, is used by the rules that need more than δ_size (``pivot_frame``)."""
     if rule is SizeRule.PRIMARY_SCALE:
         return scale_primary(primitive, delta_m, direction, settings)
     if rule is SizeRule.SYMMETRIC:
         return shift_symmetric(primitive, delta_m, direction, settings)
     if rule is SizeRule.PIVOT_FRAME:
-        return turn_with_pivot(primitive, delta_m, direction, settings, height_ratio)
+        return turn_with_pivot(primitive, delta_m, direction, settings, size)
     return shift_approach(primitive, delta_m, direction, settings)
 
 
@@ -596,10 +601,11 @@ class SkillRules(Protocol):
         delta_size_m: float,
         direction: np.ndarray,
         settings: AdaptSettings,
-        height_ratio: float = 1.0,
+        size: SizeMeasure | None = None,
     ) -> Resized:
         """The parameterisation rule: the primitive modulated by δ_size [m] (Eq. 5), applied once;
-        ``height_ratio`` is H_new / H_base [-], for a rule that follows the height itself."""
+        ``size`` holds both objects' measures (heights, lengths and depths), for a rule that needs
+        more than δ_size."""
         ...
 
     def adapt_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> AdaptSettings:
@@ -679,9 +685,10 @@ def adapt_instance(
 
 @dataclass(frozen=True)
 class SizeMeasure:
-    """Eq. 5 on both objects: characteristic dimensions D [m], slice heights [m], heights H [m], and
-    the depths E [m], the clouds' extents across the measuring direction (horizontal; equal when a
-    geometry is given)."""
+    """Eq. 5 on both objects: characteristic dimensions D [m], slice heights [m], heights H [m], the
+    lengths L [m], the whole clouds' extents along the measuring direction (D when a geometry is
+    given), and the depths E [m], their extents across it (horizontal; equal when a geometry is
+    given)."""
 
     base_dimension_m: float
     new_dimension_m: float
@@ -691,6 +698,8 @@ class SizeMeasure:
     new_height_m: float
     base_depth_m: float = 1.0
     new_depth_m: float = 1.0
+    base_length_m: float = 1.0
+    new_length_m: float = 1.0
 
     @property
     def depth_ratio(self) -> float:
@@ -738,10 +747,13 @@ def measure_size(
     else:
         d_new = _chord(o_new, new_slice, direction, settings, "o_new")
     if base is None or isinstance(o_new, ObjectGeometry):
-        return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new)
+        return SizeMeasure(
+            d_base, d_new, base_slice, new_slice, h_base, h_new, base_length_m=d_base, new_length_m=d_new
+        )
     across = _across(direction)
     depths = (_extent(base, across, "o_base"), _extent(o_new, across, "o_new"))
-    return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new, *depths)
+    lengths = (_extent(base, direction, "o_base"), _extent(o_new, direction, "o_new"))
+    return SizeMeasure(d_base, d_new, base_slice, new_slice, h_base, h_new, *depths, *lengths)
 
 
 def _extent(cloud: np.ndarray, direction: np.ndarray, what: str) -> float:
@@ -790,7 +802,7 @@ def adapt_category(
     size = measure_size(primitive, o_new, direction, s)
     ratio = _clamped_ratio(size.height_ratio, s)
     depth = _clamped_ratio(size.depth_ratio, s)
-    resized = rules.resize(primitive, size.delta_size_m, direction, s, height_ratio=ratio)
+    resized = rules.resize(primitive, size.delta_size_m, direction, s, size=size)
     out = resized.primitive
     if not resized.follows_height:
         out = follow_height(out, ratio, HeightRule(s.height_rule), s.min_height_m)

@@ -58,17 +58,19 @@ RAISE_SIZE_RULE = "pivot_frame"
 hands are mapped in the frame of the object as it turns about its edge at the support.
 
 The learned box primary rides one point of the box, 5 mm inside its near face at 75 % of its
-thickness, through the whole 87 deg turn, and the support pins the far top corner. ``primary_scale``
-with the ``shift`` height rule scales the arc about the support and raises it as a whole, so that on
-a box of another thickness the primary ends above or inside the standing box's top. Over each
+thickness, through the whole 87 deg turn, and the support pins the far top corner; the bottle's
+primary rides its cap end. ``primary_scale`` scales the arc about the support and a height rule
+raises or scales it as a whole, so that the primary ends above or inside the new object. Over each
 category, 10 trials per instance at seed 0:
 
-- box: ``primary_scale`` 4/70, ``pivot_frame`` 19/70. A thicker or wider box works (cereal 9/10,
-  shoe 10/10); the thin ones (book, flat, slim: 3 and 2.5 cm against 4 cm) are raised to about
-  45 deg and fall back, and on the narrow ones (tea, small) the two wrists meet (inter-arm gap).
-- bottle: ``primary_scale`` with ``scale`` heights 14/70 (small 8, slim 6), ``pivot_frame`` 17/70
-  (slim 9, litre 8: the heavier litre bottle, dropped at about 40 deg before, is raised; the small
-  bottle is not, 0/10)."""
+- box: ``primary_scale`` with ``shift`` heights 4/70, ``pivot_frame`` 19/70. A thicker or wider box
+  works (cereal 9/10, shoe 10/10); the thin ones (book, flat, slim: 3 and 2.5 cm against 4 cm) are
+  raised to about 45 deg and fall back, and on the narrow ones (tea, small) the wrists meet
+  (inter-arm gap).
+- bottle: ``primary_scale`` with ``scale`` heights 14/70; ``pivot_frame`` with the near face moved
+  by Eq. 5's δ (the slice at the contact height misses the neck) 17/70; with it moved by the whole
+  bottle's length change 51/70 (every failure a planning one: the mini bottle's wrists meet, and a
+  few placements are out of reach)."""
 BOTTLE_PRESS_M = 0.005
 """Eq. 4's press for the lying bottle: every candidate's contact is set this far past the measured
 surface (target gap d_k - 5 mm, from 0 to -3.8 mm over k = 1..10) [m].

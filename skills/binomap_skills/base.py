@@ -34,7 +34,14 @@ import numpy as np
 
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
-from binomap_core.stages.adapt import AdaptSettings, Resized, SizeRule, apply_size_rule, inter_arm_direction
+from binomap_core.stages.adapt import (
+    AdaptSettings,
+    Resized,
+    SizeMeasure,
+    SizeRule,
+    apply_size_rule,
+    inter_arm_direction,
+)
 from binomap_core.stages.contact import DEFAULT_RULE, RULES, ContactSettings, Rule
 from binomap_core.stages.refine import RefineSettings
 
@@ -202,16 +209,16 @@ class Skill(ABC):
         delta_size_m: float,
         direction: np.ndarray,
         settings: AdaptSettings,
-        height_ratio: float = 1.0,
+        size: SizeMeasure | None = None,
     ) -> Resized:
         """The parameterisation rule: ``size_rule`` applied once with δ_size [m] along ``direction``
-        (``height_ratio``, H_new / H_base [-], for a rule that follows the height itself).
+        (``size``, both objects' measures, for a rule that needs more than δ_size).
 
         Raises:
             ValueError: ``size_rule`` is not a built-in :class:`SizeRule` (override this method).
         """
         rule = SizeRule(str(self._values(primitive.hyperparameters)["size_rule"]))
-        return apply_size_rule(rule, primitive, delta_size_m, direction, settings, height_ratio)
+        return apply_size_rule(rule, primitive, delta_size_m, direction, settings, size)
 
     def summary(self) -> dict[str, HyperValue]:
         """The skill's declarations as JSON-ready values (for ``binomap show`` and docs)."""

@@ -9,7 +9,7 @@ import numpy as np
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
-from binomap_core.stages.adapt import AdaptSettings, Resized, approach_direction
+from binomap_core.stages.adapt import AdaptSettings, Resized, SizeMeasure, approach_direction
 from binomap_skills.base import Skill
 
 
@@ -40,11 +40,11 @@ class TiltingSkill(Skill):
         delta_size_m: float,
         direction: np.ndarray,
         settings: AdaptSettings,
-        height_ratio: float = 1.0,
+        size: SizeMeasure | None = None,
     ) -> Resized:
         """Shift back by δ/2 along the approach, then scale the horizontal stroke by (D + δ) / D; the
         stroke's height profile is kept (the top edge's height is the contact-height rule's, so
-        ``height_ratio`` is not used here)."""
+        the objects' other measures, ``size``, are not used here)."""
         arm = primitive.primary_arm or "right"
         ratio = 1.0 + delta_size_m / primitive.base_object.characteristic_dimension_m
         traj = primitive.arm(arm)
