@@ -79,15 +79,19 @@ def test_the_arms_approach_together_and_one_at_a_time_when_together_they_meet(
     assert np.any(moving[0] & moving[1])  # both arms leave home at the same instants
     real_plan, orders = runner._plan, []
 
-    def meeting(start_q, prim, approach, boxes):  # type: ignore[no-untyped-def]
+    entries = []
+
+    def meeting(entry, approach):  # type: ignore[no-untyped-def]
         orders.append(approach.one_arm_at_a_time)
+        entries.append(entry)
         if not approach.one_arm_at_a_time:
             raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.001, 0.005)
-        return real_plan(start_q, prim, approach, boxes)
+        return real_plan(entry, approach)
 
     monkeypatch.setattr(runner, "_plan", meeting)
     planned = runner.plan(start, motion)
     assert orders == [False, True]
+    assert entries[0] is entries[1]  # the via configurations are searched for once
     arms = [
         np.abs(planned.trajectory.arms[a].positions - start[a]).max(axis=1) > 1e-3 for a in ("left", "right")
     ]

@@ -46,7 +46,7 @@ class ApproachSettings:
             off, both move at once (the rollout runner falls back to one at a time when that plan
             brings the arms too close).
         limit_margin_rad: joint-limit margin along the motion that a via configuration should keep [rad].
-        box_margin_m: how far inside the arm's box (``keep_in`` of :func:`full_motion`) a via
+        box_margin_m: how far inside the arm's box (``keep_in`` of :func:`plan_entry`) a via
             configuration's joint line should keep the TCP, for the timed path between its samples [m].
         seed: seed of those IK seeds.
     """
@@ -109,7 +109,47 @@ def full_motion(
     keep_in: Mapping[Arm, WorkspaceBox] | None = None,
 ) -> WorldMotion:
     """Approach from the joint positions ``start_q`` (arm -> (n,) [rad]), the primitive, then the
-    retreat, as world TCP trajectories on one timeline.
+    retreat, as world TCP trajectories on one timeline: :func:`plan_entry`, then :func:`assemble`.
+
+    Raises:
+        UnreachablePose: as :func:`plan_entry`.
+    """
+    s = settings or ApproachSettings()
+    return assemble(ik, plan_entry(adapter, ik, start_q, primitive, s, keep_in), s)
+
+
+@dataclass(frozen=True, eq=False)
+class Entry:
+    """What :func:`plan_entry` solves by IK once, whichever way the arms then move to their via poses.
+
+    Fields:
+        start_q: arm -> (n,) the start configuration [rad].
+        goal: arm -> (n,) the via configuration above the pre-contact pose [rad].
+        descent_t: (K,) times of the descent [s]; descent: arm -> (K,4,4) its world TCP poses [m].
+        primitive_t: (T,) times of the primitive [s]; primitive: arm -> (T,4,4) its poses [m].
+        tail_t: (R,) times of the retreat [s]; tail: arm -> (R,4,4) its poses [m].
+    Every pose is turned by the flip its arm enters with (see :func:`_best_entry`).
+    """
+
+    start_q: dict[Arm, np.ndarray]
+    goal: dict[Arm, np.ndarray]
+    descent_t: np.ndarray
+    descent: dict[Arm, np.ndarray]
+    primitive_t: np.ndarray
+    primitive: dict[Arm, np.ndarray]
+    tail_t: np.ndarray
+    tail: dict[Arm, np.ndarray]
+
+
+def plan_entry(
+    adapter: RobotAdapter,
+    ik: BimanualIK,
+    start_q: dict[Arm, np.ndarray],
+    primitive: BimanualPrimitive,
+    settings: ApproachSettings | None = None,
+    keep_in: Mapping[Arm, WorkspaceBox] | None = None,
+) -> Entry:
+    """The descent, the primitive and the retreat in the world, and each arm's via configuration.
 
     ``keep_in`` (arm -> task-frame box [m], e.g. the safety layer's) steers the choice of via
     configuration towards one whose joint-space line keeps the TCP inside the arm's box; when every
@@ -148,15 +188,20 @@ def full_motion(
         m_descent[a] = m_descent[a] @ flip
         prim[a] = prim[a] @ flip
         m_tail[a] = m_tail[a] @ flip
-    line = _joint_line(ik, start_q, goal, s)
-    times = _line_times(line, s)
-    _append(line, times, t_descent, m_descent)
     t_prim = primitive.times - primitive.times[0]
-    for i in range(1, len(t_prim)):
-        times.append(times[-1] + float(t_prim[i] - t_prim[i - 1]))
-        for a in ARMS:
-            line[a].append(prim[a][i])
-    _append(line, times, t_tail, m_tail)
+    return Entry(dict(start_q), goal, t_descent, m_descent, t_prim, prim, t_tail, m_tail)
+
+
+def assemble(ik: BimanualIK, entry: Entry, settings: ApproachSettings | None = None) -> WorldMotion:
+    """``entry``'s motion on one timeline: the joint-space line to the via poses (both arms at once,
+    or one after the other with ``settings.one_arm_at_a_time``), the descent, the primitive and the
+    retreat."""
+    s = settings or ApproachSettings()
+    line = _joint_line(ik, entry.start_q, entry.goal, s)
+    times = _line_times(line, s)
+    _append(line, times, entry.descent_t, entry.descent)
+    _append(line, times, entry.primitive_t, entry.primitive)
+    _append(line, times, entry.tail_t, entry.tail)
     t = np.array(times)
     arms = {a: PoseTrajectory.from_matrices(t, np.stack(line[a])) for a in ARMS}
     return WorldMotion(arms["left"], arms["right"])

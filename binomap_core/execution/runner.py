@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 import pybullet
 
-from binomap_adapters.base import RobotAdapter, WorkspaceBox
+from binomap_adapters.base import RobotAdapter
 from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
-from binomap_core.execution.approach import ApproachSettings, full_motion
+from binomap_core.execution.approach import ApproachSettings, Entry, assemble, plan_entry
 from binomap_core.execution.results import ObjectPose, TrialResult
 from binomap_core.execution.stepping import execute_in_chunks
 from binomap_core.execution.video import FrameRecorder, VideoSettings
@@ -208,30 +208,26 @@ class RolloutRunner:
         """Approach from ``start_q`` (arm -> (n,) [rad]), ``motion`` and the retreat, timed and
         checked, the approach kept inside the workspace boxes of ``safety`` (the backend's safety
         settings; default ones if omitted). When both arms moving to their via poses at once brings
-        them too close, they move one at a time instead.
+        them too close, they move one at a time instead (with the same via configurations: the IK
+        search for them runs once).
 
         Raises:
             UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory`.
         """
         approach = self.settings.approach
         boxes = {a: safety_box(self.adapter, a, safety or SafetySettings()) for a in ARMS}
+        entry = plan_entry(self.adapter, self.ik, start_q, motion, approach, boxes)
         try:
-            return self._plan(start_q, motion, approach, boxes)
+            return self._plan(entry, approach)
         except UnsafeTrajectory as exc:
             if approach.one_arm_at_a_time or exc.check not in ARM_ARM_CHECKS:
                 raise
-        return self._plan(start_q, motion, replace(approach, one_arm_at_a_time=True), boxes)
+        return self._plan(entry, replace(approach, one_arm_at_a_time=True))
 
-    def _plan(
-        self,
-        start_q: dict[Arm, np.ndarray],
-        motion: BimanualPrimitive,
-        approach: ApproachSettings,
-        boxes: dict[Arm, WorkspaceBox],
-    ) -> PlannedMotion:
+    def _plan(self, entry: Entry, approach: ApproachSettings) -> PlannedMotion:
         return plan_joint_trajectory(
             self.adapter,
-            full_motion(self.adapter, self.ik, start_q, motion, approach, boxes),
+            assemble(self.ik, entry, approach),
             ik=self.ik,
             collisions=self.settings.collision,
             check=self.settings.check_collisions,
