@@ -107,12 +107,6 @@ def _pose_ok(pose: dict[str, list[float]]) -> bool:
     )
 
 
-@pytest.mark.xfail(
-    reason="known bug: a series run in a process that already ran episodes differs slightly (contact "
-    "forces ~1 %, poses ~0.1 mm) from one in fresh worker processes; the state carried over is not "
-    "found yet",
-    strict=False,
-)
 def test_a_series_gives_the_same_trials_in_one_process_or_two(bench_primitive: BimanualPrimitive) -> None:
     pair = plugins.get("task_pair", FIXTURE_PAIR)
     plan = plan_trials(pair, bench_sizes(pair, "instance"), 2, seed=3)

@@ -111,6 +111,16 @@ def test_planar_displacement_from_two_clouds(moved_clouds, name, state, yaw_defi
         assert abs(math.degrees(err)) <= 2.0, math.degrees(d.yaw)
 
 
+def test_icp_gives_the_same_motion_to_the_last_bit_and_leaves_open3d_threads_alone(moved_clouds):
+    import open3d as o3d
+
+    (a, b), _ = moved_clouds["box"]
+    threads = o3d.utility.get_max_threads()
+    runs = [planar_displacement(a, b) for _ in range(3)]
+    assert len({(d.dx, d.dy, d.yaw, d.transform.tobytes()) for d in runs}) == 1
+    assert o3d.utility.get_max_threads() == threads
+
+
 def test_voxel_downsample_keeps_the_extent_with_fewer_points() -> None:
     from binomap_core.geometry.cloud import voxel_downsample
 

@@ -7,7 +7,8 @@ cloud is a :class:`PerceptionError` naming what it is, never a crash inside open
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -244,8 +245,31 @@ def planar_displacement(
     ICP (open3d; point-to-point, then point-to-plane to finish) starts from the centroid offset at ``yaw_candidates`` evenly spaced
     yaws and keeps the best fit (most matched points, then lowest RMS; exact ties go to the smallest
     rotation). Each result is projected onto a planar motion. A box or basket's yaw is defined only
-    modulo pi, a body of revolution's not at all.
+    modulo pi, a body of revolution's not at all. It runs on one thread (:func:`_one_thread`), so
+    that the same clouds give the same motion to the last bit.
     """
+    with _one_thread():
+        return _register(source, target, yaw_candidates, max_distance_m, voxel_m)
+
+
+@contextmanager
+def _one_thread() -> Iterator[None]:
+    """open3d limited to one thread for the block: its ICP sums the point pairs' terms in parallel, in
+    an order that changes from run to run (the same clouds gave yaws that differed by ~1e-17 rad,
+    and a chaotic rollout after them ended ~1 mm apart)."""
+    import open3d as o3d
+
+    previous = o3d.utility.get_max_threads()
+    o3d.utility.set_max_threads(1)
+    try:
+        yield
+    finally:
+        o3d.utility.set_max_threads(previous)
+
+
+def _register(
+    source: np.ndarray, target: np.ndarray, yaw_candidates: int, max_distance_m: float, voxel_m: float
+) -> PlanarDisplacement:
     import open3d as o3d
 
     src = check_cloud(source, "source cloud")
