@@ -17,17 +17,9 @@ from binomap_core.benchmark.plan import bench_sizes, plan_trials
 from binomap_core.execution import RolloutRunner
 from binomap_core.models import BimanualPrimitive
 from binomap_core.tasks import TaskPair, get_task_pair
+from tests.test_tasks_pairs import EXPECTED
 
-PAIRS = (
-    "poking-cup",
-    "poking-mug",
-    "pivoting-bowl",
-    "pivoting-box",
-    "pivoting-bottle",
-    "pushing-heavy_basket",
-    "wrapping-ball",
-    "wrapping-basket",
-)
+PAIRS = tuple(sorted(EXPECTED))
 UNSEEN = {
     "poking-mug": "wide",
     "pivoting-bottle": "litre",
@@ -44,8 +36,7 @@ def runner() -> Iterator[RolloutRunner]:
     r.close()
 
 
-def test_the_pairs_cover_every_task_pair_and_skill() -> None:
-    assert set(PAIRS) == set(plugins.registry("task_pair").names())
+def test_the_unseen_instances_cover_every_skill() -> None:
     assert {get_task_pair(p).skill for p in UNSEEN} == {get_task_pair(p).skill for p in PAIRS}
 
 
@@ -58,12 +49,13 @@ def failures_before_a_success(
 ) -> list[str]:
     """The failure reasons of the benchmark's first trials of ``size`` (seed 0) up to the first
     success; all :data:`TRIALS` of them if none succeeds."""
-    level = "instance" if size == "base" else "category"
+    base = size == "base"
+    sizes = bench_sizes(pair, "instance") if base else bench_sizes(pair, "category", [size])
     reasons = []
-    for trial in plan_trials(pair, bench_sizes(pair, level, [] if size == "base" else [size]), TRIALS, 0):
+    for trial in plan_trials(pair, sizes, TRIALS, 0):
         scene = trial_scene(pair, trial.size, trial.placement, "dual_panda")
         result = run_episode(
-            runner, primitive, scene, None, "sim", trial.seed, level if size == "base" else "both"
+            runner, primitive, scene, None, "sim", trial.seed, "instance" if base else "both"
         )
         if result.result.success:
             return reasons

@@ -100,27 +100,10 @@ def _go(line: KeyTimeline, keys: dict[Arm, HandKey], s: ApproachSettings) -> Non
     line.to(_duration(line.last, keys, s), keys["left"], keys["right"])
 
 
-def full_motion(
-    adapter: RobotAdapter,
-    ik: BimanualIK,
-    start_q: dict[Arm, np.ndarray],
-    primitive: BimanualPrimitive,
-    settings: ApproachSettings | None = None,
-    keep_in: Mapping[Arm, WorkspaceBox] | None = None,
-) -> WorldMotion:
-    """Approach from the joint positions ``start_q`` (arm -> (n,) [rad]), the primitive, then the
-    retreat, as world TCP trajectories on one timeline: :func:`plan_entry`, then :func:`assemble`.
-
-    Raises:
-        UnreachablePose: as :func:`plan_entry`.
-    """
-    s = settings or ApproachSettings()
-    return assemble(ik, plan_entry(adapter, ik, start_q, primitive, s, keep_in), s)
-
-
 @dataclass(frozen=True, eq=False)
 class Entry:
-    """What :func:`plan_entry` solves by IK once, whichever way the arms then move to their via poses.
+    """What :func:`plan_entry` solves by IK once, whichever way the arms then move to their via poses
+    (:func:`assemble` puts it on one timeline).
 
     Fields:
         start_q: arm -> (n,) the start configuration [rad].
