@@ -306,6 +306,24 @@ def test_symmetric_rule_keeps_the_midpoint_and_widens_every_gap_by_delta() -> No
     np.testing.assert_allclose(new_gaps, gaps + delta, atol=1e-12)
 
 
+def test_symmetric_squeeze_closes_the_hands_past_delta_and_no_further_than_the_bound() -> None:
+    base = bowl_primitive("wrapping")
+    plain = record(adapt_category(base, 1.25 * bowl_cloud()))
+    out = adapt_category(base, 1.25 * bowl_cloud(), settings=AdaptSettings(squeeze_m=0.004))
+    rec = record(out)
+    assert float(rec["applied_delta_m"]) == pytest.approx(float(plain["applied_delta_m"]) - 0.004, abs=1e-12)
+    assert rec["size_clamped"] is False
+    gaps = (base.left.positions - base.right.positions)[:, 1]
+    new_gaps = (out.left.positions - out.right.positions)[:, 1]
+    np.testing.assert_allclose(new_gaps, gaps + float(rec["applied_delta_m"]), atol=1e-12)
+    # The bound still holds: a squeeze never closes a gap below min_gap_m.
+    tight = AdaptSettings(min_gap_m=float(gaps.min()), squeeze_m=0.05)
+    held = record(adapt_category(base, bowl_cloud(), settings=tight))
+    assert held["size_clamped"] is True and float(held["applied_delta_m"]) >= -1e-9
+    with pytest.raises(ValueError, match="squeeze_m"):
+        AdaptSettings(squeeze_m=-0.001)
+
+
 def test_pivoting_keeps_the_support_arm_and_scales_the_primary() -> None:
     base = bowl_primitive("pivoting")
     out = adapt_category(

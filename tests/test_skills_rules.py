@@ -69,7 +69,8 @@ def test_hyperparameters_are_serialisable_and_build_the_settings(name: str) -> N
 
 def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     # the basket turns the hands four times in its window and the bowl once, briefly: n = 3 anchors
-    # flatten those turns; both hands carry the bowl (its size rule keeps their squeeze); the bottle
+    # flatten those turns; both hands carry the bowl (its size rule keeps their squeeze, and an
+    # unseen bowl is squeezed a little tighter than its slice's chord says); the bottle
     # is lifted by friction, which needs a press; the lying box's and bottle's hands ride points of
     # them as they turn about an edge
     declared = {
@@ -78,7 +79,7 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     }
     assert {name: h for name, h in declared.items() if h} == {
         "wrapping-basket": {"n_anchors": 22, "height_rule": "scale", "depth_rule": "scale"},
-        "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric"},
+        "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric", "squeeze_m": 0.004},
         "pivoting-box": {"size_rule": "pivot_frame"},
         "pivoting-bottle": {"press_m": 0.005, "size_rule": "pivot_frame"},
         "poking-mug": {"arc_scale": False},
@@ -91,6 +92,8 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     skill = plugins.get("skill", "pivoting")
     assert skill.contact_settings(declared["pivoting-bottle"]).press_m == 0.005
     assert skill.contact_settings().press_m == 0.0
+    assert skill.adapt_settings(declared["pivoting-bowl"]).squeeze_m == 0.004
+    assert skill.adapt_settings().squeeze_m == 0.0
 
 
 def test_a_bad_contact_rule_is_refused() -> None:

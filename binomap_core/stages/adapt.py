@@ -69,7 +69,7 @@ class SizeRule(StrEnum):
       relative to the support arm; the support arm's motion keeps its shape and is shifted by δ/2
       away from the object's centre, so that both contacts follow the new surface.
     - ``symmetric``: both arms move apart (or together) by δ/2 each along the inter-arm
-      direction at every waypoint; the midpoint is unchanged.
+      direction at every waypoint (less ``AdaptSettings.squeeze_m``); the midpoint is unchanged.
     - ``approach_shift``: the primary arm's contact is translated by -δ/2 along its approach
       direction (towards the object's centre): a larger object's surface is δ/2 nearer; the motion
       from the contact is scaled by (D + δ) / D, as the arc of a turn about the object's far edge.
@@ -133,6 +133,11 @@ class AdaptSettings:
             ratio and the footprint sides' ratios of the registration [-].
         height_rule: the contact-height rule, a :class:`HeightRule` name.
         depth_rule: the contact-depth rule, a :class:`DepthRule` name.
+        squeeze_m: ``symmetric`` puts the hands this much closer together than δ_size alone, half
+            of it each (category level only). Eq. 5's chord is measured on one slice, while a
+            squeeze holds the object over the fingers' height; a grip looser than verified drops
+            the object, one tighter costs only force, so an unseen instance is squeezed with this
+            margin [m].
         min_height_m: the contact-height rules lower no waypoint below this height above the table
             (nor below its own height, if lower). The default is the table top: a 25 mm floor,
             needed while every height was scaled, kept a shallow bowl's grip (TCP 21 mm up)
@@ -149,14 +154,15 @@ class AdaptSettings:
     height_rule: str = HeightRule.SHIFT.value
     depth_rule: str = DepthRule.OFFSET.value
     min_height_m: float = 0.0
+    squeeze_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.slice_thickness_m <= 0.0 or self.icp_max_distance_m <= 0.0 or self.icp_yaw_candidates < 1:
             raise ValueError(
                 "slice_thickness_m and icp_max_distance_m must be positive, icp_yaw_candidates >= 1"
             )
-        if self.min_gap_m < 0.0 or self.min_height_m < 0.0:
-            raise ValueError("min_gap_m and min_height_m must be non-negative")
+        if self.min_gap_m < 0.0 or self.min_height_m < 0.0 or self.squeeze_m < 0.0:
+            raise ValueError("min_gap_m, min_height_m and squeeze_m must be non-negative")
         if not 0.0 < self.max_scale_change < 1.0 or not 0.0 < self.max_height_ratio_change < 1.0:
             raise ValueError("max_scale_change and max_height_ratio_change must be in (0, 1)")
         if self.depth_rule not in tuple(DepthRule):
@@ -411,10 +417,12 @@ def scale_primary(
 def shift_symmetric(
     primitive: BimanualPrimitive, delta_m: float, direction: np.ndarray, settings: AdaptSettings
 ) -> Resized:
-    """:data:`SizeRule.SYMMETRIC` for δ_size ``delta_m`` [m] along ``direction`` (L - R) [-]."""
+    """:data:`SizeRule.SYMMETRIC` for δ_size ``delta_m`` [m] along ``direction`` (L - R) [-], less
+    ``settings.squeeze_m``; ``clamped`` when the smallest gap bound ``settings.min_gap_m`` held."""
     gaps = _gaps(primitive, direction)
     lower = min(0.0, settings.min_gap_m - float(gaps.min()))
-    applied = max(delta_m, lower)
+    wanted = delta_m - settings.squeeze_m
+    applied = max(wanted, lower)
     offset = 0.5 * applied * direction
     span = float(np.linalg.norm(primitive.left.positions[0] - primitive.right.positions[0]))
     moved = primitive.model_copy(
@@ -424,7 +432,7 @@ def shift_symmetric(
         }
     )
     scale = float(np.linalg.norm(moved.left.positions[0] - moved.right.positions[0])) / max(span, 1e-12)
-    return Resized(moved, SizeRule.SYMMETRIC, scale, applied, applied != delta_m)
+    return Resized(moved, SizeRule.SYMMETRIC, scale, applied, applied != wanted)
 
 
 def shift_approach(

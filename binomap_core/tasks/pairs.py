@@ -53,6 +53,16 @@ Both hands squeeze the bowl and carry it through the flip, so that the inter-arm
 their squeeze; ``primary_scale``, pivoting's default, scales that vector by s and so the squeeze
 too (a smaller bowl's grip slipped at s = 0.79: 0/4 on the small bowl, 4-per-instance screening at
 seed 0; ``symmetric``: 2/4)."""
+BOWL_SQUEEZE_M = 0.004
+"""Stage 3's extra squeeze of an unseen bowl (``squeeze_m``): its hands close 4 mm more than Eq. 5's
+δ_size gives, 2 mm each [m].
+
+The chord is measured on the slice at the contact height, while the fingers hold the bowl over
+their height, down towards the wider rim: a bowl 2 mm smaller in radius measured δ = -2 mm where
+its rim is 4 mm narrower, and its grip slipped at the start of the turn (2/8 flipped, seed 3; 4/8
+with the squeeze). Over the seven unseen bowls, 4 trials each at seeds 0 (3 mm), 1 and 5: 63/84
+with it, 58/84 without. A grip looser than verified loses the bowl, a tighter one costs only force;
+6 mm was worse (13/28 at seed 1)."""
 RAISE_SIZE_RULE = "pivot_frame"
 """Stage 3's size rule for the objects raised about a bottom edge, the lying box and bottle: both
 hands are mapped in the frame of the object as it turns about its edge at the support.
@@ -118,7 +128,11 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             PlacementRange(),
             "flip an upside-down bowl upright",
-            hyperparameters={"n_anchors": BOWL_ANCHORS, "size_rule": BOWL_SIZE_RULE},
+            hyperparameters={
+                "n_anchors": BOWL_ANCHORS,
+                "size_rule": BOWL_SIZE_RULE,
+                "squeeze_m": BOWL_SQUEEZE_M,
+            },
         ),
         TaskPair(
             "pivoting-box",
