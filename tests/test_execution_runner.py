@@ -180,6 +180,22 @@ def test_frame_recorder_writes_an_mp4(runner: RolloutRunner, tmp_path: Path) -> 
         VideoSettings(width=8)
 
 
+def test_a_video_records_the_same_rollout_as_without_one(runner: RolloutRunner, tmp_path: Path) -> None:
+    pair = get_task_pair("wrapping-ball")
+    size = get_category("ball").base
+    placement = TrialPlacement(0.01, 0.0, 0.0)
+    spec = TrialSpec(pair, size, placement, get_nominal_motion(pair.name).build(size, placement), 3)
+    filmed = RolloutRunner(runner.adapter, video=VideoSettings(width=32, height=24))
+    try:
+        results = [runner.run(spec), filmed.run(spec, tmp_path / "trial.mp4")]
+    finally:
+        filmed.close()
+    # frames are rendered between physics steps: the same steps run, to the last bit
+    assert results[0].final_object_pose == results[1].final_object_pose
+    assert results[0].peak_force_n == results[1].peak_force_n
+    assert (tmp_path / "trial.mp4").stat().st_size > 0
+
+
 def test_cli_nominal_runs_a_pair_and_prints_the_bench_keys(capsys: pytest.CaptureFixture[str]) -> None:
     code = main(
         ["nominal", "--skill", "wrapping", "--object", "ball", "--trials", "1", "--seed", "2", "--json"]

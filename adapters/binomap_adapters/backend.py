@@ -6,7 +6,7 @@ import functools
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -108,10 +108,10 @@ class ExecutionBackend(ABC):
         """Stop motion as soon as possible (the current ``execute`` returns ``stopped=True``)."""
 
 
-def _checked(run: Callable[[ExecutionBackend, JointTrajectory], ExecutionLog]) -> Callable[..., ExecutionLog]:
+def _checked(run: Callable[..., ExecutionLog]) -> Callable[..., ExecutionLog]:
     @functools.wraps(run)
-    def execute(self: ExecutionBackend, trajectory: JointTrajectory) -> ExecutionLog:
+    def execute(self: ExecutionBackend, trajectory: JointTrajectory, **options: Any) -> ExecutionLog:
         self.check(trajectory)
-        return run(self, trajectory)
+        return run(self, trajectory, **options)
 
     return execute

@@ -23,7 +23,7 @@ from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
 from binomap_core.execution.approach import ApproachSettings, Entry, assemble, plan_entry
 from binomap_core.execution.results import ObjectPose, TrialResult
-from binomap_core.execution.stepping import execute_in_chunks
+from binomap_core.execution.stepping import execute_recorded
 from binomap_core.execution.video import FrameRecorder, VideoSettings
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose
 from binomap_core.nominal.model import TrialPlacement
@@ -189,7 +189,7 @@ class RolloutRunner:
             return "timing failed", 0.0
         frame_period = self.video.frame_period_s if recorder is not None else None
         try:
-            log = execute_in_chunks(backend, planned.trajectory, frame_period, recorder)
+            log = execute_recorded(backend, planned.trajectory, frame_period, recorder)
         except UnsafeTrajectory as exc:
             return f"unsafe plan ({exc.check})", 0.0
         peak = max(

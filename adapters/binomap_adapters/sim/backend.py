@@ -7,7 +7,7 @@ unless :meth:`SimBackend.render` is called.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -240,13 +240,17 @@ class SimBackend(ExecutionBackend):
         """Stop the running :meth:`execute` at its next step; the arms hold their position."""
         self._stop = True
 
-    def execute(self, trajectory: JointTrajectory) -> ExecutionLog:
+    def execute(
+        self, trajectory: JointTrajectory, after_step: Callable[[float], None] | None = None
+    ) -> ExecutionLog:
         """Track ``trajectory`` with position control at the physics rate (targets linearly
         interpolated between samples) and log joints, TCP poses and contacts.
 
         Joints and TCP poses are logged once per trajectory sample, from the first physics step
         at or after the sample time (samples closer together than one step share that step).
         Contacts are read after every step, so the peak force per body pair is exact.
+        ``after_step``, if given, is called after every physics step with the time since the
+        start [s] (e.g. to render a frame); it must not step the physics itself.
 
         Raises:
             UnsafeTrajectory: a safety check failed (see :meth:`ExecutionBackend.check`).
@@ -291,6 +295,8 @@ class SimBackend(ExecutionBackend):
             pts = get_contacts()
             if pts:
                 _accumulate_peaks(peaks, pts, self.labels, t)
+            if after_step is not None:
+                after_step(t)
             if counts[k]:
                 for a in ARMS:
                     body = self.robots[a]
