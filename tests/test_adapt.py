@@ -324,6 +324,21 @@ def test_symmetric_squeeze_closes_the_hands_past_delta_and_no_further_than_the_b
         AdaptSettings(squeeze_m=-0.001)
 
 
+def test_proportional_rule_scales_the_first_gap_by_the_dimension_ratio() -> None:
+    base = bowl_primitive("wrapping").model_copy(update={"hyperparameters": {"size_rule": "proportional"}})
+    out = adapt_category(base, 0.8 * bowl_cloud())
+    rec = record(out)
+    ratio = float(rec["new_dimension_m"]) / float(rec["base_dimension_m"])
+    assert rec["size_rule"] == "proportional" and ratio == pytest.approx(0.8, abs=0.02)
+    gaps = (base.left.positions - base.right.positions)[:, 1]
+    new_gaps = (out.left.positions - out.right.positions)[:, 1]
+    assert new_gaps[0] == pytest.approx(ratio * gaps[0], abs=1e-9)
+    # the midpoint stays, and every waypoint moves with the first (the motion keeps its shape)
+    np.testing.assert_allclose(new_gaps - gaps, new_gaps[0] - gaps[0], atol=1e-12)
+    mid = 0.5 * (out.left.positions + out.right.positions)[:, :2]
+    np.testing.assert_allclose(mid, 0.5 * (base.left.positions + base.right.positions)[:, :2], atol=1e-12)
+
+
 def test_pivoting_keeps_the_support_arm_and_scales_the_primary() -> None:
     base = bowl_primitive("pivoting")
     out = adapt_category(

@@ -72,7 +72,7 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     # flatten those turns; both hands carry the bowl (its size rule keeps their squeeze, and an
     # unseen bowl is squeezed a little tighter than its slice's chord says); the bottle
     # is lifted by friction, which needs a press; the lying box's and bottle's hands ride points of
-    # them as they turn about an edge
+    # them as they turn about an edge; the push's hands keep their fraction of the basket's wall
     declared = {
         name: plugins.get("task_pair", name).hyperparameter_overrides()
         for name in plugins.registry("task_pair").names()
@@ -83,6 +83,7 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
         "pivoting-box": {"size_rule": "pivot_frame"},
         "pivoting-bottle": {"press_m": 0.005, "size_rule": "pivot_frame"},
         "poking-mug": {"arc_scale": False},
+        "pushing-heavy_basket": {"size_rule": "proportional"},
     }
     assert skill_settings("wrapping", "basket").n_anchors == 22
     assert skill_settings("pivoting", "bowl").n_anchors == 8

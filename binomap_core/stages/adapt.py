@@ -70,6 +70,10 @@ class SizeRule(StrEnum):
       away from the object's centre, so that both contacts follow the new surface.
     - ``symmetric``: both arms move apart (or together) by δ/2 each along the inter-arm
       direction at every waypoint (less ``AdaptSettings.squeeze_m``); the midpoint is unchanged.
+    - ``proportional``: ``symmetric`` with the arms' gap along the direction at the first waypoint,
+      g0, scaled by D_new / D_base instead of widened by δ: each arm moves by g0 δ / (2 D_base), and
+      the hands keep their fraction of the object's dimension (a push spreads its hands over the
+      same fraction of a narrower wall).
     - ``approach_shift``: the primary arm's contact is translated by -δ/2 along its approach
       direction (towards the object's centre): a larger object's surface is δ/2 nearer; the motion
       from the contact is scaled by (D + δ) / D, as the arc of a turn about the object's far edge.
@@ -83,6 +87,7 @@ class SizeRule(StrEnum):
 
     PRIMARY_SCALE = "primary_scale"
     SYMMETRIC = "symmetric"
+    PROPORTIONAL = "proportional"
     APPROACH_SHIFT = "approach_shift"
     PIVOT_FRAME = "pivot_frame"
 
@@ -435,6 +440,21 @@ def shift_symmetric(
     return Resized(moved, SizeRule.SYMMETRIC, scale, applied, applied != wanted)
 
 
+def spread_proportionally(
+    primitive: BimanualPrimitive,
+    delta_m: float,
+    direction: np.ndarray,
+    settings: AdaptSettings,
+    size: SizeMeasure | None = None,
+) -> Resized:
+    """:data:`SizeRule.PROPORTIONAL` for δ_size ``delta_m`` [m] along ``direction`` (L - R) [-];
+    D_base is ``size``'s (o_base's geometry's without it)."""
+    gap = abs(float(_gaps(primitive, direction)[0]))
+    dimension = primitive.base_object.characteristic_dimension_m if size is None else size.base_dimension_m
+    moved = shift_symmetric(primitive, gap * delta_m / dimension, direction, settings)
+    return Resized(moved.primitive, SizeRule.PROPORTIONAL, moved.scale, moved.applied_delta_m, moved.clamped)
+
+
 def shift_approach(
     primitive: BimanualPrimitive, delta_m: float, direction: np.ndarray, settings: AdaptSettings
 ) -> Resized:
@@ -532,6 +552,8 @@ def apply_size_rule(
         return scale_primary(primitive, delta_m, direction, settings)
     if rule is SizeRule.SYMMETRIC:
         return shift_symmetric(primitive, delta_m, direction, settings)
+    if rule is SizeRule.PROPORTIONAL:
+        return spread_proportionally(primitive, delta_m, direction, settings, size)
     if rule is SizeRule.PIVOT_FRAME:
         return turn_with_pivot(primitive, delta_m, direction, settings, size)
     return shift_approach(primitive, delta_m, direction, settings)

@@ -10,6 +10,14 @@ from binomap_core.tasks.predicates import FaceGoal, PushGoal, TargetGoal, Uprigh
 
 PUSH_DISTANCE_M = 0.10
 """How far the heavy basket is pushed, along its own length axis (task +x at zero yaw) [m]."""
+PUSH_SIZE_RULE = "proportional"
+"""Stage 3's size rule for the push: the hands' gap scales with the basket's width, so that they
+keep their fraction of the near wall.
+
+The hands push the near wall at 15 cm apart on the 22 cm basket; ``symmetric``, the pushing
+skill's default, closes them by the whole width change, and on the narrower baskets the wrists
+came within the inter-arm gap (small 6/8, deep 7/8; wide, long and square 8/8 each: 8 trials per
+instance at seed 0). ``proportional``: small 8/8, deep 7/8, the others 8/8."""
 BALL_CARRY_XY_M = (0.0, 0.10)
 """Where the ball is carried, relative to its placement: 10 cm along task +y, towards the left arm,
 on the line between the hands, so that each hand's path (squeeze, lift, carry) lies in one vertical
@@ -169,6 +177,7 @@ def task_pairs() -> list[TaskPair]:
             YAWED,
             "push a heavy basket with a loose load a set distance without tipping the load",
             solver_iterations=50,
+            hyperparameters={"size_rule": PUSH_SIZE_RULE},
         ),
         TaskPair(
             "wrapping-ball",
