@@ -22,13 +22,14 @@ def execute_recorded(
     if recorder is None or frame_period_s is None:
         return backend.execute(traj).contacts
     period = frame_period_s
-    due = [period]
+    due = period
 
     def after_step(t: float) -> None:
-        if t >= due[0] - 1e-9:
+        nonlocal due
+        if t >= due - 1e-9:
             recorder.capture()
-            while due[0] <= t + 1e-9:
-                due[0] += period
+            while due <= t + 1e-9:
+                due += period
 
     recorder.capture()
     return backend.execute(traj, after_step=after_step).contacts

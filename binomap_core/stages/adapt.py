@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Literal, Protocol
 
@@ -451,8 +451,9 @@ def spread_proportionally(
     D_base is ``size``'s (o_base's geometry's without it)."""
     gap = abs(float(_gaps(primitive, direction)[0]))
     dimension = primitive.base_object.characteristic_dimension_m if size is None else size.base_dimension_m
-    moved = shift_symmetric(primitive, gap * delta_m / dimension, direction, settings)
-    return Resized(moved.primitive, SizeRule.PROPORTIONAL, moved.scale, moved.applied_delta_m, moved.clamped)
+    return replace(
+        shift_symmetric(primitive, gap * delta_m / dimension, direction, settings), rule=SizeRule.PROPORTIONAL
+    )
 
 
 def shift_approach(
