@@ -6,20 +6,28 @@ Prints the feasibility table (markdown); ``--out`` writes every series (the ``bi
 result keys) as JSON; ``--frames`` re-runs the first successful trial of each pair with video and
 saves four PNG frames of it as ``DIR/<pair>-<robot>-<k>.png``; ``--pairs`` restricts the run to
 some pairs (on both robots where they apply) and ``--robots`` to some robots.
+
+``--level category`` runs each pair's nominal motion, built for the exact size, on the trials of
+``bench_skills.py``'s category row instead (every instance but the base, ``--trials`` per instance,
+the same seeds, sizes and placements as ``binomap bench --level category``): what a motion designed
+for each size achieves, against which the learned and adapted primitive can be read trial by trial.
 """
 
 from __future__ import annotations
 
 import argparse
 import tempfile
+import time
 from pathlib import Path
 
 from binomap_core import plugins
+from binomap_core.benchmark.plan import bench_sizes, plan_trials
 from binomap_core.execution.runner import RolloutRunner, TrialSpec
 from binomap_core.execution.trials import SeriesResult, run_series
 from binomap_core.io import write_json
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
+from binomap_core.tasks.model import TaskPair
 
 CROSS_EMBODIMENT = ("pivoting-bowl", "wrapping-basket")
 ROBOTS = ("dual_panda", "dual_xarm6")
@@ -30,14 +38,19 @@ FRAME_AT = (0.45, 0.6, 0.75, 0.95)
 approach from home takes about the first half) [-]."""
 
 
-def series(robot: str, pairs: list[str], trials: int, seed: int, frames: Path | None) -> list[SeriesResult]:
+def series(
+    robot: str, pairs: list[str], trials: int, seed: int, frames: Path | None, level: str = "instance"
+) -> list[SeriesResult]:
     runner = RolloutRunner(plugins.get("robot", robot))
     out = []
     try:
         for name in pairs:
             pair = plugins.get("task_pair", name)
-            base = get_category(pair.category).resolve_size("base")
-            result = run_series(runner, pair, get_nominal_motion(name), [base], seed, trials)
+            if level == "category":
+                result = category_series(runner, pair, trials, seed)
+            else:
+                base = get_category(pair.category).resolve_size("base")
+                result = run_series(runner, pair, get_nominal_motion(name), [base], seed, trials)
             print(row(result), flush=True)
             out.append(result)
             if frames is not None:
@@ -45,6 +58,19 @@ def series(robot: str, pairs: list[str], trials: int, seed: int, frames: Path | 
     finally:
         runner.close()
     return out
+
+
+def category_series(runner: RolloutRunner, pair: TaskPair, trials_per_size: int, seed: int) -> SeriesResult:
+    """The nominal motion, built for each exact size, on the planned trials of the pair's category
+    row (:func:`plan_trials`: ``trials_per_size`` per instance other than the base)."""
+    motion = get_nominal_motion(pair.name)
+    tic = time.perf_counter()
+    results = []
+    for trial in plan_trials(pair, bench_sizes(pair, "category"), trials_per_size, seed):
+        size = trial.size.size
+        primitive = motion.primitive(size, trial.placement, runner.adapter)
+        results.append(runner.run(TrialSpec(pair, size, trial.placement, primitive, trial.seed)))
+    return SeriesResult(pair, runner.adapter.name, "category", tuple(results), time.perf_counter() - tic)
 
 
 def save_frames(runner: RolloutRunner, result: SeriesResult, directory: Path) -> None:
@@ -77,7 +103,7 @@ def row(s: SeriesResult) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--trials", type=int, default=20, help="trials per pair (category: per instance)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path)
     parser.add_argument("--frames", type=Path)
@@ -85,14 +111,20 @@ def main() -> None:
     parser.add_argument(
         "--robots", nargs="+", choices=ROBOTS, default=list(ROBOTS), help="only these robots (default: both)"
     )
+    parser.add_argument(
+        "--level",
+        choices=("instance", "category"),
+        default="instance",
+        help="category: the trials of bench_skills.py's category rows, on dual_panda (default: instance)",
+    )
     args = parser.parse_args()
     print("| pair | robot | successes | rate | wall s / trial | main failure reasons |")
     print("|---|---|---|---|---|---|", flush=True)
     chosen = args.pairs or plugins.registry("task_pair").names()
     results = []
     if "dual_panda" in args.robots:
-        results += series("dual_panda", chosen, args.trials, args.seed, args.frames)
-    if "dual_xarm6" in args.robots:
+        results += series("dual_panda", chosen, args.trials, args.seed, args.frames, args.level)
+    if "dual_xarm6" in args.robots and args.level == "instance":
         cross = [name for name in CROSS_EMBODIMENT if name in chosen]
         results += series("dual_xarm6", cross, args.trials, args.seed, args.frames)
     if args.out is not None:

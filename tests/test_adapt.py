@@ -22,6 +22,7 @@ from binomap_core.stages.adapt import (
     adapt,
     adapt_category,
     adapt_instance,
+    least_equivalent_yaw,
     move_primitive,
 )
 
@@ -457,6 +458,39 @@ def test_box_of_other_proportions_is_registered_at_its_own_size() -> None:
     assert float(rec["icp_fitness"]) > 0.5
     assert float(rec["yaw_rad"]) == pytest.approx(math.radians(-15.0), abs=math.radians(2.0))
     assert (float(rec["dx_m"]), float(rec["dy_m"])) == pytest.approx((-0.01, 0.02), abs=3e-3)
+
+
+def test_least_equivalent_yaw_follows_the_symmetry_order() -> None:
+    assert least_equivalent_yaw(3.1, 2) == pytest.approx(3.1 - math.pi)
+    assert least_equivalent_yaw(-3.0, 2) == pytest.approx(math.pi - 3.0)
+    assert least_equivalent_yaw(0.2, 2) == 0.2  # already the least: unchanged to the bit
+    assert least_equivalent_yaw(3.1, 1) == pytest.approx(3.1)  # a handle or a cap sets one direction
+    assert least_equivalent_yaw(-2.0, 4) == pytest.approx(math.pi / 2 - 2.0)
+    with pytest.raises(ValueError, match="at least 1"):
+        least_equivalent_yaw(0.1, 0)
+
+
+def test_another_box_fitted_turned_by_pi_is_taken_at_its_least_turn(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A fit of another size of box may prefer it turned by pi (the face-down basket's deep instance
+    did, 3 of 10 trials): a box looks the same, so the motion turns by 10 deg, not by 190 deg with
+    the arms swapping sides."""
+    import binomap_core.stages.adapt as stage3
+
+    real = stage3.planar_displacement
+
+    def turned_by_pi(source: np.ndarray, target: np.ndarray, **options: float) -> object:
+        found = real(source, target, **options)
+        return replace(found, yaw=found.yaw + math.pi)
+
+    monkeypatch.setattr(stage3, "planar_displacement", turned_by_pi)
+    base = synthetic_primitive("wrapping", box_cloud(step=0.002), "box", 0.1, "cooperative", None)
+    T = PlanarMotion(0.02, 0.01, math.radians(10.0), (0.0, 0.0)).matrix()
+    o_new = box_cloud((0.04, 0.16, 0.2), step=0.002) @ T[:3, :3].T + T[:3, 3]
+    adapted = adapt(base, o_new)
+    rec = record(adapted)
+    assert float(rec["yaw_rad"]) == pytest.approx(math.radians(10.0), abs=math.radians(1.0))
+    assert (float(rec["dx_m"]), float(rec["dy_m"])) == pytest.approx((0.02, 0.01), abs=2e-3)
+    assert adapted.left.positions[0, 1] > adapted.right.positions[0, 1]  # the left arm stays on +y
 
 
 def test_footprint_rectangle_of_a_yawed_box() -> None:

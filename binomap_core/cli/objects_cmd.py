@@ -22,6 +22,7 @@ def _list(args: argparse.Namespace) -> CommandResult:
                 "material": cat.material,
                 "parameters": list(cat.parameters),
                 "yaw_defined": cat.yaw_defined,
+                "yaw_symmetry": cat.yaw_symmetry,
                 "instances": {k: dict(v) for k, v in cat.instances.items()},
             }
         )

@@ -61,8 +61,8 @@ class ObjectCategory(ABC):
     """A procedurally generated object category.
 
     Subclasses set ``name``, ``material``, ``parameters`` (the size parameter names), ``instances``
-    (name -> size [m], including ``base``), ``rgba``, ``yaw_defined`` and ``contact_height_fraction``,
-    and implement :meth:`pieces` and :meth:`characteristic_dimension`. Body frame: the canonical up axis
+    (name -> size [m], including ``base``), ``rgba``, ``yaw_defined``, ``yaw_symmetry`` and
+    ``contact_height_fraction``, and implement :meth:`pieces` and :meth:`characteristic_dimension`. Body frame: the canonical up axis
     is +z, the origin is the centre of the footprint on the support surface when upright.
     """
 
@@ -73,6 +73,10 @@ class ObjectCategory(ABC):
     instances: ClassVar[Mapping[str, Size]] = {}
     rgba: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
     yaw_defined: bool = False
+    yaw_symmetry: int = 1
+    """Order of the body's symmetry about its up axis: a yaw-defined object looks the same turned by
+    2 pi / ``yaw_symmetry`` (2: a cuboid box or a rectangular basket; 1: a bottle's cap or a mug's
+    handle sets one direction) [-]."""
     contact_height_fraction: float = 0.5
 
     # ------------------------------------------------------------------ sizes

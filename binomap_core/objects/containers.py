@@ -204,6 +204,7 @@ class Basket(ObjectCategory):
     }
     rgba = (0.3, 0.7, 0.35, 1.0)
     yaw_defined = True
+    yaw_symmetry = 2
     contact_height_fraction = 0.5
 
     def _check_relations(self, size: Size) -> None:

@@ -35,6 +35,7 @@ class Box(ObjectCategory):
     }
     rgba = (0.78, 0.62, 0.42, 1.0)
     yaw_defined = True
+    yaw_symmetry = 2
     contact_height_fraction = 0.5
 
     def _check_relations(self, size: Size) -> None:

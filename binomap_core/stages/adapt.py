@@ -268,6 +268,25 @@ def _prescale(base: np.ndarray, new: np.ndarray, ratio: float, settings: AdaptSe
     return np.asarray(R @ np.diag([*sides, ratio]) @ R.T)
 
 
+def least_equivalent_yaw(yaw: float, symmetry: int) -> float:
+    """The turn [rad] nearest zero among ``yaw`` [rad] plus multiples of 2 pi / ``symmetry``: the
+    same pose of a body that looks the same turned by 2 pi / ``symmetry`` (>= 1) [-]."""
+    if symmetry < 1:
+        raise ValueError(f"a yaw symmetry order must be at least 1, got {symmetry}")
+    period = 2.0 * math.pi / symmetry
+    return float(yaw - period * round(yaw / period))
+
+
+def _yaw_symmetry(category: str | None) -> int:
+    """The registered category's :attr:`~binomap_core.objects.ObjectCategory.yaw_symmetry` (1 when
+    the category is unnamed)."""
+    if category is None:
+        return 1
+    from binomap_core.objects import get_category
+
+    return get_category(category).yaw_symmetry
+
+
 def estimate_placement(
     primitive: BimanualPrimitive,
     o_new: ObjectInput,
@@ -284,8 +303,11 @@ def estimate_placement(
     matched no surface), and ICP gives only
     the yaw: dx, dy move the footprint centre (the middle of the bounding box in the yawed object
     frame) onto o_new's, since a rigid fit of two different sizes may align one face instead of
-    the middle; a body of revolution then needs no ICP at all (``footprint``). Without two clouds
-    the centroids decide, which cannot see a yaw.
+    the middle; a body of revolution then needs no ICP at all (``footprint``). That yaw is taken
+    as the smallest of the equivalent turns of o_base's category (:func:`least_equivalent_yaw`):
+    the fit of a rectangular basket of other proportions may prefer it turned by pi, and the motion
+    turned with it had the arms swap sides. Without two clouds the centroids decide, which cannot
+    see a yaw.
 
     Raises:
         InputError: ``with_yaw`` but o_base or o_new is not a cloud.
@@ -326,6 +348,7 @@ def estimate_placement(
             PlanarMotion(found.dx, found.dy, yaw, (float(c0[0]), float(c0[1]))), "icp", found.fitness
         )
     # Another instance: ICP gives the yaw; the footprint centres, in the object's yawed frame, the move.
+    yaw = least_equivalent_yaw(yaw, _yaw_symmetry(primitive.base_object.category))
     R = Rotation.from_euler("z", yaw)
     c1 = R.apply(bounds(R.inv().apply(new), 0.0, "o_new").centre)
     motion = PlanarMotion(
