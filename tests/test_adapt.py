@@ -384,7 +384,7 @@ def test_poking_shifts_the_arm_along_its_approach_and_scales_its_arc() -> None:
     )
     translated = P - 0.5 * delta * approach
     np.testing.assert_allclose(flat.right.positions, translated * [1, 1, ratio], atol=1e-12)
-    np.testing.assert_allclose(out.left.positions, base.left.positions * [1, 1, ratio], atol=1e-12)
+    assert out.left == base.left  # the idle arm stays parked
 
 
 def test_shrinking_never_closes_the_gap_below_the_bound() -> None:
@@ -491,6 +491,17 @@ def test_another_box_fitted_turned_by_pi_is_taken_at_its_least_turn(monkeypatch:
     assert float(rec["yaw_rad"]) == pytest.approx(math.radians(10.0), abs=math.radians(1.0))
     assert (float(rec["dx_m"]), float(rec["dy_m"])) == pytest.approx((0.02, 0.01), abs=2e-3)
     assert adapted.left.positions[0, 1] > adapted.right.positions[0, 1]  # the left arm stays on +y
+
+
+def test_a_single_arm_primitive_keeps_its_idle_arm_parked() -> None:
+    """The object moved, turned and resized moves the poking arm, never the parked one."""
+    base = synthetic_primitive("poking", box_cloud(step=0.002), "box", 0.1, "single_arm", "right")
+    T = PlanarMotion(0.02, 0.01, math.radians(10.0), (0.0, 0.0)).matrix()
+    o_new = box_cloud((0.04, 0.16, 0.22), step=0.002) @ T[:3, :3].T + T[:3, 3]
+    for level in ("instance", "both"):
+        adapted = adapt(base, o_new, level=level)
+        assert adapted.left == base.left
+        assert np.linalg.norm(adapted.right.positions[0] - base.right.positions[0]) > 0.01
 
 
 def test_footprint_rectangle_of_a_yawed_box() -> None:

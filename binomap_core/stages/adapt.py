@@ -47,7 +47,14 @@ from binomap_core.geometry.cloud import (
     measure_geometry,
     planar_displacement,
 )
-from binomap_core.models import Arm, BimanualPrimitive, ObjectGeometry, PoseTrajectory, other_arm
+from binomap_core.models import (
+    Arm,
+    BimanualPrimitive,
+    ObjectGeometry,
+    PoseTrajectory,
+    SkillCategory,
+    other_arm,
+)
 from binomap_core.models.primitive import HyperValue
 from binomap_core.scenes.model import SceneFile
 from binomap_core.stages.turning import BodyMap, map_in_turning_frame, turn_angles
@@ -694,6 +701,17 @@ def _record(primitive: BimanualPrimitive, values: dict[str, float | int | str | 
 
 
 # ------------------------------------------------------------------------------------ the stage
+def keep_idle_arm(adapted: BimanualPrimitive, original: BimanualPrimitive) -> BimanualPrimitive:
+    """``adapted`` with a single-arm primitive's idle arm as in ``original``: that arm is parked
+    away from the object, so neither the object's placement nor its size moves it. Turned with a
+    toppled cup yawed by 12-15 deg, the parked hand left the arm's reach (cup category: unreachable,
+    left arm, x3 of 60)."""
+    if original.category is not SkillCategory.SINGLE_ARM or original.primary_arm is None:
+        return adapted
+    idle = other_arm(original.primary_arm)
+    return adapted.model_copy(update={idle: original.arm(idle)})
+
+
 def adapt_instance(
     primitive: BimanualPrimitive,
     o_new: ObjectInput,
@@ -701,7 +719,8 @@ def adapt_instance(
     settings: AdaptSettings | None = None,
     prescale: bool = False,
 ) -> BimanualPrimitive:
-    """Instance level: the primitive moved by o_new's (dx, dy[, yaw]) relative to o_base.
+    """Instance level: the primitive moved by o_new's (dx, dy[, yaw]) relative to o_base (a
+    single-arm primitive's idle arm stays parked: :func:`keep_idle_arm`).
 
     Args:
         primitive: the learned (or already adapted) primitive; its ``base_cloud`` is o_base.
@@ -719,7 +738,7 @@ def adapt_instance(
     s = settings or rules.adapt_settings(primitive.hyperparameters)
     with_yaw = rules.yaw_matters(primitive.base_object.category)
     est = estimate_placement(primitive, o_new, with_yaw, s, prescale)
-    moved = move_primitive(primitive, est.motion)
+    moved = keep_idle_arm(move_primitive(primitive, est.motion), primitive)
     return _record(
         moved,
         {
@@ -840,7 +859,8 @@ def adapt_category(
 ) -> BimanualPrimitive:
     """Category level: δ_size of Eq. 5 applied once through the skill's size rule, and the contact
     height made to follow the new object (heights scaled by H_new / H_base, clamped by
-    ``settings.max_height_ratio_change``).
+    ``settings.max_height_ratio_change``); a single-arm primitive's idle arm stays parked
+    (:func:`keep_idle_arm`).
 
     The result's ``base_object`` is o_new's geometry (measured on its slice) and its ``base_cloud``
     o_new (when a cloud), so that it can itself be adapted again.
@@ -860,7 +880,7 @@ def adapt_category(
     out = resized.primitive
     if not resized.follows_height:
         out = follow_height(out, ratio, HeightRule(s.height_rule), s.min_height_m)
-    out = follow_depth(out, depth, direction, DepthRule(s.depth_rule))
+    out = keep_idle_arm(follow_depth(out, depth, direction, DepthRule(s.depth_rule)), primitive)
     geo = primitive.base_object
     if isinstance(o_new, ObjectGeometry):
         new_geo, new_cloud = o_new, None
