@@ -62,8 +62,9 @@ class ObjectCategory(ABC):
 
     Subclasses set ``name``, ``material``, ``parameters`` (the size parameter names), ``instances``
     (name -> size [m], including ``base``), ``rgba``, ``yaw_defined``, ``yaw_symmetry`` and
-    ``contact_height_fraction``, and implement :meth:`pieces` and :meth:`characteristic_dimension`. Body frame: the canonical up axis
-    is +z, the origin is the centre of the footprint on the support surface when upright.
+    ``contact_height_fraction``, and implement :meth:`pieces` and :meth:`characteristic_dimension`.
+    Body frame: the canonical up axis is +z, the origin is the centre of the footprint on the support
+    surface when upright.
     """
 
     name: str = ""
