@@ -19,11 +19,14 @@ from binomap_core.stages.adapt import (
     ADAPT_KEY,
     AdaptSettings,
     PlanarMotion,
+    SizeMeasure,
     adapt,
     adapt_category,
     adapt_instance,
+    follow_turned_height,
     least_equivalent_yaw,
     move_primitive,
+    object_turns,
 )
 
 BOWL_RADIUS_M = 0.06
@@ -502,6 +505,40 @@ def test_a_single_arm_primitive_keeps_its_idle_arm_parked() -> None:
         adapted = adapt(base, o_new, level=level)
         assert adapted.left == base.left
         assert np.linalg.norm(adapted.right.positions[0] - base.right.positions[0]) > 0.01
+
+
+def _turning_grips() -> BimanualPrimitive:
+    """Both hands grip at +-0.1 m and turn 80 deg about y, open and turn back, grip and turn again."""
+    turn = np.radians(80.0)
+    pitch = np.concatenate([np.linspace(0, turn, 20), np.linspace(turn, 0, 20), np.linspace(0, turn, 20)])
+    half = np.concatenate([np.full(20, 0.1), np.full(20, 0.15), np.full(20, 0.1)])
+    times = np.linspace(0.0, 6.0, 60)
+    arms = {}
+    for name, side in (("left", 1.0), ("right", -1.0)):
+        positions = np.stack([np.zeros(60), side * half, np.full(60, 0.1)], axis=1)
+        quats = Rotation.from_rotvec(np.outer(pitch, [0.0, 1.0, 0.0])).as_quat()
+        arms[name] = PoseTrajectory(times=times, positions=positions, quaternions=quats)
+    geo = measure_geometry(box_cloud(), np.array([0.0, 1.0, 0.0]), 0.1, category="box")
+    return BimanualPrimitive(skill="wrapping", category="cooperative", base_object=geo, **arms)
+
+
+def test_an_object_turned_by_its_grips_settles_on_its_next_face() -> None:
+    theta = np.degrees(object_turns(_turning_grips(), np.array([0.0, 1.0, 0.0])))
+    assert theta[19] == pytest.approx(80.0, abs=1e-6)  # turned with the gripping hands
+    assert theta[20:40] == pytest.approx(np.full(20, 90.0))  # let go: on its next face, hands turn back
+    assert theta[-1] == pytest.approx(170.0, abs=1e-6)  # the second grip turns it on from there
+
+
+def test_turned_heights_follow_the_vertical_extent_at_each_turn() -> None:
+    """Face down the new object is twice as tall (the ratio clamped to 1.5); standing on its end, its
+    height is its depth, the same as the base's."""
+    base = _turning_grips()
+    size = SizeMeasure(0.2, 0.2, 0.1, 0.1, 0.1, 0.2, base_depth_m=0.3, new_depth_m=0.3)
+    out = follow_turned_height(base, size, np.array([0.0, 1.0, 0.0]), AdaptSettings())
+    z0, z = base.left.positions[:, 2], out.left.positions[:, 2]
+    assert z[0] == pytest.approx(1.5 * z0[0])
+    assert z[20:40] == pytest.approx(z0[20:40])  # on its end: depth ratio 1
+    assert np.all(np.diff(z[:20] / z0[:20]) <= 1e-12)  # the ratio falls as it turns up
 
 
 def test_footprint_rectangle_of_a_yawed_box() -> None:

@@ -78,7 +78,12 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
         for name in plugins.registry("task_pair").names()
     }
     assert {name: h for name, h in declared.items() if h} == {
-        "wrapping-basket": {"n_anchors": 22, "height_rule": "scale", "depth_rule": "scale"},
+        "wrapping-basket": {
+            "n_anchors": 22,
+            "height_rule": "turned",
+            "depth_rule": "scale",
+            "squeeze_m": 0.012,
+        },
         "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric", "squeeze_m": 0.004},
         "pivoting-box": {"size_rule": "pivot_frame"},
         "pivoting-bottle": {"press_m": 0.005, "size_rule": "pivot_frame"},

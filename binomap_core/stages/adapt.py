@@ -108,10 +108,15 @@ class HeightRule(StrEnum):
       size is the size rule's).
     - ``scale``: every waypoint's height is multiplied by the ratio: the motion's vertical extent
       follows the object's height too.
+    - ``turned``: as ``scale``, by the ratio of the objects' vertical extents at the turn the object
+      has at that waypoint about the measuring direction (:func:`follow_turned_height`). An object
+      that the hands turn onto its side and grip again stands on another face: there its height
+      is its depth. At no turn it is ``scale``.
     """
 
     SHIFT = "shift"
     SCALE = "scale"
+    TURNED = "turned"
 
 
 class DepthRule(StrEnum):
@@ -623,6 +628,61 @@ def follow_height(
     return _with_positions(primitive, followed)
 
 
+GRIP_TOLERANCE_M = 0.01
+"""The hands grip the object wherever their distance along the measuring direction is within this
+of its smallest value (their squeeze) [m]."""
+
+
+def object_turns(primitive: BimanualPrimitive, direction: np.ndarray) -> np.ndarray:
+    """The turn (T,) [rad] of an object that both hands of ``primitive`` turn about ``direction``
+    (horizontal unit, L - R) [-]: it follows the hands' mean turn about that axis while they grip
+    it (:data:`GRIP_TOLERANCE_M`), and when they let go it settles on the nearest face, a multiple
+    of a quarter turn."""
+    left, right = primitive.left, primitive.right
+    gaps = np.abs((left.positions - right.positions) @ direction)
+    gripping = gaps <= gaps.min() + GRIP_TOLERANCE_M
+    turns = [
+        np.unwrap(((arm.rotations() * arm.rotations()[0].inv()).as_rotvec()) @ direction)
+        for arm in (left, right)
+    ]
+    hands = 0.5 * (turns[0] + turns[1])
+    out = np.zeros(len(hands))
+    quarter = 0.5 * math.pi
+    for i in range(1, len(hands)):
+        if gripping[i] and gripping[i - 1]:
+            out[i] = out[i - 1] + hands[i] - hands[i - 1]
+        elif gripping[i - 1]:
+            out[i] = quarter * round(out[i - 1] / quarter)
+        else:
+            out[i] = out[i - 1]
+    return out
+
+
+def follow_turned_height(
+    primitive: BimanualPrimitive, size: SizeMeasure, direction: np.ndarray, settings: AdaptSettings
+) -> BimanualPrimitive:
+    """:data:`HeightRule.TURNED`: every waypoint's height multiplied by e_new / e_base, the objects'
+    vertical extents e = E |sin theta| + H |cos theta| [m] at the object's turn theta about
+    ``direction`` there (:func:`object_turns`; E the depth across the direction, H the height),
+    each ratio clamped by ``settings.max_height_ratio_change``; no waypoint is lowered below
+    ``settings.min_height_m`` (one already below keeps its height)."""
+    theta = object_turns(primitive, direction)
+    c, s_ = np.abs(np.cos(theta)), np.abs(np.sin(theta))
+    wanted = (size.new_depth_m * s_ + size.new_height_m * c) / (
+        size.base_depth_m * s_ + size.base_height_m * c
+    )
+    lim = settings.max_height_ratio_change
+    ratios = np.clip(wanted, 1.0 - lim, 1.0 + lim)
+
+    def followed(traj: PoseTrajectory) -> np.ndarray:
+        p = traj.positions.copy()
+        z = p[:, 2]
+        p[:, 2] = np.maximum(ratios * z, np.minimum(z, settings.min_height_m))
+        return p
+
+    return _with_positions(primitive, followed)
+
+
 def follow_depth(
     primitive: BimanualPrimitive, ratio: float, direction: np.ndarray, rule: DepthRule = DepthRule.OFFSET
 ) -> BimanualPrimitive:
@@ -878,7 +938,11 @@ def adapt_category(
     depth = _clamped_ratio(size.depth_ratio, s)
     resized = rules.resize(primitive, size.delta_size_m, direction, s, size=size)
     out = resized.primitive
-    if not resized.follows_height:
+    if resized.follows_height:
+        pass
+    elif HeightRule(s.height_rule) is HeightRule.TURNED:
+        out = follow_turned_height(out, size, direction, s)
+    else:
         out = follow_height(out, ratio, HeightRule(s.height_rule), s.min_height_m)
     out = keep_idle_arm(follow_depth(out, depth, direction, DepthRule(s.depth_rule)), primitive)
     geo = primitive.base_object

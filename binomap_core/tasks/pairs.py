@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from binomap_core.models import SkillCategory
+from binomap_core.models.primitive import HyperValue
 from binomap_core.tasks.model import PlacementRange, TaskPair
 from binomap_core.tasks.predicates import FaceGoal, PushGoal, TargetGoal, UprightGoal
 
@@ -31,14 +32,24 @@ Its 17 s contact window holds two grips, each turning the hands from -20 to 60 d
 back between them: four turns, which SLERP through 3 anchors flattens (refined orientation error
 24.3-24.6 deg on seeds 0-1). Over seeds 0-2: n = 14 gives 4.0-5.3 deg, n = 18 3.7-4.5 deg, n = 22
 2.9-3.9 deg, n = 26 3.0-3.8 deg. The ball, the other wrapping pair, keeps n = 3."""
-BASKET_SECTION_RULES = {"height_rule": "scale", "depth_rule": "scale"}
-"""Stage 3's height and depth rules for the face-down basket: its whole motion in the vertical plane
-across the hands follows the basket's section.
+BASKET_SECTION_RULES: dict[str, HyperValue] = {
+    "height_rule": "turned",
+    "depth_rule": "scale",
+    "squeeze_m": 0.012,
+}
+"""Stage 3's rules for the face-down basket: its motion in the vertical plane across the hands
+follows the basket's section as it turns, and an unseen basket is squeezed 12 mm tighter than
+Eq. 5's δ_size gives (6 mm each hand).
 
-The hands turn the basket about the axis between them, twice; the lift must clear the turning
-corner and the second grip sits near the top of the standing basket, so both scale with the
-basket's length and height, not with the contact alone. Over a 4-per-instance screening at seed 0:
-the defaults (``shift``, ``offset``) 3/20, both ``scale`` 7/20."""
+The hands turn the basket about the axis between them, twice: the first grip holds it face down,
+the second stands on its end, where its height is its length. ``turned`` scales each waypoint's
+height by the ratio of the two baskets' vertical extents at the turn the hands have given it
+there; ``scale`` (its height ratio throughout) sent the deep basket's second grip 11 cm above the
+designed one, ``turned`` to within 1 cm on every instance. Alone it screened 4/20 against about
+7/20; the squeeze is what holds the unseen baskets (12 mm, 3 per instance: small 0/3, deep 3/3,
+long 2/3; 8 and 16 mm each lost another instance). Category row (10 per instance, seed 0):
+``scale`` without squeeze 12/50, this 28/50; held-out sizes no screening used (0.27 x 0.20 x
+0.10, 0.32 x 0.24 x 0.14 and 0.26 x 0.19 x 0.13 m, 10 each at seed 7): 26/30 against 2/30."""
 MUG_ARC_SCALE = False
 """Whether stage 3 scales the mug's poke arc with its length ((D + δ) / D): not.
 
