@@ -18,15 +18,17 @@ from binomap_core.models import BimanualPrimitive, PoseTrajectory
 from binomap_core.stages.adapt import (
     ADAPT_KEY,
     AdaptSettings,
+    HeightRule,
     PlanarMotion,
     SizeMeasure,
     adapt,
     adapt_category,
     adapt_instance,
-    follow_turned_height,
+    follow_height,
     least_equivalent_yaw,
     move_primitive,
     object_turns,
+    turned_height_ratios,
 )
 
 BOWL_RADIUS_M = 0.06
@@ -534,7 +536,8 @@ def test_turned_heights_follow_the_vertical_extent_at_each_turn() -> None:
     height is its depth, the same as the base's."""
     base = _turning_grips()
     size = SizeMeasure(0.2, 0.2, 0.1, 0.1, 0.1, 0.2, base_depth_m=0.3, new_depth_m=0.3)
-    out = follow_turned_height(base, size, np.array([0.0, 1.0, 0.0]), AdaptSettings())
+    ratios = turned_height_ratios(base, size, np.array([0.0, 1.0, 0.0]), AdaptSettings())
+    out = follow_height(base, ratios, HeightRule.TURNED)
     z0, z = base.left.positions[:, 2], out.left.positions[:, 2]
     assert z[0] == pytest.approx(1.5 * z0[0])
     assert z[20:40] == pytest.approx(z0[20:40])  # on its end: depth ratio 1

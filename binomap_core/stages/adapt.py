@@ -109,7 +109,7 @@ class HeightRule(StrEnum):
     - ``scale``: every waypoint's height is multiplied by the ratio: the motion's vertical extent
       follows the object's height too.
     - ``turned``: as ``scale``, by the ratio of the objects' vertical extents at the turn the object
-      has at that waypoint about the measuring direction (:func:`follow_turned_height`). An object
+      has at that waypoint about the measuring direction (:func:`turned_height_ratios`). An object
       that the hands turn onto its side and grip again stands on another face: there its height
       is its depth. At no turn it is ``scale``.
     """
@@ -612,16 +612,17 @@ def _with_positions(
 
 
 def follow_height(
-    primitive: BimanualPrimitive, ratio: float, rule: HeightRule, floor_m: float = 0.0
+    primitive: BimanualPrimitive, ratio: float | np.ndarray, rule: HeightRule, floor_m: float = 0.0
 ) -> BimanualPrimitive:
     """The contact height made to follow the height ratio H_new / H_base ``ratio`` [-] by ``rule``
-    (see :class:`HeightRule`); no waypoint is lowered below ``floor_m`` [m] (a waypoint already
-    below it keeps its own height)."""
+    (see :class:`HeightRule`; ``turned`` multiplies every waypoint's height by its own ratio, (T,)
+    from :func:`turned_height_ratios`); no waypoint is lowered below ``floor_m`` [m] (a waypoint
+    already below it keeps its own height)."""
 
     def followed(traj: PoseTrajectory) -> np.ndarray:
         p = traj.positions.copy()
         z = p[:, 2]
-        moved = ratio * z if rule is HeightRule.SCALE else z + (ratio - 1.0) * z[0]
+        moved = z + (ratio - 1.0) * z[0] if rule is HeightRule.SHIFT else ratio * z
         p[:, 2] = np.maximum(moved, np.minimum(z, floor_m))
         return p
 
@@ -658,29 +659,21 @@ def object_turns(primitive: BimanualPrimitive, direction: np.ndarray) -> np.ndar
     return out
 
 
-def follow_turned_height(
+def turned_height_ratios(
     primitive: BimanualPrimitive, size: SizeMeasure, direction: np.ndarray, settings: AdaptSettings
-) -> BimanualPrimitive:
-    """:data:`HeightRule.TURNED`: every waypoint's height multiplied by e_new / e_base, the objects'
+) -> np.ndarray:
+    """:data:`HeightRule.TURNED`'s ratio (T,) [-] at each waypoint: e_new / e_base, the objects'
     vertical extents e = E |sin theta| + H |cos theta| [m] at the object's turn theta about
     ``direction`` there (:func:`object_turns`; E the depth across the direction, H the height),
-    each ratio clamped by ``settings.max_height_ratio_change``; no waypoint is lowered below
-    ``settings.min_height_m`` (one already below keeps its height)."""
+    each clamped like the height ratio by ``settings.max_height_ratio_change``."""
     theta = object_turns(primitive, direction)
     c, s_ = np.abs(np.cos(theta)), np.abs(np.sin(theta))
     wanted = (size.new_depth_m * s_ + size.new_height_m * c) / (
         size.base_depth_m * s_ + size.base_height_m * c
     )
     lim = settings.max_height_ratio_change
-    ratios = np.clip(wanted, 1.0 - lim, 1.0 + lim)
-
-    def followed(traj: PoseTrajectory) -> np.ndarray:
-        p = traj.positions.copy()
-        z = p[:, 2]
-        p[:, 2] = np.maximum(ratios * z, np.minimum(z, settings.min_height_m))
-        return p
-
-    return _with_positions(primitive, followed)
+    out: np.ndarray = np.clip(wanted, 1.0 - lim, 1.0 + lim)
+    return out
 
 
 def follow_depth(
@@ -938,12 +931,10 @@ def adapt_category(
     depth = _clamped_ratio(size.depth_ratio, s)
     resized = rules.resize(primitive, size.delta_size_m, direction, s, size=size)
     out = resized.primitive
-    if resized.follows_height:
-        pass
-    elif HeightRule(s.height_rule) is HeightRule.TURNED:
-        out = follow_turned_height(out, size, direction, s)
-    else:
-        out = follow_height(out, ratio, HeightRule(s.height_rule), s.min_height_m)
+    if not resized.follows_height:
+        rule = HeightRule(s.height_rule)
+        heights = turned_height_ratios(out, size, direction, s) if rule is HeightRule.TURNED else ratio
+        out = follow_height(out, heights, rule, s.min_height_m)
     out = keep_idle_arm(follow_depth(out, depth, direction, DepthRule(s.depth_rule)), primitive)
     geo = primitive.base_object
     if isinstance(o_new, ObjectGeometry):
