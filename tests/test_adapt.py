@@ -28,6 +28,7 @@ from binomap_core.stages.adapt import (
     least_equivalent_yaw,
     move_primitive,
     object_turns,
+    shift_approach,
     turned_height_ratios,
 )
 
@@ -390,6 +391,54 @@ def test_poking_shifts_the_arm_along_its_approach_and_scales_its_arc() -> None:
     translated = P - 0.5 * delta * approach
     np.testing.assert_allclose(flat.right.positions, translated * [1, 1, ratio], atol=1e-12)
     assert out.left == base.left  # the idle arm stays parked
+
+
+def _tipping_poke(length: float = 0.1, height: float = 0.08, turn_deg: float = 80.0) -> BimanualPrimitive:
+    """A poke whose right hand rides the top of a lying box's near end (y = -length/2) round its far
+    bottom edge (y = +length/2, on the table) by ``turn_deg``; the box lies along +y, the approach."""
+    cloud = box_cloud((0.06, length, height))
+    base = synthetic_primitive("poking", cloud, "box", 0.5 * height, "single_arm", "right")
+    edge = np.array([0.0, 0.5 * length, 0.0])
+    theta = np.radians(np.linspace(0.0, turn_deg, len(base.times)))
+    lever = np.array([-length, height])  # the hand from the edge: back along y, up
+    c, s = np.cos(theta), np.sin(theta)
+    a, b = c * lever[0] + s * lever[1], -s * lever[0] + c * lever[1]  # turning up and over to +y
+    right = np.stack([np.zeros_like(a), edge[1] + a, edge[2] + b], axis=1)
+    return base.model_copy(update={"right": base.right.with_positions(right)})
+
+
+def test_tip_carry_carries_the_hand_on_with_the_tipping_object() -> None:
+    base = _tipping_poke()
+    approach = np.array([0.0, 1.0, 0.0])
+    on = AdaptSettings(tip_carry=True, arc_scale=False)
+    off = replace(on, tip_carry=False)
+    delta, height_change = 0.02, 0.01  # 2 cm longer, lying 1 cm higher
+    size = SizeMeasure(0.1, 0.1 + delta, 0.04, 0.045, 0.08, 0.08 + height_change)
+    carried = shift_approach(base, delta, approach, on, size).primitive.right.positions
+    translated = shift_approach(base, delta, approach, off, size).primitive.right.positions
+    np.testing.assert_allclose(translated, base.right.positions - 0.5 * delta * approach, atol=1e-12)
+    moved = (carried - translated) @ approach
+    theta = np.radians(np.linspace(0.0, 80.0, len(base.times)))
+    expected = delta * (1.0 - np.cos(theta)) + 0.5 * height_change * np.sin(theta)
+    np.testing.assert_allclose(moved, expected, atol=1e-9)
+    np.testing.assert_allclose(carried[:, [0, 2]], translated[:, [0, 2]], atol=1e-12)
+    # The contact itself is where approach_shift puts it; the end is carried past the far edge's
+    # move (delta / 2) by the change of the stood object's half width.
+    assert moved[0] == pytest.approx(0.0, abs=1e-12) and moved[-1] > 0.5 * delta
+    # Without both objects' measures there is nothing to carry by.
+    np.testing.assert_allclose(
+        shift_approach(base, delta, approach, on).primitive.right.positions, translated, atol=0
+    )
+
+
+def test_tip_carry_never_draws_the_hand_back() -> None:
+    base = _tipping_poke()
+    approach = np.array([0.0, 1.0, 0.0])
+    on = AdaptSettings(tip_carry=True, arc_scale=False)
+    size = SizeMeasure(0.1, 0.085, 0.04, 0.034, 0.08, 0.068)  # a smaller box
+    carried = shift_approach(base, -0.015, approach, on, size).primitive.right.positions
+    off = shift_approach(base, -0.015, approach, replace(on, tip_carry=False), size)
+    np.testing.assert_allclose(carried, off.primitive.right.positions, atol=0)
 
 
 def test_shrinking_never_closes_the_gap_below_the_bound() -> None:

@@ -83,7 +83,9 @@ class SizeRule(StrEnum):
       same fraction of a narrower wall).
     - ``approach_shift``: the primary arm's contact is translated by -δ/2 along its approach
       direction (towards the object's centre): a larger object's surface is δ/2 nearer; the motion
-      from the contact is scaled by (D + δ) / D, as the arc of a turn about the object's far edge.
+      from the contact is scaled by (D + δ) / D, as the arc of a turn about the object's far edge
+      (with ``AdaptSettings.tip_carry``, the hand is carried on with the object as it tips over
+      that edge instead).
     - ``pivot_frame``: for an object raised about its bottom edge on the support's side (a lying
       box): both arms are mapped in the frame of the object as it turns (:mod:`.turning`, the turn
       taken from the primary's angle about that edge). The primary keeps its offset from the near
@@ -146,6 +148,13 @@ class AdaptSettings:
             to this [-].
         arc_scale: ``approach_shift`` scales the motion from the contact by (D + δ) / D (else it
             only translates it).
+        tip_carry: ``approach_shift`` carries the hand on with an object that tips over its far
+            bottom edge: by δ (1 - cos θ) + ΔR |sin θ| along the approach, never less than zero,
+            θ being the object's turn read from the hand's angle about that edge
+            (:func:`~binomap_core.stages.turning.turn_angles`) and ΔR half the change of its
+            height. The edge moves δ/2 out while the contact moves δ/2 in, and the stood object's
+            centre lies its (lying) radius beyond the edge, so a translated end would stop short of
+            it (category level only).
         max_height_ratio_change: |H_new / H_base - 1| is clamped to this, and so are the depth
             ratio and the footprint sides' ratios of the registration [-].
         height_rule: the contact-height rule, a :class:`HeightRule` name.
@@ -167,6 +176,7 @@ class AdaptSettings:
     min_gap_m: float = 0.03
     max_scale_change: float = 0.5
     arc_scale: bool = True
+    tip_carry: bool = False
     max_height_ratio_change: float = 0.5
     height_rule: str = HeightRule.SHIFT.value
     depth_rule: str = DepthRule.OFFSET.value
@@ -491,8 +501,36 @@ def spread_proportionally(
     )
 
 
+def _far_edge(primitive: BimanualPrimitive, outward: np.ndarray, length_m: float) -> np.ndarray:
+    """The point (3,) [m] on the table under o_base's bottom edge on its ``outward`` side (horizontal
+    unit) [-], at its cloud's furthest extent that way (``length_m`` / 2 from its centre without a
+    cloud [m])."""
+    centre = _base_centroid(primitive)
+    base = primitive.base_cloud
+    reach = 0.5 * length_m if base is None else float(np.max((base - centre) @ outward))
+    return np.array([centre[0], centre[1], 0.0]) + reach * outward
+
+
+def tip_carry(
+    primitive: BimanualPrimitive, arm: Arm, delta_m: float, direction: np.ndarray, size: SizeMeasure
+) -> np.ndarray:
+    """:attr:`AdaptSettings.tip_carry`'s displacement (T,) [m] along the approach ``direction`` [-]
+    for ``arm``'s waypoints, for δ_size ``delta_m`` [m] and the objects' measures ``size``."""
+    edge = _far_edge(primitive, direction, primitive.base_object.characteristic_dimension_m)
+    theta = turn_angles(primitive.arm(arm).positions, edge, direction)
+    radius_change = 0.5 * (size.new_height_m - size.base_height_m)
+    carry: np.ndarray = np.maximum(
+        delta_m * (1.0 - np.cos(theta)) + radius_change * np.abs(np.sin(theta)), 0.0
+    )
+    return carry
+
+
 def shift_approach(
-    primitive: BimanualPrimitive, delta_m: float, direction: np.ndarray, settings: AdaptSettings
+    primitive: BimanualPrimitive,
+    delta_m: float,
+    direction: np.ndarray,
+    settings: AdaptSettings,
+    size: SizeMeasure | None = None,
 ) -> Resized:
     """:data:`SizeRule.APPROACH_SHIFT` for δ_size ``delta_m`` [m]; ``direction`` is the primary arm's
     approach direction (towards the object) [-].
@@ -501,7 +539,8 @@ def shift_approach(
     from there is scaled by r = (D + δ) / D, D being o_base's characteristic dimension (|r - 1|
     clamped to ``settings.max_scale_change``; r = 1 without ``settings.arc_scale``): a poke turns
     the object about a far edge, and a contact r times as far from that edge travels an arc r times
-    as large (a longer cup's mouth is lifted higher).
+    as large (a longer cup's mouth is lifted higher). With ``settings.tip_carry`` and both objects'
+    measures ``size``, the waypoints are then carried on by :func:`tip_carry`.
 
     Raises:
         InputError: the primitive has no primary arm.
@@ -514,9 +553,15 @@ def shift_approach(
     wanted = (dimension + delta_m) / dimension if settings.arc_scale else 1.0
     ratio = min(max(wanted, 1.0 - settings.max_scale_change), 1.0 + settings.max_scale_change)
     start = traj.positions[0]
-    moved = traj.with_positions(start + ratio * (traj.positions - start) - 0.5 * delta_m * direction)
+    positions = start + ratio * (traj.positions - start) - 0.5 * delta_m * direction
+    if settings.tip_carry and size is not None:
+        positions = positions + np.outer(tip_carry(primitive, arm, delta_m, direction, size), direction)
     return Resized(
-        primitive.model_copy(update={arm: moved}), SizeRule.APPROACH_SHIFT, ratio, delta_m, ratio != wanted
+        primitive.model_copy(update={arm: traj.with_positions(positions)}),
+        SizeRule.APPROACH_SHIFT,
+        ratio,
+        delta_m,
+        ratio != wanted,
     )
 
 
@@ -545,18 +590,16 @@ def turn_with_pivot(
     primary: Arm = primitive.primary_arm
     support = other_arm(primary)
     outward = direction if support == "left" else -direction
-    centre = _base_centroid(primitive)
     base = primitive.base_cloud
     geo = primitive.base_object
     length = geo.characteristic_dimension_m if size is None else size.base_length_m
     change = delta_m if size is None else size.new_length_m - size.base_length_m
     height_ratio = 1.0 if size is None else _clamped_ratio(size.height_ratio, settings)
-    reach = 0.5 * length if base is None else float(np.max((base - centre) @ outward))
     top = _top(geo if base is None else base, "o_base")
     wanted = (length + change) / length
     scale = min(max(wanted, 1.0 - settings.max_scale_change), 1.0 + settings.max_scale_change)
     applied = (scale - 1.0) * length
-    pivot = np.array([centre[0], centre[1], 0.0]) + reach * outward
+    pivot = _far_edge(primitive, outward, length)
     new_pivot = pivot + 0.5 * applied * outward
     angles = turn_angles(primitive.arm(primary).positions, pivot, outward)
     maps = {
@@ -592,7 +635,7 @@ def apply_size_rule(
         return spread_proportionally(primitive, delta_m, direction, settings, size)
     if rule is SizeRule.PIVOT_FRAME:
         return turn_with_pivot(primitive, delta_m, direction, settings, size)
-    return shift_approach(primitive, delta_m, direction, settings)
+    return shift_approach(primitive, delta_m, direction, settings, size)
 
 
 def _across(direction: np.ndarray) -> np.ndarray:

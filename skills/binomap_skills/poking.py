@@ -16,8 +16,9 @@ from binomap_skills.base import Skill, path_length
 
 class PokingSkill(Skill):
     """Single-arm poking. Size rule: the arm is translated along its approach direction by -δ/2
-    (δ measured along that direction) and its arc scaled by (D + δ) / D; placement: dx, dy and yaw
-    (the toppled object's mouth direction)."""
+    (δ measured along that direction) and its arc scaled by (D + δ) / D, and it is carried on with
+    the object as that tips over its far bottom edge (``tip_carry``); placement: dx, dy and yaw (the
+    toppled object's mouth direction)."""
 
     name = "poking"
     description = "upright a toppled cup or mug by hooking the inner wall through the mouth (one arm)"
@@ -25,7 +26,10 @@ class PokingSkill(Skill):
     primary_arm = "right"
     task_pairs = ("poking-cup", "poking-mug")
     size_rule = SizeRule.APPROACH_SHIFT
-    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"idle_travel_m": 0.02}
+    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"idle_travel_m": 0.02, "tip_carry": True}
+    """``tip_carry``: translated with the contact alone, a poke of a larger mug ended on its stood
+    rim (the jumbo mug 0/10, over-compression); carried on, 60/60 over the mug's category and 57/60
+    over the cup's, as before (10 trials per instance, seed 0)."""
 
     def yaw_matters(self, category: str | None) -> bool:
         """Always: a toppled cup or mug lies on its side, and which way its mouth faces on the table
