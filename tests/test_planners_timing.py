@@ -115,3 +115,19 @@ def test_a_path_beyond_the_limits_is_stretched_and_stays_within_them() -> None:
         assert np.all(np.abs(a.accelerations) <= spec.max_acceleration * (1 + 1e-6))
         jerk = np.abs(np.diff(a.accelerations, axis=0)) / dt[:, None]
         assert np.all(jerk[:-1] <= spec.max_jerk * (1 + 1e-3))
+
+
+def test_a_joint_rushing_at_its_limit_is_slowed_before_it_and_stays_within_it() -> None:
+    """A joint that reaches a waypoint just short of its upper limit at speed would overshoot the
+    limit on the way to the next, whatever its target state there: it comes to rest at the
+    waypoint before instead (such a path used to fail with ``position limits exceeded``)."""
+    robot = plugins.get("robot", "dual_panda")
+    lower, upper, *_ = timing._limits(robot, timing.TimingSettings().limit_scale)
+    q = {arm: np.tile(robot.embodiment.arms[arm].home, (12, 1)) for arm in ("left", "right")}
+    top = upper[0] - 0.002  # the left arm's first joint
+    q["left"][:, 0] = np.concatenate([np.linspace(top - 0.6, top, 10), [top + 0.001, top - 0.2]])
+    times = np.concatenate([np.linspace(0.0, 0.3, 10), [0.32, 0.9]])  # 2 rad/s, near its maximum
+    timed = timing.time_joint_path(robot, q, times)
+    left = timed.trajectory.arms["left"].positions
+    assert np.all(left[:, 0] <= upper[0] + 1e-9) and np.all(left[:, 0] >= lower[0] - 1e-9)
+    np.testing.assert_allclose(left[-1], q["left"][-1], atol=1e-9)

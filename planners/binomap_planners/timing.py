@@ -9,6 +9,14 @@ input times locally wherever that spline would exceed a velocity, acceleration o
 targets then agree with each other and with the segment durations, so ruckig keeps those
 durations; targets estimated waypoint by waypoint (zero acceleration) made a learned primitive's
 30 Hz waypoints run 3-17 times slower than demonstrated. Every ruckig result code is checked.
+
+The community ruckig does not keep a segment inside the position limits either, so each segment's
+extrema are checked: a joint that would pass a limit arrives at rest at the segment's end instead,
+and if it still passes it (it came in too fast), it comes to rest at the waypoint before and the
+segment into that one is timed again, back to the start if need be. Before that step back, joints
+driven fast at a waypoint just short of a limit failed the plan (``position limits exceeded``), and
+the planner's retry with the TCP turned half about its approach axis then reported the arm
+``unreachable``: 4 of the bottle's 6 unreachable category trials and the ball's 4 unreachable ones.
 """
 
 from __future__ import annotations
@@ -164,6 +172,49 @@ def _outside_limits(traj: ruckig.Trajectory, lower: np.ndarray, upper: np.ndarra
     return out
 
 
+def _segment(
+    otg: ruckig.Ruckig,
+    inp: ruckig.InputParameter,
+    Q: np.ndarray,
+    V: np.ndarray,
+    A: np.ndarray,
+    i: int,
+    t_plan: np.ndarray,
+    respect_input_times: bool,
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> tuple[ruckig.Trajectory, np.ndarray, float]:
+    """Segment ``i`` (waypoint i -> i + 1) from the states ``V``, ``A`` [rad/s, rad/s^2], the joints
+    it takes past a limit (none when it fits) and ruckig's calculation time [s]. A joint that would
+    overshoot arrives at rest instead (its target state in ``V``, ``A`` is set to zero).
+
+    Raises:
+        TimingError: ruckig refused the segment.
+    """
+    inp.current_position = Q[i].tolist()
+    inp.current_velocity = V[i].tolist()
+    inp.current_acceleration = A[i].tolist()
+    inp.target_position = Q[i + 1].tolist()
+    inp.minimum_duration = float(t_plan[i + 1] - t_plan[i]) if respect_input_times else None
+    traj = ruckig.Trajectory(len(Q[i]))
+    spent = 0.0
+    over = np.zeros(len(Q[i]), dtype=bool)
+    for _ in range(2):
+        inp.target_velocity = V[i + 1].tolist()
+        inp.target_acceleration = A[i + 1].tolist()
+        tic = time.perf_counter()
+        result = otg.calculate(inp, traj)
+        spent += time.perf_counter() - tic
+        if result != ruckig.Result.Working:
+            raise TimingError(i, str(result))
+        over = _outside_limits(traj, lower, upper)
+        if not over.any():
+            break
+        V[i + 1, over] = 0.0
+        A[i + 1, over] = 0.0
+    return traj, over, spent
+
+
 def _nominal_times(q: np.ndarray, vmax: np.ndarray) -> np.ndarray:
     step = np.max(np.abs(np.diff(q, axis=0)) / (0.5 * vmax), axis=1)
     out: np.ndarray = np.concatenate([[0.0], np.cumsum(np.maximum(step, 1e-3))])
@@ -213,35 +264,26 @@ def time_joint_path(
     inp.synchronization = ruckig.Synchronization.Phase
     segments: list[ruckig.Trajectory] = []
     calc = 0.0
-    for i in range(len(Q) - 1):
-        inp.current_position = Q[i].tolist()
-        inp.current_velocity = V[i].tolist()
-        inp.current_acceleration = A[i].tolist()
-        inp.target_position = Q[i + 1].tolist()
-        inp.target_velocity = V[i + 1].tolist()
-        inp.target_acceleration = A[i + 1].tolist()
-        inp.minimum_duration = float(t_plan[i + 1] - t_plan[i]) if s.respect_input_times else None
-        traj = ruckig.Trajectory(dofs)
-        for attempt in range(2):
-            tic = time.perf_counter()
-            result = otg.calculate(inp, traj)
-            calc += time.perf_counter() - tic
-            if result != ruckig.Result.Working:
-                raise TimingError(i, str(result))
-            over = _outside_limits(traj, lower, upper)
-            if not over.any():
-                break
-            if attempt == 1:
-                joints = np.flatnonzero(over)
-                dof_left = adapter.embodiment.arms["left"].dof
-                culprits = tuple(a for a in ARMS if np.any((joints < dof_left) == (a == "left")))
-                raise TimingError(i, f"position limits exceeded by joints {joints.tolist()}", culprits)
-            # Overshoot near a limit: arrive at rest on the joints concerned instead.
-            V[i + 1, over] = 0.0
-            A[i + 1, over] = 0.0
-            inp.target_velocity = V[i + 1].tolist()
-            inp.target_acceleration = A[i + 1].tolist()
-        segments.append(traj)
+    i = 0
+    while i < len(Q) - 1:
+        traj, over, spent = _segment(otg, inp, Q, V, A, i, t_plan, s.respect_input_times, lower, upper)
+        calc += spent
+        if not over.any():
+            segments.append(traj)
+            i += 1
+            continue
+        moving = over & ((V[i] != 0.0) | (A[i] != 0.0))
+        if i == 0 or not moving.any():
+            joints = np.flatnonzero(over)
+            dof_left = adapter.embodiment.arms["left"].dof
+            culprits = tuple(a for a in ARMS if np.any((joints < dof_left) == (a == "left")))
+            raise TimingError(i, f"position limits exceeded by joints {joints.tolist()}", culprits)
+        # Still past a limit though it arrives at rest: it came in too fast, so it comes to rest on
+        # those joints at the waypoint before, and the segment into that one is timed again.
+        V[i, moving] = 0.0
+        A[i, moving] = 0.0
+        segments.pop()
+        i -= 1
 
     durations = np.array([seg.duration for seg in segments])
     starts = np.concatenate([[0.0], np.cumsum(durations)])
