@@ -83,9 +83,9 @@ class SizeRule(StrEnum):
       same fraction of a narrower wall).
     - ``approach_shift``: the primary arm's contact is translated by -δ/2 along its approach
       direction (towards the object's centre): a larger object's surface is δ/2 nearer; the motion
-      from the contact is scaled by (D + δ) / D, as the arc of a turn about the object's far edge
-      (with ``AdaptSettings.tip_carry``, the hand is carried on with the object as it tips over
-      that edge instead).
+      from the contact is scaled by (D + δ) / D, as the arc of a turn about the object's far edge;
+      with ``AdaptSettings.tip_carry`` the hand is then carried on with the object as it tips
+      over that edge.
     - ``pivot_frame``: for an object raised about its bottom edge on the support's side (a lying
       box): both arms are mapped in the frame of the object as it turns (:mod:`.turning`, the turn
       taken from the primary's angle about that edge). The primary keeps its offset from the near
