@@ -55,7 +55,9 @@ MUG_ARC_SCALE = False
 
 The toppled cup's poke gains from it; the mug's, over its category (10 trials per instance, seed
 0), does not: with it 38/60 (the tall and slim mugs 0/10, not upright; the jumbo 9/10), without it
-50/60 (the jumbo 0/10, over-compression). Why the mug differs from the cup was not found."""
+50/60 (the jumbo 0/10, over-compression), both measured before poking's ``tip_carry``, which took
+the translated poke to 60/60 (the scaled arc with the carry was not measured). Why the mug differs
+from the cup was not found."""
 BOWL_ANCHORS = 8
 """Stage 2's intermediate orientation anchors n for the bowl flip [-].
 
