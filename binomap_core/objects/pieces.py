@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -175,6 +176,7 @@ def ring_wall(
     return pieces
 
 
+@lru_cache(maxsize=64)
 def spherical_shell(
     outer_radius: float,
     thickness: float,
@@ -182,12 +184,15 @@ def spherical_shell(
     z_centre: float,
     polar_start_rad: float,
     polar_end_rad: float,
-) -> list[Piece]:
+) -> tuple[Piece, ...]:
     """A zone of a spherical shell open at the top (a bowl) as rings of boxes tangent to the sphere.
 
     The sphere's centre is at height ``z_centre``; the zone covers polar angles, measured from the
     bottom pole, from ``polar_start_rad`` to ``polar_end_rad`` <= pi/2 [rad]. Each box's outer face
     touches the sphere at its centre; its edges stand off by at most ``l^2 / (8 R)`` [m].
+
+    The result is cached: a bowl's 500 pieces took 0.14 s to build, and a benchmark trial built
+    them four times (twice for each of its two spawns, in the perception scene and the rollout).
     """
     if rings < 2 or not 0.0 <= polar_start_rad < polar_end_rad <= math.pi / 2:
         raise ValueError("a spherical shell needs at least 2 rings and 0 <= start < end <= pi/2")
@@ -212,7 +217,7 @@ def spherical_shell(
                     _quat_from_axes(normal, azimuth, meridian),
                 )
             )
-    return pieces
+    return tuple(pieces)
 
 
 def box_walls(outer_x: float, outer_y: float, thickness: float, z_bottom: float, z_top: float) -> list[Piece]:

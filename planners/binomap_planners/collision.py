@@ -147,9 +147,11 @@ class CollisionWorld:
         ]
 
     def set_configuration(self, arm: Arm, q: np.ndarray) -> None:
-        """Put ``arm``'s joints at ``q`` (n,) [rad]."""
-        for j, v in zip(self.joints[arm], q, strict=True):
-            self.client.resetJointState(self.bodies[arm], j, float(v))
+        """Put ``arm``'s joints at ``q`` (n,) [rad] (one call for all of them: a call per joint took
+        ten times as long)."""
+        if len(q) != len(self.joints[arm]):
+            raise ValueError(f"{arm} arm: {len(q)} joint positions for {len(self.joints[arm])} joints")
+        self.client.resetJointStatesMultiDof(self.bodies[arm], self.joints[arm], [[float(v)] for v in q])
 
     def distance(self, body_a: int, body_b: int) -> float:
         """Smallest distance between two bodies, capped at :data:`QUERY_RANGE_M` [m]."""

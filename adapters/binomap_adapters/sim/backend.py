@@ -202,15 +202,25 @@ class SimBackend(ExecutionBackend):
         return min(cap, urdf_effort) if urdf_effort > 0.0 else cap
 
     def _command(self, arm: Arm, q: list[float]) -> None:
-        n = len(q)
-        self.client.setJointMotorControlArray(
-            self.robots[arm],
-            self._joints[arm],
-            pybullet.POSITION_CONTROL,
-            targetPositions=q,
-            forces=self._effort[arm],
-            positionGains=[self.physics.position_gain] * n,
-        )
+        self._commander()(arm, q)
+
+    def _commander(self) -> Callable[[Arm, list[float]], None]:
+        """A function commanding an arm's joint positions [rad], its client call bound once (a
+        BulletClient builds a new partial on every attribute access)."""
+        control = self.client.setJointMotorControlArray
+        gains = {a: [self.physics.position_gain] * len(self._joints[a]) for a in self.robots}
+
+        def command(arm: Arm, q: list[float]) -> None:
+            control(
+                self.robots[arm],
+                self._joints[arm],
+                pybullet.POSITION_CONTROL,
+                targetPositions=q,
+                forces=self._effort[arm],
+                positionGains=gains[arm],
+            )
+
+        return command
 
     def joint_positions(self, arm: Arm) -> np.ndarray:
         """Current joint positions (n,) [rad]."""
@@ -281,7 +291,8 @@ class SimBackend(ExecutionBackend):
         peaks: dict[tuple[str, str], list[float]] = {}
         # Bound methods fetched once: BulletClient builds a new partial on every attribute access.
         get_contacts, get_joints, get_link = c.getContactPoints, c.getJointStates, c.getLinkState
-        compose = c.multiplyTransforms
+        compose, step, command = c.multiplyTransforms, c.stepSimulation, self._commander()
+        pair_keys: dict[tuple[int, int], tuple[str, str] | None] = {}
         self._stop = False
         stopped = False
         for k in range(n_steps):
@@ -289,12 +300,13 @@ class SimBackend(ExecutionBackend):
                 stopped = True
                 break
             for a in ARMS:
-                self._command(a, cmd_lists[a][k])
-            self.step()
+                command(a, cmd_lists[a][k])
+            step()
+            self.time_s += dt
             t = self.time_s - t0
             pts = get_contacts()
             if pts:
-                _accumulate_peaks(peaks, pts, self.labels, t)
+                _accumulate_peaks(peaks, pts, self.labels, t, pair_keys)
             if after_step is not None:
                 after_step(t)
             if counts[k]:
@@ -365,19 +377,35 @@ def _pose_tuple(T: np.ndarray) -> tuple[list[float], list[float]]:
     return T[:3, 3].tolist(), Rotation.from_matrix(T[:3, :3]).as_quat().tolist()
 
 
+def _pair_key(labels: dict[int, str], a: int, b: int) -> tuple[str, str] | None:
+    """The sorted label pair of bodies ``a`` and ``b`` (unlabelled ones as ``body_<id>``), or None
+    for two bodies of one label."""
+    la = labels.get(a) or f"body_{a}"
+    lb = labels.get(b) or f"body_{b}"
+    if la == lb:
+        return None
+    return (la, lb) if la < lb else (lb, la)
+
+
 def _accumulate_peaks(
-    peaks: dict[tuple[str, str], list[float]], points: tuple, labels: dict[int, str], t: float
+    peaks: dict[tuple[str, str], list[float]],
+    points: tuple,
+    labels: dict[int, str],
+    t: float,
+    keys: dict[tuple[int, int], tuple[str, str] | None],
 ) -> None:
     """Sum one step's normal forces [N] per labelled body pair; keep each pair's peak force [N] and
-    first contact time ``t`` [s] in ``peaks`` (pairs with one label are ignored)."""
+    first contact time ``t`` [s] in ``peaks`` (pairs with one label are ignored). ``keys`` caches
+    each body id pair's label pair over the steps of one execution."""
     step: dict[tuple[str, str], float] = {}
     for cp in points:
-        a = labels.get(cp[1]) or f"body_{cp[1]}"
-        b = labels.get(cp[2]) or f"body_{cp[2]}"
-        if a == b:
-            continue
-        key = (a, b) if a < b else (b, a)
-        step[key] = step.get(key, 0.0) + cp[9]
+        ids = (cp[1], cp[2])
+        if ids in keys:
+            key = keys[ids]
+        else:
+            key = keys[ids] = _pair_key(labels, *ids)
+        if key is not None:
+            step[key] = step.get(key, 0.0) + cp[9]
     for key, force in step.items():
         entry = peaks.get(key)
         if entry is None:
