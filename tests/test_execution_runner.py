@@ -7,19 +7,23 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from binomap_core import plugins
 from binomap_core.cli.main import main
-from binomap_core.errors import UnsafeTrajectory
+from binomap_core.errors import UnreachablePose, UnsafeTrajectory
 from binomap_core.execution import RolloutRunner, TrialSpec
+from binomap_core.execution.clearance import tilt_away
 from binomap_core.execution.runner import RunnerSettings, _spawn
 from binomap_core.execution.trials import run_series, sample_placement, trial_seeds
 from binomap_core.execution.video import FrameRecorder, VideoSettings
+from binomap_core.models import BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
 from binomap_core.tasks import get_task_pair
 from binomap_core.tasks.pairs import BALL_CARRY_XY_M
 from tests.conftest import TRIAL_KEYS
+from tests.test_adapt import box_cloud, synthetic_primitive
 
 
 @pytest.fixture(scope="session")
@@ -213,3 +217,76 @@ def test_cli_nominal_runs_a_pair_and_prints_the_bench_keys(capsys: pytest.Captur
 def test_cli_nominal_unknown_pair_is_an_error(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["nominal", "--skill", "wrapping", "--object", "teapot", "--trials", "1"]) == 2
     assert "unknown task pair" in capsys.readouterr().err
+
+
+def _pivot() -> BimanualPrimitive:
+    return synthetic_primitive("pivoting", box_cloud((0.06, 0.10, 0.08)), "box", 0.04)
+
+
+def _turn_deg(a: PoseTrajectory, b: PoseTrajectory) -> np.ndarray:
+    rel = Rotation.from_quat(a.quaternions).inv() * Rotation.from_quat(b.quaternions)
+    return np.degrees(rel.magnitude())
+
+
+def test_a_tilted_support_keeps_its_contact_points_and_swings_its_wrist_away() -> None:
+    base = _pivot()
+    turned = tilt_away(base, "left", np.radians(5.0))
+    np.testing.assert_array_equal(turned.left.positions, base.left.positions)
+    assert turned.right is base.right
+    np.testing.assert_allclose(_turn_deg(base.left, turned.left), 5.0, atol=1e-9)
+    away = np.mean(base.left.positions - base.right.positions, axis=0)
+    away[2] = 0.0
+    away /= np.linalg.norm(away)
+    wrist = {
+        name: traj.positions - 0.15 * traj.matrices()[:, :3, 1]
+        for name, traj in (("base", base.left), ("turned", turned.left))
+    }
+    moved = (wrist["turned"] - wrist["base"]) @ away
+    # The wrist swings on a 15 cm lever r about an axis normal to r and "away" (d): it moves along d by
+    # |r| (sin a |r^ x d| - (1 - cos a) r^.d).
+    behind = -base.left.matrices()[:, :3, 1]
+    a = np.radians(5.0)
+    lean = np.linalg.norm(np.cross(behind, away), axis=1)
+    expected = 0.15 * (np.sin(a) * lean - (1.0 - np.cos(a)) * (behind @ away))
+    np.testing.assert_allclose(moved, expected, rtol=1e-6)
+    assert np.all(moved > 0.0)
+    same_place = base.model_copy(update={"right": base.right.with_positions(base.left.positions)})
+    with pytest.raises(ValueError, match="not apart"):
+        tilt_away(same_place, "left", 0.1)
+
+
+def test_a_support_hand_within_the_inter_arm_gap_is_turned_away_and_the_primary_kept(
+    runner: RolloutRunner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    base = _pivot()
+    tried: list[float] = []
+    planned = object()
+
+    def within_gap_below_6_deg(start, motion, safety):  # type: ignore[no-untyped-def]
+        assert motion.right is base.right
+        turn = float(_turn_deg(base.left, motion.left).max())
+        tried.append(round(turn, 6))
+        if turn < 6.0 - 1e-6:
+            raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.0046, 0.005)
+        return planned
+
+    monkeypatch.setattr(runner, "_plan_motion", within_gap_below_6_deg)
+    assert runner.plan({}, base) is planned
+    assert tried == [0.0, 3.0, 6.0]
+
+    tried.clear()
+    cooperative = base.model_copy(
+        update={"skill": "wrapping", "category": "cooperative", "primary_arm": None}
+    )
+    with pytest.raises(UnsafeTrajectory, match="inter_arm_gap"):
+        runner.plan({}, cooperative)
+    assert tried == [0.0]
+
+    def gap_then_unreachable(start, motion, safety):  # type: ignore[no-untyped-def]
+        if motion is base:
+            raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.0046, 0.005)
+        raise UnreachablePose("left", 3, np.eye(4), 0.01, 0.0)
+
+    monkeypatch.setattr(runner, "_plan_motion", gap_then_unreachable)
+    with pytest.raises(UnsafeTrajectory, match="inter_arm_gap"):
+        runner.plan({}, base)  # a turn that cannot be reached leaves the refusal as it was

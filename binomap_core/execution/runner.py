@@ -10,6 +10,7 @@ and judges the pair's predicate on the settled state.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -22,6 +23,7 @@ from binomap_adapters.base import RobotAdapter
 from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
 from binomap_core.execution.approach import ApproachSettings, Entry, assemble, plan_entry
+from binomap_core.execution.clearance import other_arm, tilt_away
 from binomap_core.execution.results import ObjectPose, TrialResult
 from binomap_core.execution.stepping import execute_recorded
 from binomap_core.execution.video import FrameRecorder, VideoSettings
@@ -60,6 +62,11 @@ class RunnerSettings:
         collision: the pre-execution collision check (arm-arm, arm-table).
         check_collisions: run that check (off only to watch what a colliding motion would do).
         approach: approach and retreat.
+        gap_tilts_deg: turns of the support hand about its contact point, away from the primary, tried
+            in order when a motion with a primary arm plans within the inter-arm gap [deg] (none:
+            such a motion is refused). On the narrow boxes the learned support hand leaned 4-6 deg
+            towards the primary and the wrists came 4.5-4.9 mm apart; with these turns the box's
+            category row went from 19/70 to 34/70 (tea 0 -> 7, small 0 -> 8 of 10).
         allow_sleeping: let Bullet deactivate the trial's objects once they have been still for
             its sleep timeout (2 s); any contact with a moving body (a finger) wakes them. A
             deactivated object's contacts with the fixed table are not computed: the inverted
@@ -74,11 +81,14 @@ class RunnerSettings:
     collision: CollisionSettings = field(default_factory=lambda: CollisionSettings(min_arm_gap_m=ARM_GAP_M))
     check_collisions: bool = True
     approach: ApproachSettings = field(default_factory=ApproachSettings)
+    gap_tilts_deg: tuple[float, ...] = (3.0, 6.0)
     allow_sleeping: bool = False
 
     def __post_init__(self) -> None:
         if self.initial_settle_s <= 0.0 or self.final_settle_s < REST_DURATION_S:
             raise ValueError("settling times must be positive and the final one at least the rest duration")
+        if any(not 0.0 < a <= 15.0 for a in self.gap_tilts_deg):
+            raise ValueError("gap_tilts_deg must each be in (0, 15] deg")
 
 
 @dataclass(frozen=True)
@@ -209,11 +219,38 @@ class RolloutRunner:
         checked, the approach kept inside the workspace boxes of ``safety`` (the backend's safety
         settings; default ones if omitted). When both arms moving to their via poses at once brings
         them too close, they move one at a time instead (with the same via configurations: the IK
-        search for them runs once).
+        search for them runs once). When the arms still come within the inter-arm gap and the motion
+        has a primary arm, the other (support) hand is turned about its contact point away from the
+        primary by each of :attr:`RunnerSettings.gap_tilts_deg` in turn (:func:`tilt_away`).
 
         Raises:
-            UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory`.
+            UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory` (when
+                no turn helps, the untouched motion's refusal).
         """
+        try:
+            return self._plan_motion(start_q, motion, safety)
+        except UnsafeTrajectory as exc:
+            if exc.check != "inter_arm_gap" or motion.primary_arm is None:
+                raise
+            refused = exc
+        support = other_arm(motion.primary_arm)
+        for angle_deg in self.settings.gap_tilts_deg:
+            try:
+                turned = tilt_away(motion, support, math.radians(angle_deg))
+            except ValueError:
+                break
+            try:
+                return self._plan_motion(start_q, turned, safety)
+            except UnsafeTrajectory as exc:
+                if exc.check != "inter_arm_gap":
+                    break
+            except (UnreachablePose, TimingError):
+                break
+        raise refused
+
+    def _plan_motion(
+        self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, safety: SafetySettings | None
+    ) -> PlannedMotion:
         approach = self.settings.approach
         boxes = {a: safety_box(self.adapter, a, safety or SafetySettings()) for a in ARMS}
         entry = plan_entry(self.adapter, self.ik, start_q, motion, approach, boxes)
