@@ -66,7 +66,8 @@ class RunnerSettings:
             in order when a motion with a primary arm plans within the inter-arm gap [deg] (none:
             such a motion is refused). On the narrow boxes the learned support hand leaned 4-6 deg
             towards the primary and the wrists came 4.5-4.9 mm apart; with these turns the box's
-            category row went from 19/70 to 34/70 (tea 0 -> 7, small 0 -> 8 of 10).
+            category row went from 19/70 to 36/70 (tea 0 -> 8, small 0 -> 9 of 10; 34/70 without
+            the 9 deg turn).
         allow_sleeping: let Bullet deactivate the trial's objects once they have been still for
             its sleep timeout (2 s); any contact with a moving body (a finger) wakes them. A
             deactivated object's contacts with the fixed table are not computed: the inverted
@@ -81,7 +82,7 @@ class RunnerSettings:
     collision: CollisionSettings = field(default_factory=lambda: CollisionSettings(min_arm_gap_m=ARM_GAP_M))
     check_collisions: bool = True
     approach: ApproachSettings = field(default_factory=ApproachSettings)
-    gap_tilts_deg: tuple[float, ...] = (3.0, 6.0)
+    gap_tilts_deg: tuple[float, ...] = (3.0, 6.0, 9.0)
     allow_sleeping: bool = False
 
     def __post_init__(self) -> None:
