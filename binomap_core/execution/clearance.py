@@ -13,15 +13,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from binomap_core.models import Arm, BimanualPrimitive, PoseTrajectory
+from binomap_core.models import Arm, BimanualPrimitive, PoseTrajectory, other_arm
 
 APPROACH_COLUMN = 1
 """Column of a hand frame's rotation that is its approach axis (Algorithm 1: v_y)."""
-
-
-def other_arm(arm: Arm) -> Arm:
-    """The arm that is not ``arm``."""
-    return "right" if arm == "left" else "left"
 
 
 def tilt_away(motion: BimanualPrimitive, arm: Arm, angle_rad: float) -> BimanualPrimitive:

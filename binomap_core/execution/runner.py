@@ -23,11 +23,11 @@ from binomap_adapters.base import RobotAdapter
 from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
 from binomap_core.execution.approach import ApproachSettings, Entry, assemble, plan_entry
-from binomap_core.execution.clearance import other_arm, tilt_away
+from binomap_core.execution.clearance import tilt_away
 from binomap_core.execution.results import ObjectPose, TrialResult
 from binomap_core.execution.stepping import execute_recorded
 from binomap_core.execution.video import FrameRecorder, VideoSettings
-from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, other_arm
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category, link_pose
 from binomap_core.scenes.predicates import on_table, settle, stacked_on
