@@ -48,7 +48,7 @@ demo: $(STAMP)
 	@echo "results in $(DEMO_OUT)/ (demo folder, primitive + report + plots, bench and nominal JSON)"
 
 test: $(TEST_STAMP)
-	$(VENV)/bin/python -m pytest -n 2 -q --durations=15
+	$(VENV)/bin/python -m pytest -n 2 --maxschedchunk 1 -q --durations=15
 
 lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check .

@@ -39,6 +39,14 @@ TRIAL_KEYS = frozenset(
 """Keys of every per-trial entry (issues 5 and 7)."""
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the ``slow`` tests first, in their module's order. ``make test`` runs ``pytest -n 2
+    --maxschedchunk 1``: each worker is handed its next test when it starts one, so long tests handed
+    out first spread over both workers. Collected last (``test_skills_end_to_end`` sorts late), they
+    went to one worker in one consecutive batch, and the run took 610 s where its tests' sum is 760 s."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
 def make_trajectory(n: int = 20, offset: float = 0.0) -> PoseTrajectory:
     """A smooth test trajectory: a quarter circle with a rotation about z."""
     t = np.linspace(0.0, 2.0, n)

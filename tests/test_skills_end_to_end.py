@@ -19,7 +19,18 @@ from binomap_core.models import BimanualPrimitive
 from binomap_core.tasks import TaskPair, get_task_pair
 from tests.test_tasks_pairs import EXPECTED
 
-PAIRS = tuple(sorted(EXPECTED))
+PAIRS = (
+    "pivoting-bowl",
+    "wrapping-basket",
+    "pivoting-box",
+    "pivoting-bottle",
+    "poking-mug",
+    "pushing-heavy_basket",
+    "poking-cup",
+    "wrapping-ball",
+)
+"""Every pair, the longest first (bowl 155 s ... ball 16 s on a slow machine): these tests are marked
+``slow`` and run first, handed out one at a time to ``make test``'s two workers (see ``conftest.py``)."""
 UNSEEN = {
     "poking-mug": "wide",
     "pivoting-bottle": "litre",
@@ -34,6 +45,10 @@ def runner() -> Iterator[RolloutRunner]:
     r = RolloutRunner(plugins.get("robot", "dual_panda"))
     yield r
     r.close()
+
+
+def test_every_pair_is_run() -> None:
+    assert sorted(PAIRS) == sorted(EXPECTED)
 
 
 def test_the_unseen_instances_cover_every_skill() -> None:
@@ -63,6 +78,7 @@ def failures_before_a_success(
     return reasons
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", PAIRS)
 def test_a_learned_primitive_succeeds_on_its_pair(name: str, runner: RolloutRunner) -> None:
     pair = get_task_pair(name)
