@@ -12,6 +12,11 @@ interrupted run resumes. The markdown table is built from whatever rows exist.
 Run: ``.venv/bin/python benchmarks/bench_skills.py [--only PAIR_OR_ROW ...] [--exact] [--trials N] [--workers W]``
 (``--trials`` overrides every row's trial count, e.g. 5 for first figures; ``--table`` only prints;
 ``--plot PNG`` also draws the category rows' success per instance).
+
+``--speed N`` instead times the issue's speed target (one trial, approach to settled, at most 5 s
+wall on one core): N instance-level trials of each selected pair at seed 1, on one worker, with
+the pair's primitive from ``--dir`` (learned first if missing). Run it with nothing else on the
+machine; it writes ``--dir``/speed/PAIR.json and prints each pair's mean and maximum.
 """
 
 from __future__ import annotations
@@ -37,6 +42,10 @@ ABLATED = (*TRANSFERRED, "pivoting-box")
 """The pairs with an ``adjust_contact`` ablation row: the issue's two, and the box, whose learned
 pivot shows what Eq. 4 does."""
 DEFAULT_DIR = Path(__file__).resolve().parent / "results" / "skills"
+SPEED_TARGET_S = 5.0
+"""The issue's wall time per trial, approach to settled, on one core [s]."""
+SPEED_SEED = 1
+"""Seed of the timed trials (placements other than the rows' first)."""
 
 
 @dataclass(frozen=True)
@@ -140,6 +149,46 @@ def table(results: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def speed_table(results: dict[str, dict[str, Any]]) -> str:
+    """The markdown table of timed series (pair -> bench JSON): wall per trial against the target."""
+    lines = [
+        f"| pair | trials | wall per trial mean / max [s] | mean within {SPEED_TARGET_S:g} s |",
+        "|---|---|---|---|",
+    ]
+    for pair, r in results.items():
+        walls = [t["wall_s"] for t in r["per_trial"]]
+        mean = statistics.mean(walls)
+        lines.append(
+            f"| {pair} | {len(walls)} | {mean:.2f} / {max(walls):.2f} | {'yes' if mean <= SPEED_TARGET_S else 'no'} |"
+        )
+    return "\n".join(lines)
+
+
+def timed(folder: Path, pairs: list[str], trials: int, seed: int) -> int:
+    """Time ``trials`` instance-level trials of each pair at :data:`SPEED_SEED` on one worker, with
+    the pair's primitive from ``folder`` (learned at ``seed`` if missing); print the table."""
+    results, failed = {}, []
+    for pair in pairs:
+        row = Row(pair, trials=trials)
+        out = folder / "speed" / f"{pair}.json"
+        sys.stderr.write(f"== timing {pair}: {trials} trials, one worker\n")
+        try:
+            primitive = learned(row, folder, seed)
+        except BinomapError as exc:
+            sys.stderr.write(f"== {pair}: learning failed: {exc}\n")
+            failed.append(pair)
+            continue
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if binomap(row.argv(trials, SPEED_SEED, 1, primitive, out)) != 0:
+            failed.append(pair)
+            continue
+        results[pair] = json.loads(out.read_text())
+    print(speed_table(results))
+    if failed:
+        print(f"pairs that did not run: {', '.join(failed)}", file=sys.stderr)
+    return 1 if failed else 0
+
+
 def instance_rates(result: dict[str, Any]) -> list[tuple[str, int, int]]:
     """(instance name, successes, trials) of a category row, in trial order; a size that is no
     registered instance is shown by its parameters."""
@@ -211,9 +260,16 @@ def run() -> int:
     )
     parser.add_argument("--table", action="store_true", help="only print the table of existing rows")
     parser.add_argument("--plot", type=Path, help="also write a PNG of the category rows per instance")
+    parser.add_argument(
+        "--speed", type=int, metavar="N", help="time N trials of each selected pair instead (see above)"
+    )
     args = parser.parse_args()
     wanted = selected(rows(), args.only, args.exact)
     args.dir.mkdir(parents=True, exist_ok=True)
+    if args.speed is not None:
+        if args.speed < 1:
+            raise SystemExit("--speed needs at least 1 trial")
+        return timed(args.dir, list(dict.fromkeys(r.pair for r in wanted)), args.speed, args.seed)
     failed = []
     fresh: set[str] | None = set() if args.redo else None
     if not args.table:

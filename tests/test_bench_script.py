@@ -63,3 +63,11 @@ def test_the_table_averages_instance_and_category_rows_apart(script: ModuleType)
     assert "| pivoting-bowl | dual_panda | instance | 4 | 3 | 75.0 % | 2.00 / 2.00 | not upright x1 |" in text
     assert "instance average (dual_panda)** | | | 2 pairs | | 62.5 %" in text
     assert "category average (dual_panda)** | | | 1 pairs | | 33.3 %" in text
+
+
+def test_the_speed_table_marks_pairs_over_the_target(script: ModuleType) -> None:
+    fast, slow = _result([True, True]), _result([True])
+    slow["per_trial"][0]["wall_s"] = 7.5
+    text = script.speed_table({"wrapping-ball": fast, "pivoting-bowl": slow})
+    assert "| wrapping-ball | 2 | 2.00 / 2.00 | yes |" in text
+    assert "| pivoting-bowl | 1 | 7.50 / 7.50 | no |" in text
