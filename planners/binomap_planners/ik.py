@@ -62,6 +62,10 @@ class IKSettings:
             raise ValueError("tolerances and max_joint_step_rad must be positive")
 
 
+MEMO_SIZE = 4096
+"""First-waypoint solves an :class:`ArmIK` remembers (then it starts afresh) [-]."""
+
+
 @dataclass(frozen=True, eq=False)
 class ArmIKResult:
     """IK of one arm along a path.
@@ -131,6 +135,7 @@ class ArmIK:
             self.robot.set_joint_limits(
                 name, float(lo) + settings.limit_margin_rad, float(hi) - settings.limit_margin_rad
             )
+        self._attempts: dict[tuple[bool, bytes, bytes], tuple[np.ndarray, float, float, int]] = {}
         self._task = self.solver.add_frame_task(spec.ee_frame, np.eye(4))
         self._task.configure(f"{arm}_ee", "soft", 1.0, settings.orientation_weight)
         self._posture = self.solver.add_joints_task()
@@ -174,15 +179,34 @@ class ArmIK:
         rng = np.random.default_rng(s.seed)
         seeds = [seed_q] + [rng.uniform(self.spec.lower, self.spec.upper) for _ in range(s.restarts)]
         best: tuple[np.ndarray, float, float, int] | None = None
-        for attempt in (self._direct, self._homotopy):
+        for homotopy in (False, True):
             for start in seeds:
-                err_p, err_o, it = attempt(start, T_ee)
+                q, err_p, err_o, it = self._attempt(homotopy, start, T_ee)
                 if err_p <= s.position_tolerance_m and err_o <= s.orientation_tolerance_rad:
-                    return self._q(), err_p, err_o, it
+                    return q, err_p, err_o, it
                 if best is None or err_p + err_o < best[1] + best[2]:
-                    best = (self._q(), err_p, err_o, it)
+                    best = (q, err_p, err_o, it)
         assert best is not None
         return best
+
+    def _attempt(
+        self, homotopy: bool, start: np.ndarray, T_ee: np.ndarray
+    ) -> tuple[np.ndarray, float, float, int]:
+        # One solve of the first waypoint from ``start``, remembered: the solve is a pure function of
+        # (start, target) once _activate has set the robot, and the restarts are the same seeds on
+        # every call, so a pose that many via seeds try (one out of reach: 9 direct solves and 9
+        # homotopies each) is solved from each restart once. The result is the same to the bit.
+        key = (homotopy, start.tobytes(), T_ee.tobytes())
+        hit = self._attempts.get(key)
+        if hit is None:
+            err_p, err_o, it = (self._homotopy if homotopy else self._direct)(start, T_ee)
+            q = self._q()
+            q.setflags(write=False)
+            hit = (q, err_p, err_o, it)
+            if len(self._attempts) >= MEMO_SIZE:
+                self._attempts.clear()
+            self._attempts[key] = hit
+        return hit
 
     def _direct(self, start: np.ndarray, T_ee: np.ndarray) -> tuple[float, float, int]:
         self._activate(start)
@@ -194,12 +218,12 @@ class ArmIK:
         self._activate(start)
         T0 = self.robot.get_T_world_frame(self.spec.ee_frame)
         rots = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([T0[:3, :3], T_ee[:3, :3]])))
-        steps = self.settings.homotopy_steps
+        a = np.linspace(0.0, 1.0, self.settings.homotopy_steps + 1)[1:]
+        steps = np.tile(np.eye(4), (len(a), 1, 1))
+        steps[:, :3, :3] = rots(a).as_matrix()
+        steps[:, :3, 3] = (1.0 - a)[:, None] * T0[:3, 3] + a[:, None] * T_ee[:3, 3]
         total = 0
-        for a in np.linspace(0.0, 1.0, steps + 1)[1:]:
-            T = np.eye(4)
-            T[:3, :3] = rots(a).as_matrix()
-            T[:3, 3] = (1.0 - a) * T0[:3, 3] + a * T_ee[:3, 3]
+        for T in steps:
             _, _, it = self._converge(T, self.settings.max_iterations)
             total += it
         err_p, err_o, it = self._converge(T_ee, self.settings.first_waypoint_iterations)
