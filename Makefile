@@ -23,13 +23,14 @@ system-deps:
 		echo "open3d needs libusb-1.0: run 'sudo apt-get install -y libusb-1.0-0' and retry"; exit 1; \
 	fi
 
-$(STAMP): pyproject.toml | $(PY) system-deps
-	$(PIP) install --quiet -e .
+# Versions come from constraints.txt, the numeric stack the README's figures were measured with.
+$(STAMP): pyproject.toml constraints.txt | $(PY) system-deps
+	$(PIP) install --quiet -c constraints.txt -e .
 	@touch $@
 
-$(TEST_STAMP): pyproject.toml | $(PY) system-deps
-	$(PIP) install --quiet $(TORCH)
-	$(PIP) install --quiet -e '.[test,dev,vlm]'
+$(TEST_STAMP): pyproject.toml constraints.txt | $(PY) system-deps
+	$(PIP) install --quiet -c constraints.txt $(TORCH)
+	$(PIP) install --quiet -c constraints.txt -e '.[test,dev,vlm]'
 	@touch $@ $(STAMP)
 
 # The main job, headless in PyBullet: a synthetic human demonstration of pushing a heavy basket,

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from binomap_core import plugins
+from binomap_core.benchmark import environment
 from binomap_core.benchmark.episode import scene_trial, trial_scene
 from binomap_core.benchmark.learning import learn_for_bench
 from binomap_core.benchmark.plan import bench_sizes, plan_trials
@@ -149,6 +150,9 @@ def test_bench_cli_runs_a_given_primitive_and_writes_the_result(primitive_file: 
     assert set(data) >= RESULT_KEYS and data["trials"] == 1 and data["robot"] == "dual_panda"
     assert data["per_trial"][0]["seed"] == trial_seeds(5, 1)[0]
     assert data["success_rate"] == data["successes"] / data["trials"]
+    packages = data["environment"]["packages"]
+    assert packages["pybullet"] == "3.2.7" and packages["placo"] == "0.10.2"
+    assert packages["numpy"] == np.__version__ and data["environment"]["cpu"]
 
 
 def test_bench_cli_learns_from_a_synthetic_demo_then_runs(tmp_path: Path) -> None:
@@ -237,3 +241,8 @@ def test_only_learned_primitives_get_the_verifiers_lead(bench_primitive: Bimanua
     n = LeadSettings().samples
     assert len(led.times) == len(learned.times) + 3 * n  # in; then out and up
     assert np.allclose(led.left.positions[n : -2 * n], learned.left.positions)
+
+
+def test_the_environment_names_a_missing_package_as_none() -> None:
+    assert environment.package_version("no-such-distribution-binomap") is None
+    assert set(environment.describe()["packages"]) == set(environment.OUTCOME_PACKAGES)

@@ -15,6 +15,7 @@ if TYPE_CHECKING:
 
 
 def _bench(args: argparse.Namespace) -> CommandResult:
+    from binomap_core.benchmark import environment
     from binomap_core.benchmark.learning import learn_for_bench
     from binomap_core.benchmark.plan import bench_sizes, plan_trials
     from binomap_core.benchmark.series import SeriesJob, run_bench
@@ -57,6 +58,7 @@ def _bench(args: argparse.Namespace) -> CommandResult:
         "learn_verified": any(step.success for step in primitive.provenance.contact_adjustment),
         "contact_adjustment": [step.model_dump() for step in primitive.provenance.contact_adjustment],
         "primitive": str(args.primitive) if args.primitive is not None else "learned",
+        "environment": environment.describe(),
     }
     tally = ", ".join(f"{reason} x{n}" for reason, n in series.failure_tally()) or "none"
     n = len(series.results)
