@@ -7,7 +7,9 @@ those two to dual_xarm6. Each pair's primitive is learned once on dual_panda (an
 and saved in ``--dir``/primitives; every row of the pair runs that same file (``binomap bench
 --primitive``), so the dual_xarm6 rows run the dual_panda primitive unchanged. Each row's result (the ``binomap bench`` JSON, per-trial wall times included)
 is written atomically to ``--dir`` as soon as it completes; rows already there are skipped, so an
-interrupted run resumes. The markdown table is built from whatever rows exist.
+interrupted run resumes. The markdown table is built from whatever rows exist. The default
+directory's row results are committed (the README's table is drawn from them); its primitives
+and speed runs are not.
 
 Run: ``.venv/bin/python benchmarks/bench_skills.py [--only PAIR_OR_ROW ...] [--exact] [--trials N] [--workers W]``
 (``--trials`` overrides every row's trial count, e.g. 5 for first figures; ``--table`` only prints;

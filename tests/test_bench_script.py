@@ -71,3 +71,15 @@ def test_the_speed_table_marks_pairs_over_the_target(script: ModuleType) -> None
     text = script.speed_table({"wrapping-ball": fast, "pivoting-bowl": slow})
     assert "| wrapping-ball | 2 | 2.00 / 2.00 | yes |" in text
     assert "| pivoting-bowl | 1 | 7.50 / 7.50 | no |" in text
+
+
+def test_the_readme_table_is_the_committed_rows_table(script: ModuleType) -> None:
+    """The README's skills table is what ``bench_skills.py --table`` prints from the committed row
+    results, and every one of those results counts its own trials."""
+    results = script.load_results(script.DEFAULT_DIR, script.rows())
+    assert set(results) == {r.name for r in script.rows()}
+    for data in results.values():
+        assert data["successes"] == sum(t["success"] for t in data["per_trial"]) and data["seed"] == 0
+    readme = (SCRIPT.parents[1] / "README.md").read_text()
+    missing = [line for line in script.table(results).splitlines() if line not in readme]
+    assert not missing, f"README lacks these lines of `bench_skills.py --table`: {missing}"
