@@ -40,13 +40,15 @@ class Check:
     required: bool = True
 
 
-def _dist_version(dist: str) -> str:
+def dist_version(dist: str) -> str | None:
+    """The installed version of distribution ``dist`` (for a ``-cpu`` build, also of the plain one),
+    ``None`` when neither is installed."""
     for candidate in (dist, dist.replace("-cpu", "")):
         try:
             return version(candidate)
         except PackageNotFoundError:
             continue
-    return "?"
+    return None
 
 
 def _package(module: str, dist: str, required: bool) -> Check:
@@ -57,7 +59,7 @@ def _package(module: str, dist: str, required: bool) -> Check:
         return Check(
             f"package {dist}", False, f"import {module} failed: {exc}", f"pip install {dist}{extra}", required
         )
-    return Check(f"package {dist}", True, _dist_version(dist), required=required)
+    return Check(f"package {dist}", True, dist_version(dist) or "?", required=required)
 
 
 def _libusb() -> Check:

@@ -17,6 +17,7 @@ from binomap_core.benchmark.learning import learn_for_bench
 from binomap_core.benchmark.plan import bench_sizes, plan_trials
 from binomap_core.benchmark.series import SeriesJob, run_bench
 from binomap_core.cli.main import main
+from binomap_core.doctor import dist_version
 from binomap_core.errors import InputError
 from binomap_core.execution.trials import trial_seeds
 from binomap_core.io import save_model
@@ -244,5 +245,5 @@ def test_only_learned_primitives_get_the_verifiers_lead(bench_primitive: Bimanua
 
 
 def test_the_environment_names_a_missing_package_as_none() -> None:
-    assert environment.package_version("no-such-distribution-binomap") is None
+    assert dist_version("no-such-distribution-binomap") is None
     assert set(environment.describe()["packages"]) == set(environment.OUTCOME_PACKAGES)

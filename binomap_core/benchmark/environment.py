@@ -8,9 +8,10 @@ code and the same learned primitive, so a result is only reproducible together w
 from __future__ import annotations
 
 import platform
-from importlib import metadata
 from pathlib import Path
 from typing import TypedDict
+
+from binomap_core.doctor import dist_version
 
 OUTCOME_PACKAGES = ("numpy", "scipy", "pybullet", "placo", "ruckig", "open3d-cpu", "opencv-python-headless")
 """The distributions whose builds feed a trial's numbers: arrays, splines and rotations, physics, IK,
@@ -37,19 +38,12 @@ def cpu_model() -> str:
     return platform.processor()
 
 
-def package_version(name: str) -> str | None:
-    """The installed version of distribution ``name``, ``None`` when it is not installed."""
-    try:
-        return metadata.version(name)
-    except metadata.PackageNotFoundError:
-        return None
-
-
 def describe() -> Environment:
-    """This process's interpreter, CPU and :data:`OUTCOME_PACKAGES` versions (``None``: not installed)."""
+    """This process's interpreter, CPU and :data:`OUTCOME_PACKAGES` versions (``None``: not installed;
+    see :func:`~binomap_core.doctor.dist_version`)."""
     return {
         "python": platform.python_version(),
         "machine": platform.machine(),
         "cpu": cpu_model(),
-        "packages": {name: package_version(name) for name in OUTCOME_PACKAGES},
+        "packages": {name: dist_version(name) for name in OUTCOME_PACKAGES},
     }
