@@ -84,7 +84,7 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
             "depth_rule": "scale",
             "squeeze_m": 0.012,
         },
-        "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric", "squeeze_m": 0.004},
+        "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric", "squeeze_m": 0.004, "level_grip": True},
         "pivoting-box": {"size_rule": "pivot_frame"},
         "pivoting-bottle": {"press_m": 0.005, "size_rule": "pivot_frame"},
         "poking-mug": {"arc_scale": False},

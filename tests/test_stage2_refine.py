@@ -156,3 +156,27 @@ def test_a_path_that_leaves_its_plane_is_not_flattened() -> None:
 def test_a_noisy_planar_path_is_projected() -> None:
     _, noisy = _noisy_arc(sigma=0.004)
     assert refine(_coarse(noisy)).reports["left"].projected
+
+
+def test_level_grip_gives_both_hands_their_mean_height() -> None:
+    _, left = _noisy_arc(seed=4)
+    _, right = _noisy_arc(seed=5)
+    raised = left.with_positions(left.positions + np.array([0.0, 0.0, 0.006]))  # the left hand 6 mm higher
+    coarse = _coarse(raised, right)
+    free = refine(coarse)
+    level = refine(coarse, RefineSettings(level_grip=True))
+    a, b = free.refined.left, free.refined.right
+    la, lb = level.refined.left, level.refined.right
+    assert a is not None and b is not None and la is not None and lb is not None
+    assert np.abs(a.positions[:, 2] - b.positions[:, 2]).max() > 0.004
+    assert np.array_equal(la.positions[:, 2], lb.positions[:, 2])
+    assert np.allclose(la.positions[:, 2], 0.5 * (a.positions[:, 2] + b.positions[:, 2]))
+    # only the heights change, and the report says by how much
+    assert np.array_equal(la.positions[:, :2], a.positions[:, :2])
+    assert np.array_equal(la.quaternions, a.quaternions)
+    change = np.abs(la.positions[:, 2] - a.positions[:, 2]).max()
+    assert level.reports["left"].levelled_m == pytest.approx(change) and change > 0.002
+    assert free.reports["left"].levelled_m == 0.0
+    # a single arm has nothing to level against
+    single = refine(_coarse(raised), RefineSettings(level_grip=True))
+    assert single.reports["left"].levelled_m == 0.0

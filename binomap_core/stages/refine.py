@@ -7,14 +7,15 @@ to local linear fits; pick anchor frames (start, end and the top-n intermediate 
 least positional error; n = 3 as in the paper unless the skill or the task pair declares its own
 ``n_anchors``) and SLERP between them (Eq. 3); resample both arms on one uniform timeline. Each
 component can be switched off for the ablation (``smooth_points``, ``smooth_pose``;
-``map_points`` belongs to stage 1).
+``map_points`` belongs to stage 1). A task pair whose two hands squeeze a body between them at one
+height declares ``level_grip``: both refined arms then share their mean height at every sample.
 """
 
 from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -54,6 +55,10 @@ class RefineSettings:
         noise_floor_m: smallest noise estimate, for noise-free input [m].
         reject_spikes: reject position spikes before smoothing.
         rate_hz: rate of the output timeline [Hz] (0: the coarse trajectory's fps).
+        level_grip: set both arms' heights to their mean at every sample, the motion pattern of
+            a squeeze that carries a body between the hands at one height (declared by the bowl
+            flip, see :data:`binomap_core.tasks.pairs.BOWL_LEVEL_GRIP`). Only two-arm
+            trajectories are levelled.
     """
 
     smooth_points: bool = True
@@ -67,6 +72,7 @@ class RefineSettings:
     noise_floor_m: float = 2e-4
     reject_spikes: bool = True
     rate_hz: float = 0.0
+    level_grip: bool = False
 
     def __post_init__(self) -> None:
         if self.n_anchors < 0 or self.anchor_half_window < 0:
@@ -115,6 +121,7 @@ class ArmReport:
         projected: the points were projected onto that plane (Eq. 2): the path was planar.
         rejected_spikes: raw samples rejected as position spikes.
         anchor_times_s: times of the orientation anchors [s].
+        levelled_m: the largest height change ``level_grip`` made to the arm (0: not levelled) [m].
     """
 
     max_position_step_m: float
@@ -127,6 +134,7 @@ class ArmReport:
     projected: bool
     rejected_spikes: int
     anchor_times_s: list[float]
+    levelled_m: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         """The figures as JSON-ready values."""
@@ -318,6 +326,23 @@ def uniform_timeline(t_s: float, t_e: float, rate_hz: float) -> np.ndarray:
     return np.linspace(t_s, t_e, n)
 
 
+def level_heights(left: PoseTrajectory, right: PoseTrajectory) -> tuple[PoseTrajectory, PoseTrajectory]:
+    """Both arms (on one timeline) with their heights set to the two arms' mean at every sample.
+
+    Raises:
+        ValueError: the arms are not sampled on the same timeline.
+    """
+    if not np.array_equal(left.times, right.times):
+        raise ValueError("level_heights needs both arms on one timeline")
+    mean = 0.5 * (left.positions[:, 2] + right.positions[:, 2])
+    out = []
+    for arm in (left, right):
+        positions = arm.positions.copy()
+        positions[:, 2] = mean
+        out.append(arm.with_positions(positions))
+    return out[0], out[1]
+
+
 def refine(coarse: CoarseTrajectory, settings: RefineSettings | None = None) -> RefineResult:
     """Stage 2 on both arms: the refined trajectory on one uniform timeline, and the reports.
 
@@ -331,6 +356,14 @@ def refine(coarse: CoarseTrajectory, settings: RefineSettings | None = None) -> 
         raw = coarse.arm(arm)
         assert raw is not None
         arms[arm], reports[arm] = refine_arm(raw, timeline, settings)
+    left, right = arms["left"], arms["right"]
+    if settings.level_grip and left is not None and right is not None:
+        arms["left"], arms["right"] = level_heights(left, right)
+        for arm, before in (("left", left), ("right", right)):
+            after = arms[arm]
+            assert after is not None
+            change = float(np.abs(after.positions[:, 2] - before.positions[:, 2]).max())
+            reports[arm] = replace(reports[arm], levelled_m=change)
     refined = RefinedTrajectory(
         times=timeline,
         left=arms["left"],

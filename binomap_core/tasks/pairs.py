@@ -84,6 +84,15 @@ its rim is 4 mm narrower, and its grip slipped at the start of the turn (2/8 fli
 with the squeeze). Over the seven unseen bowls, 4 trials each at seeds 0 (3 mm), 1 and 5: 63/84
 with it, 58/84 without. A grip looser than verified loses the bowl, a tighter one costs only force;
 6 mm was worse (13/28 at seed 1)."""
+BOWL_LEVEL_GRIP = True
+"""Stage 2 levels the bowl flip's grip (``level_grip``): both hands hold their mean height
+throughout, as the designed squeeze does.
+
+The demonstrated hands are not level: the learned left hand rode up to 6.2 mm above the right. In
+failing trials the lifted bowl was held unevenly (61 N against 40 N) until the lower, right hand
+let go; a succeeding one held 46-52 N on both. Learned with the level grip (the verifier then
+accepts k = 3, not 4), 30 instance trials each at seeds 0 and 1: 59/60 against 49/60; category 50/70
+against 49/70; on dual_xarm6 29/30 against 28/30."""
 RAISE_SIZE_RULE = "pivot_frame"
 """Stage 3's size rule for the objects raised about a bottom edge, the lying box and bottle: both
 hands are mapped in the frame of the object as it turns about its edge at the support.
@@ -153,6 +162,7 @@ def task_pairs() -> list[TaskPair]:
                 "n_anchors": BOWL_ANCHORS,
                 "size_rule": BOWL_SIZE_RULE,
                 "squeeze_m": BOWL_SQUEEZE_M,
+                "level_grip": BOWL_LEVEL_GRIP,
             },
         ),
         TaskPair(
