@@ -80,9 +80,10 @@ class Row:
                 "--out", str(out), "--force"]  # fmt: skip
 
 
-def learned(row: Row, folder: Path, seed: int, fresh: set[str] | None = None) -> Path:
+def learned(row: Row, folder: Path, seed: int, fresh: set[str] | None = None, workers: int = 1) -> Path:
     """The row's primitive file, learned on dual_panda from a synthetic demo if not there yet, or if
-    ``fresh`` is given and does not hold it yet (then it is relearned once and added)."""
+    ``fresh`` is given and does not hold it yet (then it is relearned once and added); its
+    verification rollouts run in ``workers`` processes."""
     from binomap_core.benchmark.learning import learn_for_bench
     from binomap_core.io import save_model
 
@@ -91,7 +92,7 @@ def learned(row: Row, folder: Path, seed: int, fresh: set[str] | None = None) ->
     if stale or not path.is_file():
         skill, category = row.pair.split("-", 1)
         tic = time.perf_counter()
-        primitive = learn_for_bench(skill, category, "dual_panda", seed, row.ablate)
+        primitive = learn_for_bench(skill, category, "dual_panda", seed, row.ablate, workers)
         path.parent.mkdir(parents=True, exist_ok=True)
         save_model(primitive, path, force=True)
         if fresh is not None:
@@ -282,7 +283,7 @@ def run() -> int:
             trials = args.trials or r.trials
             sys.stderr.write(f"== {r.name}: {trials} trials\n")
             try:
-                primitive = learned(r, args.dir, args.seed, fresh)
+                primitive = learned(r, args.dir, args.seed, fresh, args.workers)
             except BinomapError as exc:
                 sys.stderr.write(f"== {r.name}: learning failed: {exc}\n")
                 failed.append(r.name)

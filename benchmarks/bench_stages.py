@@ -3,7 +3,8 @@
 - load + extract + refine (no verification) on a 200-frame synthetic demo; target < 1 s;
 - with ``--accuracy``: raw (stage 1) and refined (stage 2 smoothing) RMSE against the ground truth
   of the synthetic demonstrator, per registered task pair with a nominal motion, over seeds;
-- with ``--learn PAIR``: one full ``binomap learn`` with simulated verification; target < 60 s.
+- with ``--learn PAIR``: one full ``binomap learn`` with simulated verification; target < 60 s
+  (``--workers N``: the verifier's rollouts in N processes).
 
 Run: ``.venv/bin/python benchmarks/bench_stages.py [--width 640 --height 480] [--accuracy] [--learn wrapping-ball]``.
 """
@@ -31,11 +32,12 @@ def main() -> None:
     parser.add_argument("--accuracy", action="store_true", help="raw vs refined RMSE per task pair")
     parser.add_argument("--seeds", type=int, default=3, help="seeds per pair for --accuracy")
     parser.add_argument("--learn", metavar="PAIR", help="time one full learn with the sim verifier")
+    parser.add_argument("--workers", type=int, default=1, help="verifier processes for --learn")
     args = parser.parse_args()
     if args.accuracy:
         accuracy(args.seeds)
     if args.learn:
-        time_learn(args.learn)
+        time_learn(args.learn, args.workers)
     with tempfile.TemporaryDirectory() as tmp:
         demo = build_demo(Path(tmp) / "demo", n_frames=args.frames, width=args.width, height=args.height)
         best: dict[str, float] = {}
@@ -102,15 +104,16 @@ def accuracy(seeds: int) -> None:
                 )
 
 
-def time_learn(pair: str) -> None:
-    """Print the wall time of one synth + learn with the sim verifier (k_max of the skill)."""
-    from binomap_core import plugins
+def time_learn(pair: str, workers: int = 1) -> None:
+    """Print the wall time of one synth + learn with the sim verifier (k_max of the skill), its
+    rollouts in ``workers`` processes."""
     from binomap_core.demo.synth import synthesize
     from binomap_core.stages.learn import learn
+    from binomap_core.verifiers_sim import SimVerifier
 
     with tempfile.TemporaryDirectory() as tmp:
         synth = synthesize(pair, Path(tmp) / pair, seed=0)
-        verifier = plugins.get("contact_verifier", "sim")
+        verifier = SimVerifier(workers=workers)
         t0 = time.perf_counter()
         result = learn(synth.folder, verifier)
         wall = time.perf_counter() - t0
@@ -122,6 +125,7 @@ def time_learn(pair: str) -> None:
                 "learn": pair,
                 "wall_s": round(wall, 2),
                 "target_s": 60.0,
+                "workers": workers,
                 "iterations": len(steps),
                 "success": result.adjustment.success,
                 "reasons": [s.reason for s in steps],

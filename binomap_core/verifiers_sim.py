@@ -9,11 +9,19 @@ object in its initial state and the pair's success predicate. The object's size 
 ``base_object.size`` (the category's base instance when empty) and its placement from the
 primitive's provenance (``stage_settings["base_placement"]``: x, y [m], yaw [rad]) or, without
 it, from the base object's centroid at yaw 0.
+
+With ``workers`` > 1 the placements' rollouts run in a pool of spawned processes, ``workers`` at a
+time, each process with its own runner. Every rollout depends only on its own trial, so the verdict
+is the same as with one worker; a candidate that fails at one placement costs the others of its
+batch too.
 """
 
 from __future__ import annotations
 
+import multiprocessing
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
+from multiprocessing.pool import Pool
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,6 +35,7 @@ from binomap_core.stages.adapt import PlanarMotion, move_primitive
 from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
 if TYPE_CHECKING:
+    from binomap_core.execution.results import TrialResult
     from binomap_core.execution.runner import RolloutRunner
 
 IDLE_TRAVEL_M = 0.01
@@ -131,12 +140,20 @@ def base_placement(primitive: BimanualPrimitive) -> TrialPlacement:
     return TrialPlacement(float(c[0]), float(c[1]), 0.0)
 
 
+Rollout = tuple[str, str, Mapping[str, float], TrialPlacement, BimanualPrimitive, int]
+"""One verification rollout: robot, task pair name, object size [m], placement, motion and seed."""
+
+
 class SimVerifier(ContactVerifier):
     """Judges a candidate by PyBullet rollouts with the task pair's success predicate: at the base
-    placement and at each of ``placement_offsets_m`` (all must succeed; it stops at the first failure).
+    placement and at each of ``placement_offsets_m`` (all must succeed; it stops at the first failure,
+    or at the end of the batch of ``workers`` rollouts that holds it).
 
-    Runners (robot, backends, IK) are built once per robot and reused; call :meth:`close` to free
-    them.
+    Runners (robot, backends, IK) are built once per robot and reused, and the worker pool once;
+    call :meth:`close` to free them.
+
+    Raises:
+        ValueError: no placement, or ``workers`` < 1.
     """
 
     name = "sim"
@@ -145,12 +162,17 @@ class SimVerifier(ContactVerifier):
         self,
         lead: LeadSettings | None = None,
         placement_offsets_m: tuple[tuple[float, float], ...] = PLACEMENT_OFFSETS_M,
+        workers: int = 1,
     ) -> None:
         if not placement_offsets_m:
             raise ValueError("the sim verifier needs at least one placement")
+        if workers < 1:
+            raise ValueError("the sim verifier needs workers >= 1")
         self.lead = lead or LeadSettings()
         self.placement_offsets_m = placement_offsets_m
+        self.workers = workers
         self._runners: dict[str, RolloutRunner] = {}
+        self._pool: Pool | None = None
 
     def _runner(self, robot: str) -> RolloutRunner:
         from binomap_core.execution.runner import RolloutRunner
@@ -159,6 +181,25 @@ class SimVerifier(ContactVerifier):
             self._runners[robot] = RolloutRunner(plugins.get("robot", robot))
         return self._runners[robot]
 
+    def rollout(self, job: Rollout) -> TrialResult:
+        """Run one verification rollout in this process."""
+        from binomap_core.execution.runner import TrialSpec
+        from binomap_core.tasks.model import get_task_pair
+
+        robot, pair, size, placement, motion, seed = job
+        return self._runner(robot).run(TrialSpec(get_task_pair(pair), size, placement, motion, seed))
+
+    def _results(self, jobs: list[Rollout]) -> Iterator[TrialResult]:
+        """The rollouts' results in order: one at a time in this process, or ``workers`` at a time
+        in the pool (a batch is run whole before its results are given)."""
+        if self.workers == 1:
+            yield from map(self.rollout, jobs)
+            return
+        if self._pool is None:
+            self._pool = multiprocessing.get_context("spawn").Pool(self.workers)
+        for start in range(0, len(jobs), self.workers):
+            yield from self._pool.map(_worker_rollout, jobs[start : start + self.workers])
+
     def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
         """Run ``with_lead(candidate)`` on ``context.robot`` with ``context.task_pair``'s predicate.
 
@@ -166,7 +207,6 @@ class SimVerifier(ContactVerifier):
             InputError: the primitive's base object names no category.
             UnknownPluginError: no such task pair, robot or object category.
         """
-        from binomap_core.execution.runner import TrialSpec
         from binomap_core.objects import get_category
         from binomap_core.tasks.model import get_task_pair
 
@@ -180,21 +220,40 @@ class SimVerifier(ContactVerifier):
         size = get_category(category).resolve_size(dict(candidate.base_object.size)).size
         base = base_placement(candidate)
         led = with_lead(candidate, self.lead)
-        peaks = []
-        for i, (dx, dy) in enumerate(self.placement_offsets_m):
-            motion = move_primitive(led, PlanarMotion(dx, dy, 0.0))
-            placement = TrialPlacement(base.x + dx, base.y + dy, base.yaw)
-            result = self._runner(context.robot).run(
-                TrialSpec(pair, size, placement, motion, context.seed + i)
+        jobs: list[Rollout] = [
+            (
+                context.robot,
+                pair.name,
+                size,
+                TrialPlacement(base.x + dx, base.y + dy, base.yaw),
+                move_primitive(led, PlanarMotion(dx, dy, 0.0)),
+                context.seed + i,
             )
+            for i, (dx, dy) in enumerate(self.placement_offsets_m)
+        ]
+        peaks = []
+        for i, result in enumerate(self._results(jobs)):
             if not result.success:
+                dx, dy = self.placement_offsets_m[i]
                 where = f" at offset ({dx * 100:+.1f}, {dy * 100:+.1f}) cm" if i else ""
                 return Verdict(False, result.failure_reason + where)
             peaks.append(result.peak_force_n)
         return Verdict(True, f"success at {len(peaks)} placements (peak force {max(peaks):.0f} N)")
 
     def close(self) -> None:
-        """Disconnect the physics backends of every runner."""
+        """Stop the worker pool and disconnect the physics backends of every runner."""
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
         for runner in self._runners.values():
             runner.close()
         self._runners.clear()
+
+
+_WORKER_VERIFIER = SimVerifier()
+"""A worker process's own verifier, whose runners its rollouts reuse."""
+
+
+def _worker_rollout(job: Rollout) -> TrialResult:
+    return _WORKER_VERIFIER.rollout(job)

@@ -147,6 +147,29 @@ def test_learn_writes_primitive_report_and_plot(synth_demos: dict[str, SynthResu
     assert main(["learn", str(synth_demos["wrapping-ball"].folder), "--out", str(out)]) == 2  # no --force
 
 
+def test_learning_with_a_worker_pool_gives_the_same_primitive(
+    synth_demos: dict[str, SynthResult], tmp_path: Path
+) -> None:
+    demo = str(synth_demos["wrapping-ball"].folder)
+    prims = []
+    for workers in ("1", "2"):
+        out = tmp_path / f"prim-{workers}.json"
+        assert main(["learn", demo, "--out", str(out), "--max-iterations", "2", "--workers", workers]) in (
+            0,
+            1,
+        )
+        prims.append(load_model(BimanualPrimitive, out))
+    alone, pooled = prims
+    for arm in ("left", "right"):
+        assert np.array_equal(alone.arm(arm).positions, pooled.arm(arm).positions)
+    assert alone.provenance.contact_adjustment == pooled.provenance.contact_adjustment
+    out = str(tmp_path / "refused.json")
+    assert main(["learn", demo, "--out", out, "--workers", "0"]) == 2
+    assert main(["learn", demo, "--out", out, "--verifier", "manual", "--workers", "2"]) == 2
+    with pytest.raises(ValueError, match="workers"):
+        SimVerifier(workers=0)
+
+
 def test_the_absent_arm_of_a_single_arm_skill_waits_above_its_own_side() -> None:
     from binomap_core.stages.learn import IDLE_HEIGHT_M, _idle_pose
 

@@ -33,7 +33,7 @@ class UnverifiedContact(ContactVerifier):
 
 
 def learn_for_bench(
-    skill: str, category: str, robot: str, seed: int, ablate: str | None = None
+    skill: str, category: str, robot: str, seed: int, ablate: str | None = None, workers: int = 1
 ) -> BimanualPrimitive:
     """Synthesise a demonstration of ``skill`` on ``category``'s base instance (seeded) and learn its
     primitive, the contact adjustment verified in simulation on ``robot``.
@@ -47,6 +47,7 @@ def learn_for_bench(
         robot: the robot the ``sim`` verifier runs on.
         seed: seed of the synthetic demonstration and of the verification.
         ablate: one of :data:`ABLATIONS` to switch off, or None.
+        workers: processes the verifier runs a candidate's rollouts in (the result is the same).
 
     Raises:
         InputError: an unknown ablation.
@@ -69,7 +70,9 @@ def learn_for_bench(
         hyperparameters={"smooth_points": ablate != "smooth_points", "smooth_pose": ablate != "smooth_pose"},
         seed=seed,
     )
-    verifier: ContactVerifier = UnverifiedContact() if ablate == "adjust_contact" else SimVerifier()
+    verifier: ContactVerifier = (
+        UnverifiedContact() if ablate == "adjust_contact" else SimVerifier(workers=workers)
+    )
     try:
         with tempfile.TemporaryDirectory(prefix="binomap-bench-demo-") as tmp:
             demo = Path(tmp) / "demo"

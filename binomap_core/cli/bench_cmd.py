@@ -40,7 +40,9 @@ def _bench(args: argparse.Namespace) -> CommandResult:
                 f"the primitive is a '{primitive.skill}' primitive, not '{pair.skill}'", path=args.primitive
             )
     else:
-        primitive = learn_for_bench(pair.skill, pair.category, args.robot, args.seed, args.ablate)
+        primitive = learn_for_bench(
+            pair.skill, pair.category, args.robot, args.seed, args.ablate, args.workers
+        )
     learn_s = time.perf_counter() - tic
     job = SeriesJob(primitive, pair.name, args.robot, args.level, args.perception, args.video)
 
@@ -96,7 +98,12 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument("--ablate", choices=ABLATIONS, help="switch one learning component off")
     p.add_argument("--primitive", type=Path, help="use this learned primitive instead of learning one")
     p.add_argument("--perception", default="sim", help="perception backend of stage 3 (default sim)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="worker processes, for learning's verification rollouts and for the trials (default 1)",
+    )
     p.add_argument("--video", type=Path, help="write one MP4 per trial into this directory")
     add_output_options(p)
     p.set_defaults(handler=_bench)

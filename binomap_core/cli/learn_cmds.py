@@ -115,6 +115,7 @@ def _learn(args: argparse.Namespace) -> CommandResult:
     from binomap_core.cli.objects_cmd import parse_size
     from binomap_core.stages.learn import LearnSettings, learn
     from binomap_core.stages.plots import plot_refinement
+    from binomap_core.verifiers_sim import SimVerifier
 
     if args.out is None:
         raise InputError("binomap learn needs --out primitive.json", field="--out")
@@ -125,7 +126,13 @@ def _learn(args: argparse.Namespace) -> CommandResult:
             if path.exists():
                 raise OutputExistsError(path)
     hyper = {} if args.max_iterations is None else {"max_iterations": args.max_iterations}
+    if args.workers < 1:
+        raise InputError("--workers must be at least 1", field="--workers")
     inner: ContactVerifier = plugins.get("contact_verifier", args.verifier)
+    if args.workers > 1:
+        if not isinstance(inner, SimVerifier):
+            raise InputError("--workers applies to the sim verifier only", field="--workers")
+        inner.workers = args.workers
     total = int(args.max_iterations or 10)
     verifier = _Progress(inner, total)
     try:
@@ -210,6 +217,12 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         "--max-iterations", type=int, help="k_max of the contact adjustment (default: the skill's)"
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the verifier's trials (default: 0)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="processes the sim verifier runs a candidate's rollouts in; the result is the same (default 1)",
+    )
     p.add_argument("--report", type=Path, help="the JSON report (default: beside --out, .report.json)")
     add_output_options(p, "write the primitive (JSON) here, and the refinement plot beside it (.png)")
     p.set_defaults(handler=_learn)
