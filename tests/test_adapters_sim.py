@@ -88,6 +88,21 @@ def test_gripper_opening_moves_the_jaws() -> None:
         sim.close()
 
 
+def test_the_closed_xarm_gripper_rests_inside_its_joint_limits() -> None:
+    # Resting on a limit keeps Bullet's joint-limit constraint active at every step (the idle
+    # dual_xarm6 world stepped 24 % slower with its closed targets on the URDF's upper limit).
+    robot = plugins.get("robot", "dual_xarm6")
+    sim = SimBackend(robot)
+    try:
+        sim.step(240)
+        c, body = sim.client, sim.robots["left"]
+        for joint in sim._grip["left"]:
+            upper = c.getJointInfo(body, joint)[9]
+            assert c.getJointState(body, joint)[0] < upper - 5e-4
+    finally:
+        sim.close()
+
+
 def _friction(sim: SimBackend, arm: Arm, link_name: str) -> tuple[float, float]:
     c, body = sim.client, sim.robots[arm]
     link = next(j for j in range(c.getNumJoints(body)) if c.getJointInfo(body, j)[12].decode() == link_name)

@@ -56,6 +56,11 @@ GRIPPER = (
     "right_inner_knuckle_joint",
 )
 HOME = (0.0, -0.2, -1.2, 0.0, 1.4, 0.0)
+GRIPPER_CLOSED_RAD = 0.849
+"""The closed gripper's joint targets [rad]: 1 mrad inside the URDF's upper limit (0.85) of all six
+gripper joints. Commanded to the limit itself, the joints rest on it and Bullet's joint-limit
+constraints stay active on all twelve of them at every step: the idle dual-arm world stepped at
+4980 steps/s instead of 6554 (the fingertips move by less than 0.1 mm)."""
 
 
 def xarm6_arm() -> ArmSpec:
@@ -72,7 +77,10 @@ def xarm6_arm() -> ArmSpec:
         tcp_offset=translation(XARM_TCP_M),
         home=np.array(HOME),
         gripper=GripperSpec(
-            joint_names=GRIPPER, closed=np.full(6, 0.85), opened=np.zeros(6), max_opening_m=0.085
+            joint_names=GRIPPER,
+            closed=np.full(6, GRIPPER_CLOSED_RAD),
+            opened=np.zeros(6),
+            max_opening_m=0.085,
         ),
         finger_half_extents_m=np.array(FINGER_HALF_EXTENTS_M),
         finger_pads=FINGER_PADS,
