@@ -174,6 +174,11 @@ class SimVerifier(ContactVerifier):
         self._runners: dict[str, RolloutRunner] = {}
         self._pool: Pool | None = None
 
+    def with_workers(self, workers: int) -> SimVerifier:
+        """A new verifier with this one's lead and placements, its rollouts in ``workers`` processes
+        (this one, possibly the registered plugin, is left as it is)."""
+        return SimVerifier(self.lead, self.placement_offsets_m, workers)
+
     def _runner(self, robot: str) -> RolloutRunner:
         from binomap_core.execution.runner import RolloutRunner
 

@@ -163,6 +163,7 @@ def test_learning_with_a_worker_pool_gives_the_same_primitive(
     for arm in ("left", "right"):
         assert np.array_equal(alone.arm(arm).positions, pooled.arm(arm).positions)
     assert alone.provenance.contact_adjustment == pooled.provenance.contact_adjustment
+    assert plugins.get("contact_verifier", "sim").workers == 1, "the registered verifier is left alone"
     out = str(tmp_path / "refused.json")
     assert main(["learn", demo, "--out", out, "--workers", "0"]) == 2
     assert main(["learn", demo, "--out", out, "--verifier", "manual", "--workers", "2"]) == 2

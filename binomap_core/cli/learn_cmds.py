@@ -132,7 +132,7 @@ def _learn(args: argparse.Namespace) -> CommandResult:
     if args.workers > 1:
         if not isinstance(inner, SimVerifier):
             raise InputError("--workers applies to the sim verifier only", field="--workers")
-        inner.workers = args.workers
+        inner = inner.with_workers(args.workers)
     total = int(args.max_iterations or 10)
     verifier = _Progress(inner, total)
     try:

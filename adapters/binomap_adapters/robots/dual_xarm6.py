@@ -60,7 +60,7 @@ GRIPPER_CLOSED_RAD = 0.849
 """The closed gripper's joint targets [rad]: 1 mrad inside the URDF's upper limit (0.85) of all six
 gripper joints. Commanded to the limit itself, the joints rest on it and Bullet's joint-limit
 constraints stay active on all twelve of them at every step: the idle dual-arm world stepped at
-4980 steps/s instead of 6554 (the fingertips move by less than 0.1 mm)."""
+4960 steps/s instead of 6510 (``bench_adapters.py``). The finger links move 0.055 mm."""
 
 
 def xarm6_arm() -> ArmSpec:
