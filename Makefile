@@ -51,9 +51,11 @@ demo: $(STAMP)
 test: $(TEST_STAMP)
 	$(VENV)/bin/python -m pytest -n 2 --maxschedchunk 1 -q --durations=15
 
+# ruff, then the layers contract (pyproject's [tool.importlinter]): an import that runs back up fails.
 lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/lint-imports
 
 typecheck: $(TEST_STAMP)
 	$(VENV)/bin/mypy

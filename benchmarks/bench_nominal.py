@@ -21,12 +21,12 @@ import time
 from pathlib import Path
 
 from binomap_core import plugins
-from binomap_core.benchmark.plan import bench_sizes, plan_trials
-from binomap_core.execution.runner import RolloutRunner, TrialSpec
-from binomap_core.execution.trials import SeriesResult, run_series
 from binomap_core.io import write_json
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
+from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
+from binomap_core.runtime.execution.runner import RolloutRunner, TrialSpec
+from binomap_core.runtime.execution.trials import SeriesResult, run_series
 from binomap_core.tasks.model import TaskPair
 
 CROSS_EMBODIMENT = ("pivoting-bowl", "wrapping-basket")

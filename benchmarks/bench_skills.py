@@ -32,8 +32,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from binomap_core.cli.main import main as binomap
 from binomap_core.errors import BinomapError
+from binomap_core.runtime.cli.main import main as binomap
 
 PAIRS = (
     "poking-cup", "poking-mug", "pivoting-bowl", "pivoting-box", "pivoting-bottle",
@@ -84,8 +84,8 @@ def learned(row: Row, folder: Path, seed: int, fresh: set[str] | None = None, wo
     """The row's primitive file, learned on dual_panda from a synthetic demo if not there yet, or if
     ``fresh`` is given and does not hold it yet (then it is relearned once and added); its
     verification rollouts run in ``workers`` processes."""
-    from binomap_core.benchmark.learning import learn_for_bench
     from binomap_core.io import save_model
+    from binomap_core.runtime.benchmark.learning import learn_for_bench
 
     path = folder / "primitives" / row.primitive_name
     stale = fresh is not None and row.primitive_name not in fresh

@@ -18,9 +18,10 @@ import time
 from pathlib import Path
 
 from binomap_core.demo.loader import load_demo
-from binomap_core.demo.testing import build_demo
+from binomap_core.runtime.demo_builder import build_demo
+from binomap_core.runtime.learn import skill_settings
 from binomap_core.stages.extract import extract
-from binomap_core.stages.refine import refine, skill_settings
+from binomap_core.stages.refine import refine
 
 
 def main() -> None:
@@ -74,7 +75,7 @@ def accuracy(seeds: int) -> None:
     the demonstrated skill's and task pair's smoothing settings, as ``learn`` runs it)."""
     from binomap_core import plugins
     from binomap_core.demo.ground_truth import trajectory_errors
-    from binomap_core.demo.synth import synthesize
+    from binomap_core.runtime.demo_synth import synthesize
 
     with tempfile.TemporaryDirectory() as tmp:
         for pair in plugins.registry("nominal_motion").names():
@@ -107,9 +108,9 @@ def accuracy(seeds: int) -> None:
 def time_learn(pair: str, workers: int = 1) -> None:
     """Print the wall time of one synth + learn with the sim verifier (k_max of the skill), its
     rollouts in ``workers`` processes."""
-    from binomap_core.demo.synth import synthesize
-    from binomap_core.stages.learn import learn
-    from binomap_core.verifiers_sim import SimVerifier
+    from binomap_core.runtime.demo_synth import synthesize
+    from binomap_core.runtime.learn import learn
+    from binomap_core.runtime.sim_verifier import SimVerifier
 
     with tempfile.TemporaryDirectory() as tmp:
         synth = synthesize(pair, Path(tmp) / pair, seed=0)

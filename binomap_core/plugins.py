@@ -30,14 +30,15 @@ ALLOW_ENV = "BINOMAP_PLUGINS"
 all; ``none`` loads only the built-ins."""
 
 BUILTIN_PLUGINS: tuple[str, ...] = (
-    "binomap_core.builtin",
+    "binomap_core.runtime.builtin",
     "binomap_core.objects.plugin",
     "binomap_core.perception.plugin",
     "binomap_adapters.plugin",
     "binomap_core.demo.plugin",
-    "binomap_core.tasks.plugin",
-    "binomap_core.nominal.plugin",
-    "binomap_skills.plugin",
+    "binomap_skills.poking.plugin",
+    "binomap_skills.pivoting.plugin",
+    "binomap_skills.pushing.plugin",
+    "binomap_skills.wrapping.plugin",
 )
 """Modules of the built-in plugins, registered through the same manager as third-party ones."""
 

@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 import yaml
 
-from binomap_core.cli.main import main
 from binomap_core.io import load_model, save_model
 from binomap_core.models import BimanualPrimitive
+from binomap_core.perception.scene import perceive_scene_object
+from binomap_core.runtime.cli.main import main
 from binomap_core.scenes.model import load_scene
-from binomap_core.stages.adapt import ADAPT_KEY, perceive_scene_object
+from binomap_core.stages.adapt import ADAPT_KEY
 from tests.conftest import REPO
 from tests.test_adapt import BOWL_SLICE_M, bowl_cloud, bowl_primitive, synthetic_primitive
 

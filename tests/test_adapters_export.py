@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from binomap_adapters.export import to_ros2
-from binomap_core.cli import robot_cmds
 from binomap_core.errors import OutputExistsError
 from binomap_core.io import save_model
 from binomap_core.models import ArmJoints, JointTrajectory
+from binomap_core.runtime.cli import robot_cmds
 
 
 def _trajectory() -> JointTrajectory:

@@ -8,12 +8,12 @@ import numpy as np
 import pybullet_data
 import pytest
 
-from binomap_adapters.base import Embodiment, FingerPads
 from binomap_adapters.robots.dual_xarm6 import DualXarm6
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins
 from binomap_core.errors import SimulationError
 from binomap_core.models import ARMS, Arm, ArmJoints, JointTrajectory, Pose
+from binomap_core.robot.description import Embodiment, FingerPads
 
 ROBOTS = ("dual_panda", "dual_xarm6")
 

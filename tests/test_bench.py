@@ -11,19 +11,19 @@ import numpy as np
 import pytest
 
 from binomap_core import plugins
-from binomap_core.benchmark import environment
-from binomap_core.benchmark.episode import scene_trial, trial_scene
-from binomap_core.benchmark.learning import learn_for_bench
-from binomap_core.benchmark.plan import bench_sizes, plan_trials
-from binomap_core.benchmark.series import SeriesJob, run_bench
-from binomap_core.cli.main import main
-from binomap_core.doctor import dist_version
 from binomap_core.errors import InputError
-from binomap_core.execution.trials import trial_seeds
 from binomap_core.io import save_model
 from binomap_core.models import BimanualPrimitive
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
+from binomap_core.runtime.benchmark import environment
+from binomap_core.runtime.benchmark.episode import scene_trial, trial_scene
+from binomap_core.runtime.benchmark.learning import learn_for_bench
+from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
+from binomap_core.runtime.benchmark.series import SeriesJob, run_bench
+from binomap_core.runtime.cli.main import main
+from binomap_core.runtime.doctor import dist_version
+from binomap_core.runtime.execution.trials import trial_seeds
 from tests.conftest import RESULT_KEYS, TRIAL_KEYS
 from tests.test_bench_support import FIXTURE_PAIR, fixture_primitive
 
@@ -208,7 +208,7 @@ def test_bench_cli_refuses_an_unknown_pair(capsys: pytest.CaptureFixture[str]) -
 def test_a_perception_failure_fails_the_trial_without_physics(
     bench_primitive: BimanualPrimitive, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import binomap_core.benchmark.episode as episode
+    import binomap_core.runtime.benchmark.episode as episode
     from binomap_core.errors import PerceptionError
 
     def blind(*args: object, **kwargs: object) -> None:
@@ -228,15 +228,15 @@ def test_a_perception_failure_fails_the_trial_without_physics(
 
 
 def test_only_learned_primitives_get_the_verifiers_lead(bench_primitive: BimanualPrimitive) -> None:
-    from binomap_core.benchmark.episode import executed_motion
     from binomap_core.models import ContactAdjustmentStep
+    from binomap_core.runtime.benchmark.episode import executed_motion
 
     assert executed_motion(bench_primitive) is bench_primitive
     step = ContactAdjustmentStep(k=1, distance_m=0.005, scale=1.0, success=True, reason="")
     learned = bench_primitive.model_copy(
         update={"provenance": bench_primitive.provenance.model_copy(update={"contact_adjustment": [step]})}
     )
-    from binomap_core.verifiers_sim import LeadSettings
+    from binomap_core.runtime.sim_verifier import LeadSettings
 
     led = executed_motion(learned)
     n = LeadSettings().samples

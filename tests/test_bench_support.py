@@ -11,13 +11,13 @@ from __future__ import annotations
 from pathlib import Path
 
 from binomap_core import plugins
-from binomap_core.benchmark.episode import trial_scene
 from binomap_core.io import save_model
 from binomap_core.models import BimanualPrimitive
 from binomap_core.nominal.model import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
+from binomap_core.perception.scene import perceive_scene_object
+from binomap_core.runtime.benchmark.episode import trial_scene
 from binomap_core.scenes.model import SceneFile
-from binomap_core.stages.adapt import perceive_scene_object
 
 ORIGIN = TrialPlacement(0.0, 0.0, 0.0)
 FIXTURE_PAIR = "wrapping-ball"

@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 
 from binomap_core import __version__
-from binomap_core.cli.main import main
 from binomap_core.io import save_model
 from binomap_core.models import BimanualPrimitive
+from binomap_core.runtime.cli.main import main
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:

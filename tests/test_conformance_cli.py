@@ -6,8 +6,8 @@ import argparse
 
 import pytest
 
-from binomap_core.cli import robot_cmds
 from binomap_core.errors import UnknownPluginError
+from binomap_core.runtime.cli import robot_cmds
 
 
 def _parse(*argv: str) -> argparse.Namespace:

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from binomap_core import files, plugins
-from binomap_core.cli.main import main
 from binomap_core.demo.loader import frame_path, load_demo
-from binomap_core.demo.testing import SyntheticDemo, build_demo
 from binomap_core.demo.trackers import KeypointsTracker, read_keypoints
 from binomap_core.errors import InputError
+from binomap_core.runtime.cli.main import main
+from binomap_core.runtime.demo_builder import SyntheticDemo, build_demo
 
 
 @pytest.fixture(scope="session")

@@ -8,9 +8,9 @@ from scipy.spatial.transform import Rotation
 
 from binomap_core import plugins
 from binomap_core.models import BimanualPrimitive, PoseTrajectory, Provenance
+from binomap_core.runtime.learn import IDLE_HAND_FRAME
 from binomap_core.stages.contact import inter_arm_unit
 from binomap_core.stages.embodiment import fit_to_fingers
-from binomap_core.stages.learn import IDLE_HAND_FRAME
 from tests.test_contact_adjust import _primitive
 
 

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from binomap_core import plugins
-from binomap_core.cli.main import main
 from binomap_core.io import save_model
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
-from binomap_core.tasks.pairs import BALL_CARRY_XY_M
+from binomap_core.runtime.cli.main import main
+from binomap_skills.wrapping.pairs import BALL_CARRY_XY_M
 from tests.test_bench_support import fixture_primitive, scene_file
 
 MOVED = TrialPlacement(0.015, -0.01, 0.0)

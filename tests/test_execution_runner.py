@@ -10,18 +10,18 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from binomap_core import plugins
-from binomap_core.cli.main import main
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
-from binomap_core.execution import RolloutRunner, TrialSpec
-from binomap_core.execution.clearance import tilt_away
-from binomap_core.execution.runner import RunnerSettings, _spawn
-from binomap_core.execution.trials import run_series, sample_placement, trial_seeds
-from binomap_core.execution.video import FrameRecorder, VideoSettings
 from binomap_core.models import BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
+from binomap_core.runtime.cli.main import main
+from binomap_core.runtime.execution import RolloutRunner, TrialSpec
+from binomap_core.runtime.execution.clearance import tilt_away
+from binomap_core.runtime.execution.runner import RunnerSettings, _spawn
+from binomap_core.runtime.execution.trials import run_series, sample_placement, trial_seeds
+from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
 from binomap_core.tasks import get_task_pair
-from binomap_core.tasks.pairs import BALL_CARRY_XY_M
+from binomap_skills.wrapping.pairs import BALL_CARRY_XY_M
 from tests.conftest import TRIAL_KEYS
 from tests.test_adapt import box_cloud, synthetic_primitive
 
@@ -104,7 +104,7 @@ def test_the_arms_approach_together_and_one_at_a_time_when_together_they_meet(
 
 
 def test_a_via_configuration_whose_line_leaves_the_box_comes_last(runner: RolloutRunner) -> None:
-    from binomap_core.execution.approach import ApproachSettings, _line_configurations, via_configuration
+    from binomap_planners.approach import ApproachSettings, _line_configurations, via_configuration
 
     arm, s = runner.ik.arms["right"], ApproachSettings()
     home = runner.adapter.embodiment.arms["right"].home

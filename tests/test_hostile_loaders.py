@@ -16,12 +16,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from binomap_core.cli.main import main
 from binomap_core.demo.loader import load_demo
-from binomap_core.demo.testing import SceneNoise, build_demo
 from binomap_core.errors import BinomapError
 from binomap_core.files import validate_path
 from binomap_core.io import load_model
+from binomap_core.runtime.cli.main import main
+from binomap_core.runtime.demo_builder import SceneNoise, build_demo
 from binomap_core.stages.real_import import COLUMNS, import_trajectory_csv
 from binomap_core.stages.refine import refine
 from binomap_core.stages.trajectories import CoarseTrajectory, RefinedTrajectory

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from binomap_core import plugins
+from binomap_core.geometry.keyframes import STEP_M, STEP_RAD, HandKey, KeyTimeline, minimum_jerk, tcp_rotation
 from binomap_core.models import ARMS
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
-from binomap_core.nominal.keyframes import STEP_M, STEP_RAD, HandKey, KeyTimeline, minimum_jerk, tcp_rotation
 from binomap_core.objects import get_category
 from binomap_core.tasks import get_task_pair
 

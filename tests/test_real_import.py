@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from binomap_core.cli.main import main
 from binomap_core.errors import InputError
 from binomap_core.io import load_model
+from binomap_core.runtime.cli.main import main
 from binomap_core.stages.real_import import import_trajectory_csv
 from binomap_core.stages.refine import refine
 from binomap_core.stages.trajectories import CoarseTrajectory, RefinedTrajectory

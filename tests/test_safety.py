@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from binomap_adapters.backend import ExecutionBackend, ExecutionLog
-from binomap_adapters.base import RobotAdapter
 from binomap_adapters.conformance.suite import bimanual_path, hand_frame, hand_pose
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins
 from binomap_core.errors import BinomapError, UnsafeTrajectory
 from binomap_core.models import ARMS, ArmJoints, JointTrajectory, Pose, PoseTrajectory
+from binomap_core.robot.description import RobotAdapter
 from binomap_planners.collision import collision_world
 from binomap_planners.ik import BimanualIK
 from binomap_planners.pipeline import WorldMotion, plan_joint_trajectory

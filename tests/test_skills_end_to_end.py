@@ -11,11 +11,11 @@ from collections.abc import Iterator
 import pytest
 
 from binomap_core import plugins
-from binomap_core.benchmark.episode import run_episode, trial_scene
-from binomap_core.benchmark.learning import learn_for_bench
-from binomap_core.benchmark.plan import bench_sizes, plan_trials
-from binomap_core.execution import RolloutRunner
 from binomap_core.models import BimanualPrimitive
+from binomap_core.runtime.benchmark.episode import run_episode, trial_scene
+from binomap_core.runtime.benchmark.learning import learn_for_bench
+from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
+from binomap_core.runtime.execution import RolloutRunner
 from binomap_core.tasks import TaskPair, get_task_pair
 from tests.test_tasks_pairs import EXPECTED
 

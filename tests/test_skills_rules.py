@@ -10,10 +10,11 @@ import pytest
 
 from binomap_core import plugins
 from binomap_core.models import SkillCategory
+from binomap_core.runtime.learn import skill_settings
+from binomap_core.skill.base import Skill, path_length, plane_residual
 from binomap_core.stages.adapt import SizeRule
 from binomap_core.stages.contact import ContactSettings
-from binomap_core.stages.refine import RefineSettings, skill_settings
-from binomap_skills.base import Skill, path_length, plane_residual
+from binomap_core.stages.refine import RefineSettings
 from tests.test_adapt import bowl_primitive
 
 EXPECTED = {

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from binomap_core.cli.main import main
 from binomap_core.demo.loader import load_demo
-from binomap_core.demo.testing import SceneNoise, SyntheticDemo, build_demo
 from binomap_core.io import load_model
 from binomap_core.models import PoseTrajectory
+from binomap_core.runtime.cli.main import main
+from binomap_core.runtime.demo_builder import SceneNoise, SyntheticDemo, build_demo
 from binomap_core.stages.extract import ExtractSettings, extract, mask_cloud
 from binomap_core.stages.hand_pose import canonical_hand_joints, contact_point, hand_rotation
 from binomap_core.stages.trajectories import CoarseTrajectory

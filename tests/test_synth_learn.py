@@ -10,17 +10,18 @@ import numpy as np
 import pytest
 
 from binomap_core import plugins
-from binomap_core.cli.main import main
 from binomap_core.demo.ground_truth import trajectory_errors
 from binomap_core.demo.loader import load_demo
-from binomap_core.demo.synth import SynthResult, synthesize
 from binomap_core.io import load_model
 from binomap_core.models import BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal.model import NominalMotion, TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
+from binomap_core.runtime.cli.main import main
+from binomap_core.runtime.demo_synth import SynthResult, synthesize
+from binomap_core.runtime.learn import skill_settings
+from binomap_core.runtime.sim_verifier import SimVerifier, base_placement, with_lead
 from binomap_core.stages.extract import extract
-from binomap_core.stages.refine import refine, skill_settings
-from binomap_core.verifiers_sim import SimVerifier, base_placement, with_lead
+from binomap_core.stages.refine import refine
 
 PAIRS = ("wrapping-ball", "pivoting-box", "wrapping-basket")
 
@@ -172,7 +173,7 @@ def test_learning_with_a_worker_pool_gives_the_same_primitive(
 
 
 def test_the_absent_arm_of_a_single_arm_skill_waits_above_its_own_side() -> None:
-    from binomap_core.stages.learn import IDLE_HEIGHT_M, _idle_pose
+    from binomap_core.runtime.learn import IDLE_HEIGHT_M, _idle_pose
 
     pose = _idle_pose("left", np.array([0.02, -0.01, 0.05]))
     assert pose.position == pytest.approx([0.02, 0.28, IDLE_HEIGHT_M])

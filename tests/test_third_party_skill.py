@@ -61,7 +61,9 @@ def test_the_project_venv_is_untouched(venv_python: Path) -> None:
 
 
 def test_plugins_lists_the_skill_with_its_distribution(venv_python: Path) -> None:
-    rows = json.loads(_run(venv_python, "-m", "binomap_core.cli.main", "plugins", "--json").stdout)["plugins"]
+    rows = json.loads(_run(venv_python, "-m", "binomap_core.runtime.cli.main", "plugins", "--json").stdout)[
+        "plugins"
+    ]
     mine = {(r["kind"], r["name"]) for r in rows if r["distribution"] == "binomap-tilting"}
     assert mine == {("skill", "tilting"), ("task_pair", "tilting-box"), ("nominal_motion", "tilting-box")}
     assert ("skill", "pivoting") in {(r["kind"], r["name"]) for r in rows}
@@ -78,7 +80,7 @@ def test_the_skill_runs_through_binomap_adapt(venv_python: Path, tmp_path: Path)
     done = _run(
         venv_python,
         "-m",
-        "binomap_core.cli.main",
+        "binomap_core.runtime.cli.main",
         "adapt",
         prim,
         "--object-cloud",

@@ -10,8 +10,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from binomap_adapters.base import RobotAdapter
 from binomap_core.models import Arm, JointTrajectory
+from binomap_core.robot.description import RobotAdapter
 from binomap_planners.safety import BackendKind, SafetyReport, SafetySettings, check_trajectory
 
 

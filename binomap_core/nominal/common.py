@@ -11,8 +11,8 @@ from collections.abc import Mapping
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from binomap_core.geometry.keyframes import HandKey, tcp_rotation
 from binomap_core.models import Arm, ObjectGeometry
-from binomap_core.nominal.keyframes import HandKey, tcp_rotation
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 

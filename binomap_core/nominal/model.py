@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from binomap_adapters.base import ArmSpec, RobotAdapter
 from binomap_core.models import BimanualPrimitive
+from binomap_core.robot.description import ArmSpec, RobotAdapter
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,7 @@ import numpy as np
 
 from binomap_core import plugins
 from binomap_core.models import BimanualPrimitive, PoseTrajectory
-from binomap_core.stages.contact import measuring_directions
-from binomap_core.stages.learn import surface_offset
+from binomap_core.stages.contact import ContactSettings, Rule, measuring_directions
 
 
 def fit_to_fingers(primitive: BimanualPrimitive, robot: str) -> BimanualPrimitive:
@@ -43,3 +42,22 @@ def fit_to_fingers(primitive: BimanualPrimitive, robot: str) -> BimanualPrimitiv
         for arm, direction in measuring_directions(primitive, cloud, rule, settings).items()
     }
     return primitive.model_copy(update=update)
+
+
+def surface_offset(
+    primitive: BimanualPrimitive, rule: Rule, robot: str, cloud: np.ndarray, settings: ContactSettings
+) -> float:
+    """The distance from the TCP to the robot's finger surface that faces the object at t_s [m].
+
+    Eq. 4's target distance d_k is measured from that surface, so the robot's fingers (not the
+    human's contact point) end up d_k from o_base. The directions are the rule's measuring
+    directions (:func:`~binomap_core.stages.contact.measuring_directions`, with the skill's contact
+    ``settings``): the inter-arm line, or the way to the object when it lies in front of the hands.
+    """
+    adapter = plugins.get("robot", robot)
+    directions = measuring_directions(primitive, cloud, rule, settings)
+    offsets = [
+        adapter.contact_surface_offset(arm, primitive.arm(arm).rotations()[0].as_matrix(), toward)
+        for arm, toward in directions.items()
+    ]
+    return float(np.mean(offsets))

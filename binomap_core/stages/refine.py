@@ -57,7 +57,7 @@ class RefineSettings:
         rate_hz: rate of the output timeline [Hz] (0: the coarse trajectory's fps).
         level_grip: set both arms' heights to their mean at every sample, the motion pattern of
             a squeeze that carries a body between the hands at one height (declared by the bowl
-            flip, see :data:`binomap_core.tasks.pairs.BOWL_LEVEL_GRIP`). Only two-arm
+            flip, see :data:`binomap_skills.pivoting.pairs.BOWL_LEVEL_GRIP`). Only two-arm
             trajectories are levelled.
     """
 
@@ -300,24 +300,6 @@ def refine_arm(
         [float(t) for t in key_times] if settings.smooth_pose else [],
     )
     return refined, report
-
-
-def skill_settings(skill: str | None, category: str | None = None) -> RefineSettings:
-    """The smoothing settings ``learn`` uses for a demonstration of the registered skill ``skill``:
-    the skill's hyperparameters, overridden by those of its task pair on object ``category`` when
-    given (the face-down basket's ``n_anchors``); the defaults when ``skill`` is ``None``.
-
-    Raises:
-        UnknownPluginError: no such skill or task pair is registered.
-    """
-    if skill is None:
-        return RefineSettings()
-    from binomap_core import plugins
-    from binomap_core.tasks.model import find_task_pair
-
-    overrides = {} if category is None else find_task_pair(skill, category).hyperparameter_overrides()
-    settings: RefineSettings = plugins.get("skill", skill).refine_settings(overrides)
-    return settings
 
 
 def uniform_timeline(t_s: float, t_e: float, rate_hz: float) -> np.ndarray:

@@ -76,6 +76,10 @@ class PlacementRange:
             raise ValueError("placement half ranges must be non-negative")
 
 
+YAWED = PlacementRange(half_yaw_rad=math.radians(15.0))
+"""Placements of objects whose yaw matters: +-3 cm and +-15 deg."""
+
+
 @dataclass(frozen=True)
 class TaskPair:
     """One object-task pair, defined once and referenced by skills, nominal motions and benchmarks.

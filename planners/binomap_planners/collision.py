@@ -14,9 +14,9 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from binomap_adapters.base import RobotAdapter
 from binomap_core.errors import UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, JointTrajectory
+from binomap_core.robot.description import RobotAdapter
 
 
 @dataclass(frozen=True)

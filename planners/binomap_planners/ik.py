@@ -16,10 +16,10 @@ import numpy as np
 import placo
 from scipy.spatial.transform import Rotation, Slerp
 
-from binomap_adapters.base import ArmSpec, RobotAdapter
-from binomap_adapters.frames import invert
 from binomap_core.errors import UnreachablePose
 from binomap_core.models import ARMS, Arm, Pose
+from binomap_core.robot.description import ArmSpec, RobotAdapter
+from binomap_core.robot.frames import invert
 
 
 @dataclass(frozen=True)

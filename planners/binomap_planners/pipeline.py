@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from binomap_adapters.base import RobotAdapter
 from binomap_core.errors import UnreachablePose
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, JointTrajectory, PoseTrajectory
+from binomap_core.robot.description import RobotAdapter
 from binomap_planners.collision import CollisionSettings, check_collisions
 from binomap_planners.ik import ArmIKResult, BimanualIK, IKSettings
 from binomap_planners.timing import TimingError, TimingSettings, time_joint_path

@@ -29,9 +29,9 @@ from typing import Literal
 
 import numpy as np
 
-from binomap_adapters.base import RobotAdapter, WorkspaceBox
 from binomap_core.errors import BinomapError, UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
+from binomap_core.robot.description import RobotAdapter, WorkspaceBox
 from binomap_planners.collision import CollisionSettings, check_configurations, collision_world
 
 BackendKind = Literal["simulation", "real"]

@@ -29,9 +29,9 @@ import ruckig
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import maximum_filter1d
 
-from binomap_adapters.base import RobotAdapter
 from binomap_core.errors import BinomapError
 from binomap_core.models import ARMS, Arm, ArmJoints, JointTrajectory
+from binomap_core.robot.description import RobotAdapter
 
 
 class TimingError(BinomapError):

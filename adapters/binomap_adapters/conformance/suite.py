@@ -8,11 +8,11 @@ import itertools
 import numpy as np
 import pytest
 
-from binomap_adapters.base import RobotAdapter
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, PoseTrajectory
+from binomap_core.robot.description import RobotAdapter
 from binomap_planners.collision import QUERY_RANGE_M, CollisionWorld, check_collisions, collision_world
 from binomap_planners.ik import BimanualIK
 from binomap_planners.pipeline import PlannedMotion, WorldMotion, plan_joint_trajectory

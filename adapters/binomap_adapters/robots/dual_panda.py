@@ -11,9 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from binomap_adapters.base import ArmSpec, BoxSpec, Embodiment, GripperSpec, RobotAdapter, WorkspaceBox
-from binomap_adapters.frames import TaskFrameMapping, rigid
 from binomap_adapters.robots.common import data_path, translation, yaw_pose
+from binomap_core.robot.description import (
+    ArmSpec,
+    BoxSpec,
+    Embodiment,
+    GripperSpec,
+    RobotAdapter,
+    WorkspaceBox,
+)
+from binomap_core.robot.frames import TaskFrameMapping, rigid
 
 TABLE_TOP_M = 0.60
 """Height of the table top above the floor [m]."""

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from binomap_adapters.base import (
+from binomap_adapters.robots.common import data_path, translation, yaw_pose
+from binomap_core.robot.description import (
     ArmSpec,
     BoxSpec,
     Embodiment,
@@ -19,8 +20,7 @@ from binomap_adapters.base import (
     RobotAdapter,
     WorkspaceBox,
 )
-from binomap_adapters.frames import TaskFrameMapping, rigid
-from binomap_adapters.robots.common import data_path, translation, yaw_pose
+from binomap_core.robot.frames import TaskFrameMapping, rigid
 
 TABLE_TOP_M = 0.60
 """Height of the table top above the floor [m]."""

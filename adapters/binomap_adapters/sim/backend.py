@@ -18,9 +18,9 @@ from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog
-from binomap_adapters.base import BoxSpec, RobotAdapter
 from binomap_core.errors import SimulationError
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
+from binomap_core.robot.description import BoxSpec, RobotAdapter
 
 
 @dataclass(frozen=True)

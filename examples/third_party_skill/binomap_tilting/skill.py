@@ -9,8 +9,8 @@ import numpy as np
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
+from binomap_core.skill.base import Skill
 from binomap_core.stages.adapt import AdaptSettings, Resized, SizeMeasure, approach_direction
-from binomap_skills.base import Skill
 
 
 class TiltingSkill(Skill):

@@ -1,6 +1,0 @@
-"""Rollouts of bimanual motions in PyBullet: scene, approach / primitive / retreat, settling, judging."""
-
-from binomap_core.execution.results import ObjectPose, TrialResult
-from binomap_core.execution.runner import RolloutRunner, TrialSpec
-
-__all__ = ["ObjectPose", "RolloutRunner", "TrialResult", "TrialSpec"]

@@ -1,0 +1,109 @@
+"""``binomap bench``: learn a primitive from a synthetic demonstration, then run seeded trials."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Iterable
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from binomap_core.runtime.cli.common import CommandResult, add_output_options, progress
+
+if TYPE_CHECKING:
+    from binomap_core.runtime.execution.results import TrialResult
+
+
+def _bench(args: argparse.Namespace) -> CommandResult:
+    from binomap_core.errors import InputError
+    from binomap_core.io import load_model
+    from binomap_core.models import BimanualPrimitive
+    from binomap_core.runtime.benchmark import environment
+    from binomap_core.runtime.benchmark.learning import learn_for_bench
+    from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
+    from binomap_core.runtime.benchmark.series import SeriesJob, run_bench
+    from binomap_core.runtime.cli.objects_cmd import parse_size
+    from binomap_core.tasks.model import find_task_pair
+
+    if args.workers < 1:
+        raise InputError("--workers must be at least 1", field="--workers")
+    pair = find_task_pair(args.skill, args.object)
+    sizes = bench_sizes(pair, args.level, [parse_size(s) for s in args.size or []])
+    trials = plan_trials(pair, sizes, args.trials, args.seed)
+    tic = time.perf_counter()
+    if args.primitive is not None:
+        if args.ablate is not None:
+            raise InputError("--ablate acts on learning: it cannot be combined with --primitive")
+        primitive = load_model(BimanualPrimitive, args.primitive)
+        if primitive.skill != pair.skill:
+            raise InputError(
+                f"the primitive is a '{primitive.skill}' primitive, not '{pair.skill}'", path=args.primitive
+            )
+    else:
+        primitive = learn_for_bench(
+            pair.skill, pair.category, args.robot, args.seed, args.ablate, args.workers
+        )
+    learn_s = time.perf_counter() - tic
+    job = SeriesJob(primitive, pair.name, args.robot, args.level, args.perception, args.video)
+
+    def bar(items: Iterable[TrialResult], total: int) -> Iterable[TrialResult]:
+        return progress(items, total, desc=f"{pair.name} {args.level} on {args.robot}")
+
+    series = run_bench(job, trials, args.workers, bar)
+    data = {
+        **series.to_dict(),
+        "seed": args.seed,
+        "ablate": args.ablate,
+        "perception": args.perception,
+        "sizes": {s.name: s.size for s in sizes},
+        "learn_s": learn_s,
+        "learn_verified": any(step.success for step in primitive.provenance.contact_adjustment),
+        "contact_adjustment": [step.model_dump() for step in primitive.provenance.contact_adjustment],
+        "primitive": str(args.primitive) if args.primitive is not None else "learned",
+        "environment": environment.describe(),
+    }
+    tally = ", ".join(f"{reason} x{n}" for reason, n in series.failure_tally()) or "none"
+    n = len(series.results)
+    text = (
+        f"{pair.name} ({args.level}) on {args.robot}: {series.successes}/{n} ({100 * series.success_rate:.1f} %), "
+        f"{sum(r.wall_s for r in series.results) / n:.2f} s per trial, learning {learn_s:.1f} s; failures: {tally}"
+    )
+    return CommandResult(data, text)
+
+
+def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``bench``."""
+    from binomap_core.runtime.benchmark.learning import ABLATIONS
+    from binomap_core.runtime.benchmark.levels import BENCH_LEVELS
+
+    p = sub.add_parser("bench", help="learn a primitive from a synthetic demo and measure its success rate")
+    p.add_argument("--skill", required=True, help="skill name (poking, pivoting, pushing, wrapping)")
+    p.add_argument("--object", required=True, help="object category of the task pair")
+    p.add_argument("--robot", default="dual_panda", help="robot embodiment (default: dual_panda)")
+    p.add_argument(
+        "--level",
+        choices=BENCH_LEVELS,
+        default="instance",
+        help="instance: seeded placements of the base instance; category: the other instances (default instance)",
+    )
+    p.add_argument("--trials", type=int, default=30, help="trials (per size at category level; default 30)")
+    p.add_argument(
+        "--seed", type=int, default=0, help="series seed; learning and trial seeds derive from it (default 0)"
+    )
+    p.add_argument(
+        "--size",
+        action="append",
+        help="category level: an instance name or k=v,... size parameters [m]; repeatable (default: every non-base instance)",
+    )
+    p.add_argument("--ablate", choices=ABLATIONS, help="switch one learning component off")
+    p.add_argument("--primitive", type=Path, help="use this learned primitive instead of learning one")
+    p.add_argument("--perception", default="sim", help="perception backend of stage 3 (default sim)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="worker processes, for learning's verification rollouts and for the trials (default 1)",
+    )
+    p.add_argument("--video", type=Path, help="write one MP4 per trial into this directory")
+    add_output_options(p)
+    p.set_defaults(handler=_bench)

@@ -1,0 +1,76 @@
+"""Entry point of the ``binomap`` console script.
+
+Each subcommand lives in a module listed in :data:`COMMAND_MODULES`; the module's
+``add_parsers(subparsers)`` adds its parsers and sets ``handler`` on each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import traceback
+from collections.abc import Sequence
+
+from binomap_core import __version__
+from binomap_core.errors import BinomapError
+from binomap_core.runtime.cli.common import emit
+from binomap_core.runtime.cli.streams import native_stdout_to_stderr
+
+COMMAND_MODULES: tuple[str, ...] = (
+    "binomap_core.runtime.cli.info",
+    "binomap_core.runtime.cli.robot_cmds",
+    "binomap_core.runtime.cli.learn_cmds",
+    "binomap_core.runtime.cli.demo_cmd",
+    "binomap_core.runtime.cli.objects_cmd",
+    "binomap_core.runtime.cli.adapt_cmd",
+    "binomap_core.runtime.cli.nominal_cmd",
+    "binomap_core.runtime.cli.execute_cmd",
+    "binomap_core.runtime.cli.bench_cmd",
+)
+"""Modules that contribute subcommands, in help order."""
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with exit code 2 and one line for usage errors (its default is the same code)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"binomap: error: {message} (see '{self.prog} --help')\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full ``binomap`` parser with every subcommand."""
+    parser = _Parser(prog="binomap", description="Bimanual non-prehensile manipulation primitives (BiNoMaP).")
+    parser.add_argument("--version", action="version", version=f"binomap {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the full traceback of an error")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for modname in COMMAND_MODULES:
+        importlib.import_module(modname).add_parsers(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 1 a check failed, 2 an error)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "handler", None) is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    try:
+        with native_stdout_to_stderr():
+            result = args.handler(args)
+        return emit(result, args)
+    except BinomapError as exc:
+        if args.debug:
+            traceback.print_exc()
+        sys.stderr.write(f"binomap: error: {exc}\n")
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        sys.stderr.write("binomap: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,232 @@
+"""The :class:`Skill` base class: what a skill plugin declares to stages 2 and 3.
+
+A skill is registered through the hook ``binomap_skills`` and declares
+
+- ``name``, ``category`` (:class:`SkillCategory`) and ``primary_arm`` (for a single-arm skill its
+  handedness, ``"left"`` or ``"right"``; ``None`` for cooperative skills);
+- ``task_pairs``: the names of the registered task pairs it serves (hook ``binomap_task_pairs``);
+- ``hyperparameters``: its serialisable defaults (stage 2's smoothing ``n_anchors``, ... and contact
+  adjustment ``d1_m``, ``gamma``, ..., and stage 3's bounds), turned into settings by
+  :meth:`Skill.refine_settings`, :meth:`Skill.contact_settings` and :meth:`Skill.adapt_settings`;
+- its **motion-pattern constraints** (:meth:`Skill.check_constraints`: every arm coplanar, plus
+  the skill's own :meth:`Skill.motion_constraints`);
+- its **parameterisation rule**: the characteristic dimension is measured on the horizontal slice
+  at the initial contact height along :meth:`Skill.measuring_direction` (default: the inter-arm
+  direction p^L_ts - p^R_ts), and δ_size modulates the verified primitive through
+  :meth:`Skill.resize` (default: the built-in ``size_rule``, see
+  :class:`~binomap_core.stages.adapt.SizeRule`);
+- its **adaptation rule** for new placements (:meth:`Skill.yaw_matters`: dx, dy and yaw for
+  objects whose orientation on the table matters, dx, dy only for bodies of revolution; default:
+  the object category's ``yaw_defined``).
+
+The contact-height rule is the same for every skill: heights above the table are scaled by the new
+object's height ratio (see :mod:`binomap_core.stages.adapt`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import ClassVar, TypeVar
+
+import numpy as np
+
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
+from binomap_core.models.primitive import HyperValue
+from binomap_core.stages.adapt import (
+    AdaptSettings,
+    Resized,
+    SizeMeasure,
+    SizeRule,
+    apply_size_rule,
+    inter_arm_direction,
+)
+from binomap_core.stages.contact import DEFAULT_RULE, RULES, ContactSettings, Rule
+from binomap_core.stages.refine import RefineSettings
+
+COPLANAR_TOLERANCE_M = 0.01
+"""Default largest distance of an arm's waypoint from that arm's best-fit plane [m]."""
+
+S = TypeVar("S")
+
+
+def plane_residual(positions: np.ndarray) -> float:
+    """Largest distance of the points (T,3) from their least-squares plane [m] (0 for < 4 points)."""
+    pts = np.asarray(positions, dtype=np.float64)
+    if len(pts) < 4:
+        return 0.0
+    centred = pts - pts.mean(axis=0)
+    normal = np.linalg.svd(centred, full_matrices=False)[2][-1]
+    return float(np.abs(centred @ normal).max())
+
+
+def path_length(positions: np.ndarray) -> float:
+    """Length of the polyline through the points (T,3) [m]."""
+    return float(np.linalg.norm(np.diff(np.asarray(positions), axis=0), axis=1).sum())
+
+
+def _settings(cls: type[S], values: Mapping[str, HyperValue]) -> S:
+    names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    return cls(**{k: v for k, v in values.items() if k in names})
+
+
+class Skill(ABC):
+    """Base class of a skill plugin (hook ``binomap_skills``).
+
+    Subclasses set the class attributes below and implement :meth:`motion_constraints`.
+
+    Attributes:
+        name: unique registry name.
+        description: one line for people.
+        category: the skill category.
+        primary_arm: the manipulating arm (single arm: the handedness), ``None`` if cooperative.
+        task_pairs: names of the task pairs the skill serves.
+        size_rule: the built-in rule :meth:`resize` applies (a skill that overrides
+            :meth:`resize` may name its own rule here).
+        hyperparameters: serialisable defaults (see :meth:`default_hyperparameters`).
+        override: replace a registration of the same name on purpose.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    category: ClassVar[SkillCategory]
+    primary_arm: ClassVar[Arm | None] = None
+    task_pairs: ClassVar[tuple[str, ...]] = ()
+    size_rule: ClassVar[SizeRule | str]
+    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {}
+    override: ClassVar[bool] = False
+
+    def __init__(self) -> None:
+        if not self.name:
+            raise ValueError(f"{type(self).__name__} must set a name")
+        if (self.category is SkillCategory.COOPERATIVE) != (self.primary_arm is None):
+            raise ValueError(
+                f"skill '{self.name}': cooperative skills have no primary arm, the others need one"
+            )
+        if self.primary_arm is not None and self.primary_arm not in ARMS:
+            raise ValueError(f"skill '{self.name}': primary_arm must be 'left' or 'right'")
+
+    # ------------------------------------------------------------------ hyperparameters
+    def default_hyperparameters(self) -> dict[str, HyperValue]:
+        """The defaults: stage 2's smoothing settings, contact rule and contact settings, stage 3's
+        bounds, then the skill's own (which may override any of them, e.g. ``n_anchors``)."""
+        contact = ContactSettings()
+        adapt = AdaptSettings()
+        base: dict[str, HyperValue] = {
+            **RefineSettings().as_hyperparameters(),
+            "contact_rule": DEFAULT_RULE[self.category],
+            "size_rule": str(self.size_rule),
+            "coplanar_tolerance_m": COPLANAR_TOLERANCE_M,
+            # surface_offset_m is the robot's (its fingers' size), set by learning from the adapter
+            **{
+                f.name: getattr(contact, f.name)
+                for f in dataclasses.fields(contact)
+                if f.name != "surface_offset_m"
+            },
+            **{f.name: getattr(adapt, f.name) for f in dataclasses.fields(adapt)},
+        }
+        return {**base, **self.hyperparameters}
+
+    def _values(self, overrides: Mapping[str, HyperValue] | None) -> dict[str, HyperValue]:
+        return {**self.default_hyperparameters(), **(overrides or {})}
+
+    def contact_rule(self, overrides: Mapping[str, HyperValue] | None = None) -> Rule:
+        """Stage 2's Eq. 4 rule (``primary_support``, ``symmetric`` or ``single_arm``).
+
+        Raises:
+            ValueError: the hyperparameter names no rule.
+        """
+        rule = str(self._values(overrides)["contact_rule"])
+        for known in RULES:
+            if rule == known:
+                return known
+        raise ValueError(f"skill '{self.name}': unknown contact_rule '{rule}' (rules: {', '.join(RULES)})")
+
+    def refine_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> RefineSettings:
+        """Stage 2's smoothing settings from the hyperparameters (``overrides`` win)."""
+        return _settings(RefineSettings, self._values(overrides))
+
+    def contact_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> ContactSettings:
+        """Stage 2's settings from the hyperparameters (``overrides`` win, e.g. a primitive's own)."""
+        return _settings(ContactSettings, self._values(overrides))
+
+    def adapt_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> AdaptSettings:
+        """Stage 3's settings from the hyperparameters (``overrides`` win)."""
+        return _settings(AdaptSettings, self._values(overrides))
+
+    # ------------------------------------------------------------------ constraints
+    def check_constraints(self, primitive: BimanualPrimitive) -> list[str]:
+        """Violations of the skill's motion pattern by ``primitive`` (empty when it conforms).
+
+        Common checks: the primitive's skill, category and primary arm are the skill's, and every
+        arm that moves lies in one plane within ``coplanar_tolerance_m``; then
+        :meth:`motion_constraints`.
+        """
+        out: list[str] = []
+        if primitive.skill != self.name:
+            out.append(f"primitive is of skill '{primitive.skill}', not '{self.name}'")
+        if primitive.category is not self.category:
+            out.append(f"category is {primitive.category.value}, the skill's is {self.category.value}")
+        if primitive.primary_arm != self.primary_arm:
+            out.append(f"primary arm is {primitive.primary_arm}, the skill's is {self.primary_arm}")
+        tolerance = float(self._values(primitive.hyperparameters)["coplanar_tolerance_m"])
+        for arm in self.moving_arms():
+            residual = plane_residual(primitive.arm(arm).positions)
+            if residual > tolerance:
+                out.append(
+                    f"{arm} arm is not coplanar ({residual * 1000:.1f} mm > {tolerance * 1000:.1f} mm)"
+                )
+        return out + self.motion_constraints(primitive)
+
+    def moving_arms(self) -> tuple[Arm, ...]:
+        """The arms that manipulate (single arm: only the primary)."""
+        if self.category is SkillCategory.SINGLE_ARM and self.primary_arm is not None:
+            return (self.primary_arm,)
+        return ARMS
+
+    @abstractmethod
+    def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
+        """The skill's own motion-pattern violations by ``primitive`` (empty when it conforms)."""
+
+    # ------------------------------------------------------------------ stage 3 rules
+    def yaw_matters(self, category: str | None) -> bool:
+        """Whether new placements of a ``category`` object adapt by yaw too (default: the registered
+        category's ``yaw_defined``; an unnamed object is treated as yaw-defined)."""
+        if category is None:
+            return True
+        from binomap_core import plugins
+
+        return bool(plugins.get("object_category", category).yaw_defined)
+
+    def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
+        """Eq. 5's direction: p^L_ts - p^R_ts made horizontal (3,) [-]."""
+        return inter_arm_direction(primitive)
+
+    def resize(
+        self,
+        primitive: BimanualPrimitive,
+        delta_size_m: float,
+        direction: np.ndarray,
+        settings: AdaptSettings,
+        size: SizeMeasure | None = None,
+    ) -> Resized:
+        """The parameterisation rule: ``size_rule`` applied once with δ_size [m] along ``direction``
+        (``size``, both objects' measures, for a rule that needs more than δ_size).
+
+        Raises:
+            ValueError: ``size_rule`` is not a built-in :class:`SizeRule` (override this method).
+        """
+        rule = SizeRule(str(self._values(primitive.hyperparameters)["size_rule"]))
+        return apply_size_rule(rule, primitive, delta_size_m, direction, settings, size)
+
+    def summary(self) -> dict[str, HyperValue]:
+        """The skill's declarations as JSON-ready values (for ``binomap show`` and docs)."""
+        return {
+            "name": self.name,
+            "category": self.category.value,
+            "primary_arm": self.primary_arm or "",
+            "size_rule": str(self.size_rule),
+            "contact_rule": self.contact_rule(),
+            "task_pairs": ",".join(self.task_pairs),
+        }

@@ -1,0 +1,52 @@
+"""Poking (single arm with handedness): upright a toppled cup or mug by hooking its inner wall
+through the mouth. The other arm stays parked."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import ClassVar
+
+import numpy as np
+
+from binomap_core.models import Arm, BimanualPrimitive, SkillCategory
+from binomap_core.models.primitive import HyperValue
+from binomap_core.skill.base import Skill, path_length
+from binomap_core.stages.adapt import SizeRule, approach_direction
+
+
+class PokingSkill(Skill):
+    """Single-arm poking. Size rule: the arm is translated along its approach direction by -δ/2
+    (δ measured along that direction) and its arc scaled by (D + δ) / D, and it is carried on with
+    the object as that tips over its far bottom edge (``tip_carry``); placement: dx, dy and yaw (the
+    toppled object's mouth direction)."""
+
+    name = "poking"
+    description = "upright a toppled cup or mug by hooking the inner wall through the mouth (one arm)"
+    category = SkillCategory.SINGLE_ARM
+    primary_arm = "right"
+    task_pairs = ("poking-cup", "poking-mug")
+    size_rule = SizeRule.APPROACH_SHIFT
+    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"idle_travel_m": 0.02, "tip_carry": True}
+    """``tip_carry``: translated with the contact alone, a poke of a larger mug ended on its stood
+    rim (the jumbo mug 0/10, over-compression); carried on, 60/60 over the mug's category and 57/60
+    over the cup's, as before (10 trials per instance, seed 0)."""
+
+    def yaw_matters(self, category: str | None) -> bool:
+        """Always: a toppled cup or mug lies on its side, and which way its mouth faces on the table
+        is where the hook must enter (an upright cup's yaw would not matter)."""
+        return True
+
+    def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
+        """The primary arm's horizontal approach direction towards o_base's centroid (3,) [-]."""
+        return approach_direction(primitive, primitive.primary_arm or self.primary_arm or "right")
+
+    def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
+        """The idle arm travels at most ``idle_travel_m`` [m]."""
+        limit = float(self._values(primitive.hyperparameters)["idle_travel_m"])
+        idle: Arm = "left" if (primitive.primary_arm or self.primary_arm) == "right" else "right"
+        travel = path_length(primitive.arm(idle).positions)
+        return (
+            [f"idle {idle} arm travels {travel * 1000:.0f} mm > {limit * 1000:.0f} mm"]
+            if travel > limit
+            else []
+        )

@@ -1,0 +1,41 @@
+"""Pushing (dual-arm cooperative): push a heavy basket with a load a set distance without tipping it."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import ClassVar
+
+import numpy as np
+
+from binomap_core.models import BimanualPrimitive, SkillCategory
+from binomap_core.models.primitive import HyperValue
+from binomap_core.skill.base import Skill
+from binomap_core.stages.adapt import SizeRule
+
+
+class PushingSkill(Skill):
+    """Cooperative pushing. Size rule: the inter-arm distance changes by δ symmetrically (δ/2 per
+    arm); placement: dx, dy and yaw (a basket's orientation matters)."""
+
+    name = "pushing"
+    description = "push a heavy basket a set distance with both hands without tipping its load"
+    category = SkillCategory.COOPERATIVE
+    task_pairs = ("pushing-heavy_basket",)
+    size_rule = SizeRule.SYMMETRIC
+    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"max_heading_difference_rad": math.radians(30.0)}
+
+    def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
+        """Both hands move the same way: their net horizontal displacements differ in heading by at
+        most ``max_heading_difference_rad`` [rad]."""
+        limit = float(self._values(primitive.hyperparameters)["max_heading_difference_rad"])
+        moves = [
+            (primitive.arm(a).positions[-1] - primitive.arm(a).positions[0])[:2] for a in ("left", "right")
+        ]
+        norms = [float(np.linalg.norm(m)) for m in moves]
+        if min(norms) < 1e-6:
+            return ["both arms must push: an arm ends where it started"]
+        angle = math.acos(max(-1.0, min(1.0, float(np.dot(moves[0], moves[1])) / (norms[0] * norms[1]))))
+        if angle > limit:
+            return [f"the arms push {math.degrees(angle):.0f} deg apart (> {math.degrees(limit):.0f} deg)"]
+        return []
