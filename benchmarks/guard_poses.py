@@ -107,10 +107,13 @@ def _close(a: Any, b: Any, atol: float) -> bool:
     return bool(a == b)
 
 
-def compare(before: Path, after: Path, atol: float) -> int:
-    """Print one line per row of ``before`` and return 1 if any row differs or is missing."""
+def compare(before: Path, after: Path, atol: float, only: list[str]) -> int:
+    """Print one line per row of ``before`` (or those whose name contains one of ``only``) and
+    return 1 if any row differs or is missing."""
     bad = 0
     for path in sorted(before.glob("*.json")):
+        if only and not any(o in path.stem for o in only):
+            continue
         other = after / path.name
         if not other.is_file():
             print(f"MISSING  {path.stem}")
@@ -144,10 +147,11 @@ def run() -> int:
     cmp_.add_argument("before", type=Path)
     cmp_.add_argument("after", type=Path)
     cmp_.add_argument("--atol", type=float, default=0.0, help="tolerance on floats (default: bit-identical)")
+    cmp_.add_argument("--only", action="append", default=[], help="rows whose name contains this")
     args = parser.parse_args()
     if args.command == "record":
         return record(args.dir, args.seed, args.workers, args.only)
-    return compare(args.before, args.after, args.atol)
+    return compare(args.before, args.after, args.atol, args.only)
 
 
 if __name__ == "__main__":

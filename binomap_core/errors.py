@@ -54,6 +54,38 @@ class InputError(BinomapError):
         return (", ".join(where) + ": " if where else "") + self.message
 
 
+class ConfigError(InputError, ValueError):
+    """A configuration value is wrong: a misspelt hyperparameter key, an unknown rule name, a
+    setting out of range. It is an :class:`InputError` (the CLI prints it in one line and exits
+    with code 2) and a :class:`ValueError`, so that ``except ValueError`` code keeps working.
+
+    Args:
+        message: what is wrong, in words.
+        field: the key or setting concerned.
+        choices: the valid names, if the value had to be one of them; the message then names the
+            closest one.
+        value: the offending name, for the closest-match hint.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        field: str | None = None,
+        choices: Iterable[str] = (),
+        value: str | None = None,
+        path: str | Path | None = None,
+        line: int | None = None,
+    ) -> None:
+        self.choices = sorted(choices)
+        if self.choices:
+            close = get_close_matches(value or field or "", self.choices, n=1)
+            message += f" (valid: {', '.join(self.choices)})" + (
+                f"; did you mean '{close[0]}'?" if close else ""
+            )
+        super().__init__(message, path=path, field=field, line=line)
+
+
 class OutputExistsError(BinomapError):
     """An output file exists already and ``force`` was not given."""
 
