@@ -2,13 +2,24 @@
 simulated verification, stage 3 on the perceived object and a physics rollout judged by the pair's
 predicate. Per pair, the benchmark's first seeded placements until one succeeds (at most 3), and
 likewise on one unseen instance per skill. Success rates are measured by
-``benchmarks/bench_skills.py``, never here."""
+``benchmarks/bench_skills.py``, never here.
+
+The first trial of the pairs in :data:`GUARDED` must also reproduce the committed benchmark row's
+first trial (``benchmarks/results/skills/``): the same outcome and the same final object pose
+within :data:`GUARD_POSITION_M` and :data:`GUARD_ANGLE_DEG`, the tolerance of physics on another
+CPU. On the machine a row was measured on the pose is bit-identical (``benchmarks/guard_poses.py``
+checks that, before and after a refactor)."""
 
 from __future__ import annotations
 
+import json
+import math
 from collections.abc import Iterator
+from pathlib import Path
 
+import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from binomap_core import plugins
 from binomap_core.models import BimanualPrimitive
@@ -16,6 +27,7 @@ from binomap_core.runtime.benchmark.episode import run_episode, trial_scene
 from binomap_core.runtime.benchmark.learning import learn_for_bench
 from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
 from binomap_core.runtime.execution import RolloutRunner
+from binomap_core.runtime.execution.results import TrialResult
 from binomap_core.tasks import TaskPair, get_task_pair
 from tests.test_tasks_pairs import EXPECTED
 
@@ -57,25 +69,49 @@ def test_the_unseen_instances_cover_every_skill() -> None:
 
 TRIALS = 3
 """Seeded trials tried per size before a pair fails [-]."""
+ROWS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "skills"
+GUARDED = ("poking-cup", "pushing-heavy_basket", "wrapping-ball")
+"""Pairs whose first trial is compared with the committed row's (contact that is not near a
+physics threshold, so that another CPU's rounding moves the pose by far less than the tolerance)."""
+GUARD_POSITION_M = 0.005
+"""Largest distance of the final object position from the committed row's [m]."""
+GUARD_ANGLE_DEG = 3.0
+"""Largest angle between the final object orientation and the committed row's [deg]."""
 
 
-def failures_before_a_success(
+def trials_until_a_success(
     runner: RolloutRunner, primitive: BimanualPrimitive, pair: TaskPair, size: str
-) -> list[str]:
-    """The failure reasons of the benchmark's first trials of ``size`` (seed 0) up to the first
-    success; all :data:`TRIALS` of them if none succeeds."""
+) -> list[TrialResult]:
+    """The benchmark's first trials of ``size`` (seed 0) up to and including the first success; all
+    :data:`TRIALS` of them if none succeeds."""
     base = size == "base"
     sizes = bench_sizes(pair, "instance") if base else bench_sizes(pair, "category", [size])
-    reasons = []
+    results = []
     for trial in plan_trials(pair, sizes, TRIALS, 0):
         scene = trial_scene(pair, trial.size, trial.placement, "dual_panda")
         result = run_episode(
             runner, primitive, scene, None, "sim", trial.seed, "instance" if base else "both"
         )
+        results.append(result.result)
         if result.result.success:
-            return reasons
-        reasons.append(result.result.failure_reason)
-    return reasons
+            break
+    return results
+
+
+def assert_reproduces_the_committed_row(name: str, first: TrialResult) -> None:
+    """``first`` has the committed row's first trial's seed, outcome and final pose (within the
+    guard's tolerance)."""
+    committed = json.loads((ROWS / f"{name}.json").read_text())["per_trial"][0]
+    assert first.seed == committed["seed"]
+    assert first.success == committed["success"], (first.failure_reason, committed["failure_reason"])
+    want = committed["final_object_pose"]
+    got = first.final_object_pose
+    distance = float(np.linalg.norm(np.subtract(got.position, want["position"])))
+    angle = math.degrees(
+        (Rotation.from_quat(got.quaternion) * Rotation.from_quat(want["quaternion"]).inv()).magnitude()
+    )
+    assert distance <= GUARD_POSITION_M, f"{name}: final position {distance * 1000:.1f} mm from the row's"
+    assert angle <= GUARD_ANGLE_DEG, f"{name}: final orientation {angle:.1f} deg from the row's"
 
 
 @pytest.mark.slow
@@ -85,5 +121,7 @@ def test_a_learned_primitive_succeeds_on_its_pair(name: str, runner: RolloutRunn
     primitive = learn_for_bench(pair.skill, pair.category, "dual_panda", 0)
     assert any(step.success for step in primitive.provenance.contact_adjustment), "stage 2 verified nothing"
     for size in ["base"] + ([UNSEEN[name]] if name in UNSEEN else []):
-        reasons = failures_before_a_success(runner, primitive, pair, size)
-        assert len(reasons) < TRIALS, f"{name} on the {size} instance: {reasons}"
+        results = trials_until_a_success(runner, primitive, pair, size)
+        assert results[-1].success, f"{name} on the {size} instance: {[r.failure_reason for r in results]}"
+        if size == "base" and name in GUARDED:
+            assert_reproduces_the_committed_row(name, results[0])
