@@ -112,14 +112,15 @@ def compare(before: Path, after: Path, atol: float, only: list[str]) -> int:
     return 1 if any row differs or is missing."""
     bad = 0
     for path in sorted(before.glob("*.json")):
-        if only and not any(o in path.stem for o in only):
+        a = json.loads(path.read_text())
+        if only and not any(o in a["row"] for o in only):
             continue
         other = after / path.name
         if not other.is_file():
             print(f"MISSING  {path.stem}")
             bad += 1
             continue
-        a, b = json.loads(path.read_text()), json.loads(other.read_text())
+        b = json.loads(other.read_text())
         same_primitive = a.get("primitive_sha256") == b.get("primitive_sha256")
         diffs = [
             i
