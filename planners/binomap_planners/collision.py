@@ -12,11 +12,11 @@ from functools import cache
 
 import numpy as np
 import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from binomap_core.errors import UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, JointTrajectory
 from binomap_core.robot.description import RobotAdapter
+from binomap_core.sensing.bullet import bullet_client
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ class CollisionWorld:
 
     def __init__(self, adapter: RobotAdapter) -> None:
         emb = adapter.embodiment
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        self.client = bullet_client()
         self.bodies: dict[Arm, int] = {}
         self.joints: dict[Arm, list[int]] = {}
         self.gripper: dict[Arm, list[int]] = {}

@@ -14,13 +14,13 @@ from pathlib import Path
 
 import numpy as np
 import pybullet
-from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog
 from binomap_core.errors import SimulationError
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
 from binomap_core.robot.description import BoxSpec, RobotAdapter
+from binomap_core.sensing.bullet import bullet_client
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ class SimBackend(ExecutionBackend):
     ) -> None:
         self.adapter = adapter
         self.physics = physics or PhysicsSettings()
-        self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self.client = bullet_client(pybullet.GUI if gui else pybullet.DIRECT)
         self._stop = False
         self.rng = np.random.default_rng(0)
         self.time_s = 0.0
