@@ -8,6 +8,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -31,6 +32,37 @@ def test_a_command_that_connects_pybullet_prints_only_its_result() -> None:
         assert line not in proc.stdout and line not in proc.stderr
     assert proc.stderr == ""
     assert json.loads(proc.stdout)["trials"] == 1
+
+
+WORKER_SCRIPT = """
+from binomap_core.runtime.cli.main import main  # as the console script does
+
+
+def connect(_: int) -> int:
+    import pybullet  # noqa: F401  (as a worker's modules do: the banner would print here)
+
+    from binomap_core.sensing.bullet import bullet_client
+
+    client = bullet_client()
+    return client.getConnectionInfo()["isConnected"]
+
+
+if __name__ == "__main__":
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(1) as pool:
+        print(pool.map(connect, [0]))
+"""
+
+
+def test_a_spawned_worker_of_the_cli_is_quiet_too(tmp_path: Path) -> None:
+    # multiprocessing's spawn runs the parent's main script again in the worker, which imports the
+    # CLI first, as the workers of --workers do.
+    script = tmp_path / "spawn_worker.py"
+    script.write_text(WORKER_SCRIPT)
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "[1]\n" and proc.stderr == ""
 
 
 def test_silenced_drops_native_buffered_output_and_keeps_other_descriptors(

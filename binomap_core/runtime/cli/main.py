@@ -2,6 +2,10 @@
 
 Each subcommand lives in a module listed in :data:`COMMAND_MODULES`; the module's
 ``add_parsers(subparsers)`` adds its parsers and sets ``handler`` on each.
+
+:mod:`binomap_core.sensing.bullet` is imported before anything else, so that PyBullet's import
+banner never reaches the terminal: in this process, and in the worker processes of ``--workers``
+(multiprocessing's spawn re-imports the main module, and so this one, before a worker's task).
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ import sys
 import traceback
 from collections.abc import Sequence
 
+import binomap_core.sensing.bullet  # noqa: F401  (first: imports PyBullet silently)
 from binomap_core import __version__
 from binomap_core.errors import BinomapError
 from binomap_core.runtime.cli.common import emit

@@ -1,9 +1,9 @@
 """What the CLI does with native libraries' output, so that a command prints only its own.
 
-PyBullet is imported silently (:mod:`binomap_core.sensing.bullet`) when this module is, which
-:mod:`binomap_core.runtime.cli.main` does before any command module. A command's handler runs
-with file descriptor 1 on standard error, so that whatever else native code prints there (the
-physics engine's URDF warnings, say) stays off ``--json`` output but still shows.
+PyBullet's own banner and connect lines never get this far (:mod:`binomap_core.sensing.bullet`).
+A command's handler runs with file descriptor 1 on standard error, so that whatever else native
+code prints there (the physics engine's URDF warnings, say) stays off ``--json`` output but still
+shows.
 """
 
 from __future__ import annotations
