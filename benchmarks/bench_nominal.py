@@ -94,7 +94,7 @@ def save_frames(runner: RolloutRunner, result: SeriesResult, directory: Path) ->
 
 def row(s: SeriesResult) -> str:
     n = len(s.results)
-    reasons = ", ".join(f"{reason} ({count})" for reason, count in s.failure_tally()[:3]) or "-"
+    reasons = ", ".join(f"{outcome.label} ({count})" for outcome, count in s.failure_tally()[:3]) or "-"
     return (
         f"| {s.pair.name} | {s.robot} | {s.successes}/{n} | {100 * s.success_rate:.0f} % | "
         f"{s.wall_s / n:.2f} | {reasons} |"

@@ -28,12 +28,14 @@ import json
 import statistics
 import sys
 import time
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from binomap_core.errors import BinomapError
 from binomap_core.runtime.cli.main import main as binomap
+from binomap_core.runtime.execution.results import outcome_of
 
 PAIRS = (
     "poking-cup", "poking-mug", "pivoting-bowl", "pivoting-box", "pivoting-bottle",
@@ -123,19 +125,17 @@ def selected(all_rows: list[Row], only: list[str], exact: bool = False) -> list[
 
 
 def table(results: dict[str, dict[str, Any]]) -> str:
-    """The markdown table of the rows in ``results`` (row name -> bench JSON), with the averages."""
+    """The markdown table of the rows in ``results`` (row name -> bench JSON), with the averages;
+    each row's failures are counted by outcome (read from the failure reason in results written
+    before outcomes were typed)."""
     lines = [
         "| row | robot | level | trials | successes | rate | wall per trial mean / max [s] | failures |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for name, r in results.items():
         walls = [t["wall_s"] for t in r["per_trial"]]
-        reasons: dict[str, int] = {}
-        for t in r["per_trial"]:
-            if not t["success"]:
-                key = t["failure_reason"].split(" (", 1)[0]
-                reasons[key] = reasons.get(key, 0) + 1
-        fails = ", ".join(f"{k} x{v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1])) or "-"
+        tally = Counter(outcome_of(t) for t in r["per_trial"] if not t["success"]).most_common()
+        fails = ", ".join(f"{outcome.label} x{n}" for outcome, n in tally) or "-"
         lines.append(
             f"| {name} | {r['robot']} | {r['level']} | {r['trials']} | {r['successes']} | "
             f"{100 * r['success_rate']:.1f} % | {statistics.mean(walls):.2f} / {max(walls):.2f} | {fails} |"

@@ -9,14 +9,50 @@ from typing import TextIO
 
 from binomap_core.errors import BinomapError
 from binomap_core.models import BimanualPrimitive
+from binomap_core.models.outcome import NO_EVIDENCE, Evidence, Outcome
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Verdict:
-    """The outcome of one verification: ``success`` and a human-readable ``reason``."""
+    """A judgement: ``success``, a human-readable ``reason``, the typed ``outcome`` and its
+    ``evidence``.
+
+    Args:
+        success: whether the candidate or the settled state passed.
+        reason: the judgement in words, for people ("" is fine on success).
+        outcome: the typed outcome; without it, :attr:`Outcome.SUCCESS` on success and
+            :attr:`Outcome.GOAL_MISSED` otherwise (a goal or verifier that names no finer one).
+        evidence: the measured values behind the outcome.
+
+    Raises:
+        ValueError: ``outcome`` contradicts ``success``.
+    """
 
     success: bool
-    reason: str = ""
+    reason: str
+    outcome: Outcome
+    evidence: Evidence
+
+    def __init__(
+        self,
+        success: bool,
+        reason: str = "",
+        outcome: Outcome | None = None,
+        evidence: Evidence = NO_EVIDENCE,
+    ) -> None:
+        if outcome is None:
+            outcome = Outcome.SUCCESS if success else Outcome.GOAL_MISSED
+        if outcome.success != success:
+            raise ValueError(f"a verdict with success={success} cannot have the outcome '{outcome}'")
+        object.__setattr__(self, "success", success)
+        object.__setattr__(self, "reason", reason)
+        object.__setattr__(self, "outcome", outcome)
+        object.__setattr__(self, "evidence", evidence)
+
+    @classmethod
+    def failed(cls, outcome: Outcome, reason: str, evidence: Evidence = NO_EVIDENCE) -> Verdict:
+        """A failure with its ``outcome``, the ``reason`` in words and the ``evidence``."""
+        return cls(False, reason, outcome, evidence)
 
 
 @dataclass(frozen=True)
@@ -81,4 +117,4 @@ class ManualVerifier(ContactVerifier):
             if answer in {"y", "yes"}:
                 return Verdict(True, "operator: success")
             if answer in {"n", "no"}:
-                return Verdict(False, "operator: failure")
+                return Verdict.failed(Outcome.OPERATOR_REJECTED, "operator: failure")

@@ -30,13 +30,15 @@ TRIAL_KEYS = frozenset(
         "placement",
         "size",
         "success",
+        "outcome",
+        "evidence",
         "failure_reason",
         "wall_s",
         "initial_object_pose",
         "final_object_pose",
     }
 )
-"""Keys of every per-trial entry (issues 5 and 7)."""
+"""Keys of every per-trial entry (issues 5 and 7; ``outcome`` and ``evidence``: issue 23)."""
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

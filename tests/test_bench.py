@@ -14,6 +14,7 @@ from binomap_core import plugins
 from binomap_core.errors import InputError
 from binomap_core.io import save_model
 from binomap_core.models import BimanualPrimitive
+from binomap_core.models.outcome import Outcome
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.runtime.benchmark import environment
@@ -221,6 +222,8 @@ def test_a_perception_failure_fails_the_trial_without_physics(
     runner = episode.RolloutRunner(plugins.get("robot", "dual_panda"))
     out = episode.run_episode(runner, bench_primitive, scene, seed=4)
     assert not out.result.success and out.result.failure_reason.startswith("perception failed")
+    assert out.result.outcome is Outcome.PERCEPTION_FAILED
+    assert out.result.evidence.message == "no object pixels"
     assert out.adapt_record == {} and out.result.seed == 4
     assert out.result.initial_object_pose == out.result.final_object_pose
     origin = plugins.get("robot", "dual_panda").task_to_world()[:3, 3]

@@ -65,6 +65,25 @@ def test_the_table_averages_instance_and_category_rows_apart(script: ModuleType)
     assert "category average (dual_panda)** | | | 1 pairs | | 33.3 %" in text
 
 
+def test_the_table_counts_outcomes_of_old_and_new_results_alike(script: ModuleType) -> None:
+    """A row written before outcomes were typed is tallied from its failure reasons, a newer one
+    from its ``outcome``; the table names the outcomes in words."""
+    old = _result([False, False, True, False])
+    old["per_trial"][1]["failure_reason"] = "unsafe plan (inter_arm_gap)"
+    new = _result([False, False, True, False])
+    for t, outcome in zip(
+        new["per_trial"], ["inter_arm_gap", "not_upright", "success", "not_upright"], strict=True
+    ):
+        t["outcome"] = outcome
+        t["failure_reason"] = "reworded"
+    text = script.table({"pivoting-box": old, "pivoting-box@ablate-adjust_contact": new})
+    for name in ("pivoting-box", "pivoting-box@ablate-adjust_contact"):
+        assert (
+            f"| {name} | dual_panda | instance | 4 | 1 | 25.0 % | 2.00 / 2.00 | not upright x2, inter-arm gap x1 |"
+            in text
+        )
+
+
 def test_the_speed_table_marks_pairs_over_the_target(script: ModuleType) -> None:
     fast, slow = _result([True, True]), _result([True])
     slow["per_trial"][0]["wall_s"] = 7.5

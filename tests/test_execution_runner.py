@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 from binomap_core import plugins
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
 from binomap_core.models import BimanualPrimitive, PoseTrajectory
+from binomap_core.models.outcome import Outcome
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
 from binomap_core.runtime.cli.main import main
@@ -131,6 +132,8 @@ def test_an_unreachable_motion_is_a_failed_trial_not_an_exception(runner: Rollou
     far = get_nominal_motion(pair.name).build(size, TrialPlacement(0.9, 0.0, 0.0))
     result = runner.run(TrialSpec(pair, size, TrialPlacement(0.0, 0.0, 0.0), far, 0))
     assert not result.success and result.failure_reason.startswith("unreachable")
+    assert result.outcome is Outcome.UNREACHABLE and result.evidence.waypoint is not None
+    assert len(result.evidence.arms) == 1 and result.evidence.arms[0] in result.failure_reason
     assert result.initial_object_pose == result.final_object_pose
 
 

@@ -131,3 +131,33 @@ def test_a_joint_rushing_at_its_limit_is_slowed_before_it_and_stays_within_it() 
     left = timed.trajectory.arms["left"].positions
     assert np.all(left[:, 0] <= upper[0] + 1e-9) and np.all(left[:, 0] >= lower[0] - 1e-9)
     np.testing.assert_allclose(left[-1], q["left"][-1], atol=1e-9)
+
+
+class RefusingRuckig:
+    """A ruckig solver that refuses every segment with one result code."""
+
+    def __init__(self, dofs: int) -> None:
+        self.dofs = dofs
+
+    def calculate(self, inp: Any, traj: Any) -> ruckig.Result:
+        return ruckig.Result.ErrorExecutionTimeCalculation
+
+
+def test_a_refused_segment_keeps_ruckigs_result_code(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(timing.ruckig, "Ruckig", RefusingRuckig)
+    robot = plugins.get("robot", "dual_panda")
+    with pytest.raises(timing.TimingError, match="ErrorExecutionTimeCalculation") as caught:
+        timing.time_joint_path(robot, _path(), np.linspace(0.0, 2.0, 30))
+    assert caught.value.code is ruckig.Result.ErrorExecutionTimeCalculation
+    assert caught.value.segment == 0 and caught.value.joints == () and caught.value.arms == ()
+
+
+def test_a_waypoint_past_a_limit_names_its_joints_and_arm() -> None:
+    robot = plugins.get("robot", "dual_panda")
+    q = {arm: np.tile(robot.embodiment.arms[arm].home, (2, 1)) for arm in ("left", "right")}
+    q["right"][1, 2] = robot.embodiment.arms["right"].upper[2] + 0.3
+    with pytest.raises(timing.TimingError, match="position limits") as caught:
+        timing.time_joint_path(robot, q)
+    left_dof = robot.embodiment.arms["left"].dof
+    assert caught.value.code is None and caught.value.joints == (left_dof + 2,)
+    assert caught.value.arms == ("right",)

@@ -11,11 +11,11 @@ from scipy.spatial.transform import Rotation
 from binomap_core import plugins
 from binomap_core.errors import UnknownPluginError
 from binomap_core.models import SkillCategory
+from binomap_core.models.outcome import Outcome
 from binomap_core.objects import get_category
 from binomap_core.objects.category import OBJECT_STATES
 from binomap_core.tasks import FaceGoal, PushGoal, SettledState, TargetGoal, UprightGoal, find_task_pair
 from binomap_core.tasks.model import DEFAULT_FORCE_BOUND_N, PlacementRange, TaskPair
-from binomap_core.tasks.predicates import reason_key
 
 EXPECTED = {
     "poking-cup",
@@ -85,7 +85,8 @@ def test_upright_goal_within_20_degrees_and_fails_beyond() -> None:
     goal = UprightGoal()
     assert goal.judge(state(pose(rotvec=(math.radians(19.0), 0.0, 0.0)))).success
     verdict = goal.judge(state(pose(rotvec=(math.radians(25.0), 0.0, 0.0))))
-    assert not verdict.success and reason_key(verdict.reason) == "not upright"
+    assert not verdict.success and verdict.outcome is Outcome.NOT_UPRIGHT
+    assert verdict.evidence.angle_deg == pytest.approx(25.0) and verdict.reason == "not upright (25 deg)"
     assert not goal.judge(state(pose(rotvec=(math.pi, 0.0, 0.0)))).success
 
 
@@ -94,14 +95,16 @@ def test_face_goal_accepts_both_narrow_faces_and_rejects_lying_flat() -> None:
     assert goal.judge(state(pose())).success  # standing on its thickness x width face
     assert goal.judge(state(pose(rotvec=(math.pi / 2, 0.0, 0.0)))).success  # on its long narrow face
     flat = goal.judge(state(pose(rotvec=(0.0, math.pi / 2, 0.0))))  # body x vertical: lying on a large face
-    assert not flat.success and reason_key(flat.reason) == "not on a narrow face"
+    assert not flat.success and flat.outcome is Outcome.NOT_ON_NARROW_FACE
+    assert flat.evidence.angle_deg == pytest.approx(90.0)
 
 
 def test_target_goal_within_2_cm() -> None:
     goal = TargetGoal((0.10, 0.0))
     assert goal.judge(state(pose(0.115, 0.01))).success
     off = goal.judge(state(pose(0.07, 0.0)))
-    assert not off.success and reason_key(off.reason) == "off target"
+    assert not off.success and off.outcome is Outcome.OFF_TARGET
+    assert off.evidence.distance_m == pytest.approx(0.03)
 
 
 def test_push_goal_distance_yaw_and_load() -> None:
@@ -114,35 +117,44 @@ def test_push_goal_distance_yaw_and_load() -> None:
         companions_final=(load_ok,),
         companions_supported=(True,),
     )
-    assert reason_key(goal.judge(yawed).reason) == "yawed"
+    assert goal.judge(yawed).outcome is Outcome.YAWED
+    assert goal.judge(yawed).evidence.angle_deg == pytest.approx(15.0)
     fell = state(pose(0.10, 0.0), companions_final=(load_ok,), companions_supported=(False,))
-    assert goal.judge(fell).reason == "load out of the basket"
+    assert (
+        goal.judge(fell).outcome is Outcome.LOAD_OUT and goal.judge(fell).reason == "load out of the basket"
+    )
     tipped = state(
         pose(0.10, 0.0),
         companions_final=(pose(0.1, 0.0, (math.radians(40.0), 0.0, 0.0)),),
         companions_supported=(True,),
     )
-    assert reason_key(goal.judge(tipped).reason) == "load tipped"
+    assert goal.judge(tipped).outcome is Outcome.LOAD_TIPPED
+    assert goal.judge(tipped).evidence.angle_deg == pytest.approx(40.0)
     short = state(pose(0.05, 0.0), companions_final=(load_ok,), companions_supported=(True,))
-    assert reason_key(goal.judge(short).reason) == "off target"
+    assert goal.judge(short).outcome is Outcome.OFF_TARGET
 
 
 @pytest.mark.parametrize(
-    ("changes", "reason"),
+    ("changes", "outcome", "evidence"),
     [
-        ({"peak_force_n": DEFAULT_FORCE_BOUND_N + 1.0}, "over-compression"),
-        ({"at_rest": False}, "not at rest"),
-        ({"on_table": False}, "not on the table"),
-        ({"touching_grippers": ("left",)}, "not released"),
+        (
+            {"peak_force_n": DEFAULT_FORCE_BOUND_N + 1.0},
+            Outcome.OVER_COMPRESSION,
+            {"force_n": DEFAULT_FORCE_BOUND_N + 1.0},
+        ),
+        ({"at_rest": False}, Outcome.NOT_AT_REST, {}),
+        ({"on_table": False}, Outcome.NOT_ON_TABLE, {}),
+        ({"touching_grippers": ("left",)}, Outcome.NOT_RELEASED, {"arms": ["left"]}),
     ],
 )
 def test_common_conditions_fail_an_otherwise_successful_state(
-    changes: dict[str, object], reason: str
+    changes: dict[str, object], outcome: Outcome, evidence: dict[str, object]
 ) -> None:
     pair = find_task_pair("pivoting", "bowl")
-    assert pair.judge(state(pose())).success
+    assert pair.judge(state(pose())).outcome is Outcome.SUCCESS
     verdict = pair.judge(state(pose(), **changes))
-    assert not verdict.success and reason_key(verdict.reason) == reason
+    assert not verdict.success and verdict.outcome is outcome and verdict.evidence.to_dict() == evidence
+    assert verdict.reason.startswith(outcome.label)
 
 
 def test_settled_state_validates_poses_and_companions() -> None:
@@ -174,4 +186,4 @@ def test_push_distance_is_along_the_objects_own_axis() -> None:
         companions_final=(end,),
         companions_supported=(True,),
     )
-    assert reason_key(goal.judge(across).reason) == "off target"
+    assert goal.judge(across).outcome is Outcome.OFF_TARGET

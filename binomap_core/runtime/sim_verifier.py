@@ -241,7 +241,8 @@ class SimVerifier(ContactVerifier):
             if not result.success:
                 dx, dy = self.placement_offsets_m[i]
                 where = f" at offset ({dx * 100:+.1f}, {dy * 100:+.1f}) cm" if i else ""
-                return Verdict(False, result.failure_reason + where)
+                evidence = result.evidence.model_copy(update={"offset_m": (dx, dy)})
+                return Verdict.failed(result.outcome, result.failure_reason + where, evidence)
             peaks.append(result.peak_force_n)
         return Verdict(True, f"success at {len(peaks)} placements (peak force {max(peaks):.0f} N)")
 

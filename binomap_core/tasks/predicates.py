@@ -1,7 +1,8 @@
 """Success predicates of the task pairs, judged on a settled physics state.
 
-Every failure reason is a short string whose first words name the failure (``not upright``,
-``over-compression``); a measured value may follow in brackets.
+Every failure names its :class:`~binomap_core.models.outcome.Outcome` and the measured value in
+its :class:`~binomap_core.models.outcome.Evidence`; the reason in words repeats the value in
+brackets (``not upright (40 deg)``).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.scenes.predicates import plane_motion, tilt_deg
 from binomap_core.verifiers import Verdict
 
@@ -27,19 +29,22 @@ def judge_common(state: SettledState, max_force_n: float) -> Verdict:
     """The conditions every pair shares: peak force within ``max_force_n`` [N], at rest, on the
     table and released by both hands."""
     if state.peak_force_n > max_force_n:
-        return Verdict(False, f"over-compression ({state.peak_force_n:.0f} N)")
+        return Verdict.failed(
+            Outcome.OVER_COMPRESSION,
+            f"over-compression ({state.peak_force_n:.0f} N)",
+            Evidence(force_n=state.peak_force_n),
+        )
     if not state.at_rest:
-        return Verdict(False, "not at rest")
+        return Verdict.failed(Outcome.NOT_AT_REST, "not at rest")
     if not state.on_table:
-        return Verdict(False, "not on the table")
+        return Verdict.failed(Outcome.NOT_ON_TABLE, "not on the table")
     if state.touching_grippers:
-        return Verdict(False, f"not released ({'+'.join(state.touching_grippers)})")
+        return Verdict.failed(
+            Outcome.NOT_RELEASED,
+            f"not released ({'+'.join(state.touching_grippers)})",
+            Evidence(arms=state.touching_grippers),
+        )
     return Verdict(True)
-
-
-def reason_key(reason: str) -> str:
-    """The failure reason without its measured value (for tallies)."""
-    return reason.split(" (", 1)[0]
 
 
 class Goal(ABC):
@@ -47,7 +52,7 @@ class Goal(ABC):
 
     @abstractmethod
     def judge(self, state: SettledState) -> Verdict:
-        """Whether ``state`` reaches the goal, with a short reason if not."""
+        """Whether ``state`` reaches the goal; a failure names its outcome and evidence."""
 
     @abstractmethod
     def describe(self) -> str:
@@ -64,7 +69,9 @@ class UprightGoal(Goal):
         """Upright within the tolerance."""
         tilt = tilt_deg(state.final_pose)
         if tilt > self.tolerance_deg:
-            return Verdict(False, f"not upright ({tilt:.0f} deg)")
+            return Verdict.failed(
+                Outcome.NOT_UPRIGHT, f"not upright ({tilt:.0f} deg)", Evidence(angle_deg=tilt)
+            )
         return Verdict(True)
 
     def describe(self) -> str:
@@ -90,7 +97,9 @@ class FaceGoal(Goal):
         angles = [math.degrees(math.acos(min(1.0, abs(float(R[2, a]))))) for a in self.standing_axes]
         best = min(angles)
         if best > self.tolerance_deg:
-            return Verdict(False, f"not on a narrow face ({best:.0f} deg)")
+            return Verdict.failed(
+                Outcome.NOT_ON_NARROW_FACE, f"not on a narrow face ({best:.0f} deg)", Evidence(angle_deg=best)
+            )
         return Verdict(True)
 
     def describe(self) -> str:
@@ -118,7 +127,9 @@ class TargetGoal(Goal):
             dx, dy = dx * math.cos(yaw) - dy * math.sin(yaw), dx * math.sin(yaw) + dy * math.cos(yaw)
         error = math.hypot(motion.dx - dx, motion.dy - dy)
         if error > self.tolerance_m:
-            return Verdict(False, f"off target ({100 * error:.1f} cm)")
+            return Verdict.failed(
+                Outcome.OFF_TARGET, f"off target ({100 * error:.1f} cm)", Evidence(distance_m=error)
+            )
         return Verdict(True)
 
     def describe(self) -> str:
@@ -146,13 +157,15 @@ class PushGoal(Goal):
             return target
         yaw = math.degrees(abs(plane_motion(state.initial_pose, state.final_pose).yaw))
         if yaw > self.max_yaw_deg:
-            return Verdict(False, f"yawed ({yaw:.0f} deg)")
+            return Verdict.failed(Outcome.YAWED, f"yawed ({yaw:.0f} deg)", Evidence(angle_deg=yaw))
         for T, supported in zip(state.companions_final, state.companions_supported, strict=True):
             if not supported:
-                return Verdict(False, "load out of the basket")
+                return Verdict.failed(Outcome.LOAD_OUT, "load out of the basket")
             tilt = tilt_deg(T)
             if tilt > self.load_tilt_deg:
-                return Verdict(False, f"load tipped ({tilt:.0f} deg)")
+                return Verdict.failed(
+                    Outcome.LOAD_TIPPED, f"load tipped ({tilt:.0f} deg)", Evidence(angle_deg=tilt)
+                )
         return Verdict(True)
 
     def describe(self) -> str:

@@ -35,21 +35,33 @@ from binomap_core.robot.description import RobotAdapter
 
 
 class TimingError(BinomapError):
-    """ruckig refused a segment (its result code is in the message).
+    """A segment could not be timed: ruckig refused it (``code``), or ruckig timed it but some
+    joints pass their position limits even when they arrive at rest (``joints``).
 
     Fields:
         segment: the failing segment (waypoint ``segment`` -> ``segment + 1``).
-        result: ruckig's result or the reason.
-        arms: the arms whose joints caused it, when known (a joint-limit overshoot).
+        code: ruckig's result code, None for a position-limit overshoot.
+        joints: the overshooting joints (both arms' joints, left first), empty for a ruckig refusal.
+        arms: the arms those joints belong to.
     """
 
-    def __init__(self, segment: int, result: str, arms: tuple[Arm, ...] = ()) -> None:
+    def __init__(
+        self,
+        segment: int,
+        code: ruckig.Result | None = None,
+        joints: tuple[int, ...] = (),
+        arms: tuple[Arm, ...] = (),
+    ) -> None:
         self.segment = segment
-        self.result = result
+        self.code = code
+        self.joints = joints
         self.arms = arms
-        super().__init__(
-            f"timing failed at segment {segment} (waypoint {segment} -> {segment + 1}): {result}"
+        why = (
+            f"ruckig {code.name}"
+            if code is not None
+            else f"position limits exceeded by joints {list(joints)}"
         )
+        super().__init__(f"timing failed at segment {segment} (waypoint {segment} -> {segment + 1}): {why}")
 
 
 @dataclass(frozen=True)
@@ -206,7 +218,7 @@ def _segment(
         result = otg.calculate(inp, traj)
         spent += time.perf_counter() - tic
         if result != ruckig.Result.Working:
-            raise TimingError(i, str(result))
+            raise TimingError(i, code=result)
         over = _outside_limits(traj, lower, upper)
         if not over.any():
             break
@@ -277,7 +289,7 @@ def time_joint_path(
             joints = np.flatnonzero(over)
             dof_left = adapter.embodiment.arms["left"].dof
             culprits = tuple(a for a in ARMS if np.any((joints < dof_left) == (a == "left")))
-            raise TimingError(i, f"position limits exceeded by joints {joints.tolist()}", culprits)
+            raise TimingError(i, joints=tuple(int(j) for j in joints), arms=culprits)
         # Still past a limit though it arrives at rest: it came in too fast, so it comes to rest on
         # those joints at the waypoint before, and the segment into that one is timed again.
         V[i, moving] = 0.0

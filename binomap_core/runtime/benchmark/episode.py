@@ -17,6 +17,7 @@ import numpy as np
 
 from binomap_core.errors import InputError, PerceptionError
 from binomap_core.models import BimanualPrimitive, Pose
+from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import ResolvedSize, get_category
 from binomap_core.perception.scene import perceive_scene_object
@@ -27,6 +28,7 @@ from binomap_core.scenes.model import PhysicsSettings, PlacementRegion, SceneFil
 from binomap_core.stages.adapt import ADAPT_KEY, Level, adapt
 from binomap_core.stages.embodiment import fit_to_fingers
 from binomap_core.tasks.model import PlacementRange, TaskPair, find_task_pair
+from binomap_core.verifiers import Verdict
 
 
 @dataclass(frozen=True)
@@ -139,8 +141,8 @@ def run_episode(
 
     The runner adds the approach and the retreat around :func:`executed_motion`.
 
-    A perception or ICP failure fails the trial (reason ``perception failed``; both poses are then
-    the spawn pose, no physics ran). Planning failures are failed trials too (see the runner).
+    A perception or ICP failure fails the trial (:attr:`Outcome.PERCEPTION_FAILED`, the error's
+    message in the evidence; both poses are then the spawn pose, no physics ran). Planning failures are failed trials too (see the runner).
 
     Raises:
         InputError: the scene does not fit the primitive (object, state) or the primitive lacks what
@@ -158,8 +160,9 @@ def run_episode(
             seed=seed,
             placement={"x": trial.placement.x, "y": trial.placement.y, "yaw": trial.placement.yaw},
             size=dict(trial.size.size),
-            success=False,
-            failure_reason=f"perception failed ({exc})",
+            verdict=Verdict.failed(
+                Outcome.PERCEPTION_FAILED, f"perception failed ({exc})", Evidence(message=str(exc))
+            ),
             wall_s=time.perf_counter() - tic,
             initial_object_pose=pose,
             final_object_pose=pose,

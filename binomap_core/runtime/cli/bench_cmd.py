@@ -62,11 +62,10 @@ def _bench(args: argparse.Namespace) -> CommandResult:
         "primitive": str(args.primitive) if args.primitive is not None else "learned",
         "environment": environment.describe(),
     }
-    tally = ", ".join(f"{reason} x{n}" for reason, n in series.failure_tally()) or "none"
     n = len(series.results)
     text = (
         f"{pair.name} ({args.level}) on {args.robot}: {series.successes}/{n} ({100 * series.success_rate:.1f} %), "
-        f"{sum(r.wall_s for r in series.results) / n:.2f} s per trial, learning {learn_s:.1f} s; failures: {tally}"
+        f"{sum(r.wall_s for r in series.results) / n:.2f} s per trial, learning {learn_s:.1f} s; failures: {series.failure_text()}"
     )
     return CommandResult(data, text)
 

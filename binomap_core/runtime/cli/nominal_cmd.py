@@ -31,11 +31,10 @@ def _nominal(args: argparse.Namespace) -> CommandResult:
         series = run_series(runner, pair, motion, sizes, args.seed, args.trials, args.video, bar)
     finally:
         runner.close()
-    tally = ", ".join(f"{reason} x{n}" for reason, n in series.failure_tally()) or "none"
     text = (
         f"{pair.name} on {args.robot}: {series.successes}/{len(series.results)} "
         f"({100 * series.success_rate:.0f} %), {series.wall_s / len(series.results):.2f} s per trial; "
-        f"failures: {tally}"
+        f"failures: {series.failure_text()}"
     )
     return CommandResult(series.to_dict(), text)
 

@@ -26,11 +26,13 @@ from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category, link_pose
 from binomap_core.robot.description import RobotAdapter
 from binomap_core.runtime.execution.clearance import tilt_away
+from binomap_core.runtime.execution.refusals import refusal_verdict
 from binomap_core.runtime.execution.results import ObjectPose, TrialResult
 from binomap_core.runtime.execution.stepping import execute_recorded
 from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
 from binomap_core.scenes.predicates import on_table, settle, stacked_on
 from binomap_core.tasks.model import REST_DURATION_S, SettledState, TaskPair
+from binomap_core.verifiers import Verdict
 from binomap_planners.approach import ApproachSettings, Entry, assemble, plan_entry
 from binomap_planners.collision import CollisionSettings
 from binomap_planners.ik import BimanualIK, IKSettings
@@ -151,8 +153,9 @@ class RolloutRunner:
         T_task_world = np.linalg.inv(self.adapter.task_to_world())
         initial = link_pose(cid, scene.body)
         recorder = FrameRecorder(backend, self.video) if video_path is not None else None
-        reason, peak = self._execute(backend, spec, recorder)
-        if reason:
+        refused, peak = self._execute(backend, spec, recorder)
+        if refused is not None:
+            verdict = refused
             final = link_pose(cid, scene.body)
         else:
             done = settle(
@@ -170,7 +173,6 @@ class RolloutRunner:
                 companions_supported=tuple(stacked_on(cid, c, scene.body) for c in scene.companions),
             )
             verdict = spec.pair.judge(state)
-            reason = "" if verdict.success else verdict.reason
         if recorder is not None and video_path is not None:
             recorder.capture()
             recorder.write(video_path)
@@ -178,8 +180,7 @@ class RolloutRunner:
             seed=spec.seed,
             placement={"x": spec.placement.x, "y": spec.placement.y, "yaw": spec.placement.yaw},
             size=dict(spec.size),
-            success=not reason,
-            failure_reason=reason,
+            verdict=verdict,
             wall_s=time.perf_counter() - tic,
             initial_object_pose=ObjectPose.from_matrix(initial),
             final_object_pose=ObjectPose.from_matrix(final),
@@ -188,21 +189,19 @@ class RolloutRunner:
 
     def _execute(
         self, backend: SimBackend, spec: TrialSpec, recorder: FrameRecorder | None
-    ) -> tuple[str, float]:
+    ) -> tuple[Verdict | None, float]:
+        """Plan and execute ``spec``'s motion: the verdict of a refusal (None if it ran) and the
+        peak object-arm contact force [N]."""
         start = {a: backend.joint_positions(a) for a in ARMS}
         try:
             planned = self.plan(start, spec.motion, backend.safety)
-        except UnreachablePose as exc:
-            return f"unreachable ({exc.arm} arm)", 0.0
-        except UnsafeTrajectory as exc:
-            return f"unsafe plan ({exc.check})", 0.0
-        except TimingError:
-            return "timing failed", 0.0
+        except (UnreachablePose, UnsafeTrajectory, TimingError) as exc:
+            return refusal_verdict(exc), 0.0
         frame_period = self.video.frame_period_s if recorder is not None else None
         try:
             log = execute_recorded(backend, planned.trajectory, frame_period, recorder)
         except UnsafeTrajectory as exc:
-            return f"unsafe plan ({exc.check})", 0.0
+            return refusal_verdict(exc), 0.0
         peak = max(
             (
                 c.peak_normal_force_n
@@ -211,7 +210,7 @@ class RolloutRunner:
             ),
             default=0.0,
         )
-        return "", peak
+        return None, peak
 
     def plan(
         self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, safety: SafetySettings | None = None

@@ -11,12 +11,12 @@ from typing import Any
 
 import numpy as np
 
+from binomap_core.models.outcome import Outcome
 from binomap_core.nominal.model import NominalMotion, TrialPlacement
 from binomap_core.objects import ResolvedSize
 from binomap_core.runtime.execution.results import TrialResult
 from binomap_core.runtime.execution.runner import RolloutRunner, TrialSpec
 from binomap_core.tasks.model import PlacementRange, TaskPair
-from binomap_core.tasks.predicates import reason_key
 
 
 def trial_seeds(seed: int, trials: int) -> list[int]:
@@ -57,9 +57,14 @@ class SeriesResult:
         """Successes over trials [-]."""
         return self.successes / len(self.results)
 
-    def failure_tally(self) -> list[tuple[str, int]]:
-        """Failure reasons without their values, most frequent first."""
-        return Counter(reason_key(r.failure_reason) for r in self.results if not r.success).most_common()
+    def failure_tally(self) -> list[tuple[Outcome, int]]:
+        """The failed trials' outcomes with their counts, most frequent first."""
+        return Counter(r.outcome for r in self.results if not r.success).most_common()
+
+    def failure_text(self) -> str:
+        """The failure tally in one line: outcome names with their counts (``not_upright x3,
+        unsafe_plan x1``), or ``none``."""
+        return ", ".join(f"{outcome.value} x{n}" for outcome, n in self.failure_tally()) or "none"
 
     def to_dict(self) -> dict[str, Any]:
         """The result keys shared with ``binomap bench``."""
