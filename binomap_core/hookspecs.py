@@ -40,6 +40,41 @@ def binomap_skills() -> list[Any]:
 
 
 @hookspec
+def binomap_size_rules() -> list[Any]:
+    """Register stage 3's size rules: how δ_size of Eq. 5 [m] modulates a verified primitive.
+
+    Returns:
+        :class:`~binomap_core.stages.adapt.size_rules.SizeRule` objects: a ``name`` (what a skill's
+        ``size_rule`` and a pair's ``size_rule`` hyperparameter give) and a function of (primitive,
+        δ_size [m], measuring direction [-], AdaptSettings, both objects' SizeMeasure or None)
+        returning a ``Resized``.
+    """
+
+
+@hookspec
+def binomap_height_rules() -> list[Any]:
+    """Register stage 3's contact-height rules: how the motion follows H_new / H_base [-].
+
+    Returns:
+        :class:`~binomap_core.stages.adapt.following.FollowingRule` objects: a ``name`` (what the
+        ``height_rule`` hyperparameter gives) and a function of (resized primitive, SizeMeasure [m],
+        measuring direction [-], AdaptSettings) returning the primitive with its heights followed.
+    """
+
+
+@hookspec
+def binomap_depth_rules() -> list[Any]:
+    """Register stage 3's contact-depth rules: how the motion follows E_new / E_base [-], the
+    objects' extents across the measuring direction.
+
+    Returns:
+        :class:`~binomap_core.stages.adapt.following.FollowingRule` objects: a ``name`` (what the
+        ``depth_rule`` hyperparameter gives) and a function of (primitive, SizeMeasure [m],
+        measuring direction [-], AdaptSettings) returning the primitive with its depths followed.
+    """
+
+
+@hookspec
 def binomap_robots() -> list[Any]:
     """Register dual-arm robot embodiments.
 

@@ -35,6 +35,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "binomap_core.perception.plugin",
     "binomap_adapters.plugin",
     "binomap_core.demo.plugin",
+    "binomap_core.stages.adapt.plugin",
     "binomap_skills.poking.plugin",
     "binomap_skills.pivoting.plugin",
     "binomap_skills.pushing.plugin",
@@ -44,6 +45,9 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
 
 KINDS: dict[str, str] = {
     "skill": "binomap_skills",
+    "size_rule": "binomap_size_rules",
+    "height_rule": "binomap_height_rules",
+    "depth_rule": "binomap_depth_rules",
     "robot": "binomap_robots",
     "object_category": "binomap_object_categories",
     "perception_backend": "binomap_perception_backends",

@@ -12,25 +12,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from binomap_core.errors import InputError, PerceptionError, UnknownPluginError
+from binomap_core.errors import ConfigError, InputError, PerceptionError, UnknownPluginError
 from binomap_core.geometry.cloud import measure_geometry
 from binomap_core.models import BimanualPrimitive, PoseTrajectory
-from binomap_core.stages.adapt import (
-    ADAPT_KEY,
-    AdaptSettings,
-    HeightRule,
-    PlanarMotion,
-    SizeMeasure,
-    adapt,
-    adapt_category,
-    adapt_instance,
-    follow_height,
-    least_equivalent_yaw,
-    move_primitive,
-    object_turns,
-    shift_approach,
-    turned_height_ratios,
-)
+from binomap_core.skill.adapt import ADAPT_KEY, adapt, adapt_category, adapt_instance
+from binomap_core.stages.adapt.following import object_turns, scale_height, turned_height_ratios
+from binomap_core.stages.adapt.measure import SizeMeasure
+from binomap_core.stages.adapt.placement import PlanarMotion, least_equivalent_yaw, move_primitive
+from binomap_core.stages.adapt.settings import AdaptSettings
+from binomap_core.stages.adapt.size_rules import shift_approach
 
 BOWL_RADIUS_M = 0.06
 BOWL_SLICE_M = 0.6 * BOWL_RADIUS_M
@@ -109,6 +99,11 @@ def bowl_primitive(skill: str = "pivoting") -> BimanualPrimitive:
     }
     kind, arm = kinds[skill]
     return synthetic_primitive(skill, bowl_cloud(), "bowl", BOWL_SLICE_M, kind, arm)
+
+
+def paper_pivot() -> BimanualPrimitive:
+    """A pivoting bowl primitive that names the paper's Eq. 4 size rule, ``primary_scale``."""
+    return bowl_primitive("pivoting").model_copy(update={"hyperparameters": {"size_rule": "primary_scale"}})
 
 
 def assert_same_motion(a: BimanualPrimitive, b: BimanualPrimitive, tol: float) -> None:
@@ -196,7 +191,7 @@ def test_geometry_input_moves_by_the_centroids() -> None:
 
 # -------------------------------------------------------------------------------------- size
 def test_bowl_scaled_by_1_2_gives_delta_size_of_0_2_d() -> None:
-    base = bowl_primitive()
+    base = paper_pivot()
     d = base.base_object.characteristic_dimension_m
     out = adapt_category(base, 1.2 * bowl_cloud())
     rec = record(out)
@@ -241,9 +236,25 @@ def test_scale_rule_scales_every_height_above_its_floor() -> None:
         np.testing.assert_allclose(part.arm(arm).positions[:, 2], expected, atol=1e-12)
 
 
-def test_unknown_height_rule_is_refused() -> None:
-    with pytest.raises(ValueError, match="height_rule"):
-        AdaptSettings(height_rule="stretch")
+@pytest.mark.parametrize(
+    ("key", "registered"),
+    [
+        ("size_rule", "approach_shift, pivot_frame, primary_scale, proportional, symmetric"),
+        ("height_rule", "scale, shift, turned"),
+        ("depth_rule", "offset, scale"),
+    ],
+)
+def test_an_unknown_rule_name_is_a_config_error_listing_the_registered_ones(
+    key: str, registered: str
+) -> None:
+    """Every rule is looked up before anything is measured, so a misspelt height rule is refused
+    even for a size rule (pivoting's ``pivot_frame``) that follows the height itself."""
+    base = bowl_primitive("pivoting").model_copy(update={"hyperparameters": {key: "stretch"}})
+    kind = key.replace("_", " ")
+    with pytest.raises(
+        ConfigError, match=rf"field '{key}': unknown {kind} 'stretch' \(valid: {registered}\)"
+    ):
+        adapt_category(base, bowl_cloud())
 
 
 def test_a_taller_object_raises_every_waypoint() -> None:
@@ -295,11 +306,6 @@ def test_scale_depth_rule_scales_every_offset_across_the_direction() -> None:
         np.testing.assert_allclose(out.arm(arm).positions[:, 0] - c, ratio * (x - c), atol=1e-9)
 
 
-def test_unknown_depth_rule_is_refused() -> None:
-    with pytest.raises(ValueError, match="depth_rule"):
-        AdaptSettings(depth_rule="stretch")
-
-
 def test_symmetric_rule_keeps_the_midpoint_and_widens_every_gap_by_delta() -> None:
     base = bowl_primitive("wrapping")
     out = adapt_category(base, 1.25 * bowl_cloud())
@@ -346,8 +352,8 @@ def test_proportional_rule_scales_the_first_gap_by_the_dimension_ratio() -> None
     np.testing.assert_allclose(mid, 0.5 * (base.left.positions + base.right.positions)[:, :2], atol=1e-12)
 
 
-def test_pivoting_keeps_the_support_arm_and_scales_the_primary() -> None:
-    base = bowl_primitive("pivoting")
+def test_primary_scale_keeps_the_support_arm_and_scales_the_primary() -> None:
+    base = paper_pivot()
     out = adapt_category(
         base, 1.2 * bowl_cloud(), settings=AdaptSettings(max_height_ratio_change=0.01, height_rule="scale")
     )
@@ -528,7 +534,7 @@ def test_another_box_fitted_turned_by_pi_is_taken_at_its_least_turn(monkeypatch:
     """A fit of another size of box may prefer it turned by pi (the face-down basket's deep instance
     did, 3 of 10 trials): a box looks the same, so the motion turns by 10 deg, not by 190 deg with
     the arms swapping sides."""
-    import binomap_core.stages.adapt as stage3
+    import binomap_core.stages.adapt.placement as stage3
 
     real = stage3.planar_displacement
 
@@ -586,7 +592,7 @@ def test_turned_heights_follow_the_vertical_extent_at_each_turn() -> None:
     base = _turning_grips()
     size = SizeMeasure(0.2, 0.2, 0.1, 0.1, 0.1, 0.2, base_depth_m=0.3, new_depth_m=0.3)
     ratios = turned_height_ratios(base, size, np.array([0.0, 1.0, 0.0]), AdaptSettings())
-    out = follow_height(base, ratios, HeightRule.TURNED)
+    out = scale_height(base, ratios)
     z0, z = base.left.positions[:, 2], out.left.positions[:, 2]
     assert z[0] == pytest.approx(1.5 * z0[0])
     assert z[20:40] == pytest.approx(z0[20:40])  # on its end: depth ratio 1

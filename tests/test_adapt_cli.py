@@ -15,7 +15,7 @@ from binomap_core.models import BimanualPrimitive
 from binomap_core.perception.scene import perceive_scene_object
 from binomap_core.runtime.cli.main import main
 from binomap_core.scenes.model import load_scene
-from binomap_core.stages.adapt import ADAPT_KEY
+from binomap_core.skill.adapt import ADAPT_KEY
 from tests.conftest import REPO
 from tests.test_adapt import BOWL_SLICE_M, bowl_cloud, bowl_primitive, synthetic_primitive
 
@@ -54,6 +54,22 @@ def test_adapt_from_a_npy_cloud(
     )
     code, _, err = run(capsys, "adapt", str(primitive_file), "--object-cloud", str(cloud), "--out", str(out))
     assert code == 2 and "exists already" in err
+
+
+def test_an_unknown_rule_name_exits_2_with_one_line_naming_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "bogus.json"
+    save_model(
+        bowl_primitive("wrapping").model_copy(update={"hyperparameters": {"height_rule": "bogus"}}), path
+    )
+    cloud = tmp_path / "new.npy"
+    np.save(cloud, 1.1 * bowl_cloud())
+    code, _, err = run(
+        capsys, "adapt", str(path), "--object-cloud", str(cloud), "--out", str(tmp_path / "a.json")
+    )
+    assert code == 2 and err.count("\n") == 1
+    assert "unknown height rule 'bogus' (valid: scale, shift, turned)" in err and "height_rule" in err
 
 
 def test_adapt_from_a_ply_cloud(

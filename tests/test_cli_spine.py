@@ -38,6 +38,29 @@ def test_plugins_json_lists_builtins(capsys: pytest.CaptureFixture[str]) -> None
     assert all(r["distribution"] for r in rows)
 
 
+def test_plugins_json_shows_each_skill_with_its_rules_and_pairs(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "plugins", "--json")
+    rows = json.loads(out)["plugins"]
+    assert code == 0
+    skills = {r["name"]: r for r in rows if r["kind"] == "skill"}
+    pivoting = skills["pivoting"]
+    assert pivoting["rules"] == {
+        "contact_rule": "primary_support",
+        "size_rule": "pivot_frame",
+        "height_rule": "shift",
+        "depth_rule": "offset",
+    }
+    pairs = {p["name"]: p for p in pivoting["task_pairs"]}
+    assert list(pairs) == ["pivoting-bowl", "pivoting-box", "pivoting-bottle"]
+    assert pairs["pivoting-bowl"]["object"] == "bowl"
+    assert pairs["pivoting-bowl"]["rules"] == {**pivoting["rules"], "size_rule": "symmetric"}
+    assert pairs["pivoting-box"]["rules"] == pairs["pivoting-bottle"]["rules"] == pivoting["rules"]
+    basket = next(p for p in skills["wrapping"]["task_pairs"] if p["name"] == "wrapping-basket")
+    assert (basket["rules"]["height_rule"], basket["rules"]["depth_rule"]) == ("turned", "scale")
+    assert {r["name"] for r in rows if r["kind"] == "height_rule"} == {"shift", "scale", "turned"}
+    assert "rules" not in next(r for r in rows if r["kind"] == "task_pair")
+
+
 def test_schema_of_a_primitive(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(capsys, "schema", "primitive")
     assert code == 0 and json.loads(out)["title"] == "BimanualPrimitive"

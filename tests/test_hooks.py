@@ -28,6 +28,24 @@ def test_hook_binomap_skills() -> None:
     _roundtrip("binomap_skills")
 
 
+def test_hook_binomap_size_rules() -> None:
+    _roundtrip("binomap_size_rules")
+    builtin = plugins.collect("size_rule", plugins.build_plugin_manager(load_entry_points=False))
+    assert builtin.names() == ["approach_shift", "pivot_frame", "primary_scale", "proportional", "symmetric"]
+
+
+def test_hook_binomap_height_rules() -> None:
+    _roundtrip("binomap_height_rules")
+    builtin = plugins.collect("height_rule", plugins.build_plugin_manager(load_entry_points=False))
+    assert builtin.names() == ["scale", "shift", "turned"]
+
+
+def test_hook_binomap_depth_rules() -> None:
+    _roundtrip("binomap_depth_rules")
+    builtin = plugins.collect("depth_rule", plugins.build_plugin_manager(load_entry_points=False))
+    assert builtin.names() == ["offset", "scale"]
+
+
 def test_hook_binomap_robots() -> None:
     _roundtrip("binomap_robots")
 

@@ -9,20 +9,33 @@ import numpy as np
 import pytest
 
 from binomap_core import plugins
+from binomap_core.errors import ConfigError
 from binomap_core.models import SkillCategory
 from binomap_core.runtime.learn import skill_settings
+from binomap_core.skill.adapt import ADAPT_KEY, adapt_category
 from binomap_core.skill.base import Skill, path_length, plane_residual
-from binomap_core.stages.adapt import SizeRule
-from binomap_core.stages.contact import ContactSettings
+from binomap_core.skill.rules import RULE_KEYS, depth_rule, height_rule, size_rule
+from binomap_core.stages.contact import RULES, ContactSettings
 from binomap_core.stages.refine import RefineSettings
-from tests.test_adapt import bowl_primitive
+from tests.test_adapt import bowl_cloud, bowl_primitive
 
 EXPECTED = {
-    "poking": (SkillCategory.SINGLE_ARM, "right", SizeRule.APPROACH_SHIFT),
-    "pivoting": (SkillCategory.PRIMARY_SUPPORT, "right", SizeRule.PRIMARY_SCALE),
-    "pushing": (SkillCategory.COOPERATIVE, None, SizeRule.SYMMETRIC),
-    "wrapping": (SkillCategory.COOPERATIVE, None, SizeRule.SYMMETRIC),
+    "poking": (SkillCategory.SINGLE_ARM, "right", "approach_shift"),
+    "pivoting": (SkillCategory.PRIMARY_SUPPORT, "right", "pivot_frame"),
+    "pushing": (SkillCategory.COOPERATIVE, None, "proportional"),
+    "wrapping": (SkillCategory.COOPERATIVE, None, "symmetric"),
 }
+EFFECTIVE_RULES = {
+    "poking-cup": ("single_arm", "approach_shift", "shift", "offset"),
+    "poking-mug": ("single_arm", "approach_shift", "shift", "offset"),
+    "pivoting-bowl": ("primary_support", "symmetric", "shift", "offset"),
+    "pivoting-box": ("primary_support", "pivot_frame", "shift", "offset"),
+    "pivoting-bottle": ("primary_support", "pivot_frame", "shift", "offset"),
+    "pushing-heavy_basket": ("symmetric", "proportional", "shift", "offset"),
+    "wrapping-ball": ("symmetric", "symmetric", "shift", "offset"),
+    "wrapping-basket": ("symmetric", "symmetric", "turned", "scale"),
+}
+"""Each pair's contact, size, height and depth rule: its skill's, unless the pair names another."""
 
 
 def skill(name: str) -> Skill:
@@ -72,8 +85,7 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     # the basket turns the hands four times in its window and the bowl once, briefly: n = 3 anchors
     # flatten those turns; both hands carry the bowl (its size rule keeps their squeeze, and an
     # unseen bowl is squeezed a little tighter than its slice's chord says); the bottle
-    # is lifted by friction, which needs a press; the lying box's and bottle's hands ride points of
-    # them as they turn about an edge; the push's hands keep their fraction of the basket's wall
+    # is lifted by friction, which needs a press
     declared = {
         name: plugins.get("task_pair", name).hyperparameter_overrides()
         for name in plugins.registry("task_pair").names()
@@ -86,10 +98,8 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
             "squeeze_m": 0.012,
         },
         "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric", "squeeze_m": 0.004, "level_grip": True},
-        "pivoting-box": {"size_rule": "pivot_frame"},
-        "pivoting-bottle": {"press_m": 0.005, "size_rule": "pivot_frame"},
+        "pivoting-bottle": {"press_m": 0.005},
         "poking-mug": {"arc_scale": False},
-        "pushing-heavy_basket": {"size_rule": "proportional"},
     }
     assert skill_settings("wrapping", "basket").n_anchors == 22
     assert skill_settings("pivoting", "bowl").n_anchors == 8
@@ -104,8 +114,36 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
 
 
 def test_a_bad_contact_rule_is_refused() -> None:
-    with pytest.raises(ValueError, match="unknown contact_rule"):
+    with pytest.raises(
+        ConfigError, match=r"unknown contact_rule 'shove' \(valid: primary_support, single_arm"
+    ):
         skill("pivoting").contact_rule({"contact_rule": "shove"})
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_every_rule_a_skill_declares_is_registered(name: str) -> None:
+    rules = skill(name).rule_names()
+    assert rules["contact_rule"] in RULES
+    assert size_rule(rules["size_rule"]).name == rules["size_rule"]
+    assert height_rule(rules["height_rule"]).name == rules["height_rule"]
+    assert depth_rule(rules["depth_rule"]).name == rules["depth_rule"]
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_every_rule_a_skill_declares_is_one_of_its_pairs_gets(name: str) -> None:
+    """A skill declares the rules its pairs use: no rule of the skill is overridden by every pair."""
+    pairs = [plugins.get("task_pair", p).hyperparameter_overrides() for p in skill(name).task_pairs]
+    for key in RULE_KEYS:
+        assert any(key not in overrides for overrides in pairs), f"every {name} pair overrides its {key}"
+
+
+def test_each_pair_gets_its_skill_s_rules_unless_it_names_others() -> None:
+    got = {}
+    for name in plugins.registry("task_pair").names():
+        pair = plugins.get("task_pair", name)
+        rules = skill(pair.skill).rule_names(pair.hyperparameter_overrides())
+        got[name] = tuple(rules[key] for key in RULE_KEYS)
+    assert got == EFFECTIVE_RULES
 
 
 @pytest.mark.parametrize(
@@ -200,7 +238,7 @@ def test_a_skill_must_be_consistent() -> None:
         name = "broken"
         category = SkillCategory.COOPERATIVE
         primary_arm = "left"
-        size_rule = SizeRule.SYMMETRIC
+        size_rule = "symmetric"
 
         def motion_constraints(self, primitive: object) -> list[str]:  # type: ignore[override]
             return []
@@ -211,8 +249,8 @@ def test_a_skill_must_be_consistent() -> None:
 
 def test_a_primitive_s_size_rule_hyperparameter_picks_the_rule() -> None:
     base = bowl_primitive("pivoting")
-    direction = np.array([0.0, 1.0, 0.0])
-    settings = skill("pivoting").adapt_settings()
-    assert skill("pivoting").resize(base, 0.01, direction, settings).rule == SizeRule.PRIMARY_SCALE
     declared = base.model_copy(update={"hyperparameters": {"size_rule": "symmetric"}})
-    assert skill("pivoting").resize(declared, 0.01, direction, settings).rule == SizeRule.SYMMETRIC
+    for primitive, rule in ((base, "pivot_frame"), (declared, "symmetric")):
+        assert skill("pivoting").rule_names(primitive.hyperparameters)["size_rule"] == rule
+        adapted = adapt_category(primitive, 1.1 * bowl_cloud())
+        assert adapted.provenance.stage_settings[ADAPT_KEY]["size_rule"] == rule

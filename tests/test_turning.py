@@ -8,7 +8,7 @@ import pytest
 from binomap_core.errors import InputError
 from binomap_core.geometry.cloud import measure_geometry
 from binomap_core.models import BimanualPrimitive, PoseTrajectory
-from binomap_core.stages.adapt import ADAPT_KEY, adapt_category
+from binomap_core.skill.adapt import ADAPT_KEY, adapt_category
 from binomap_core.stages.turning import BodyMap, map_in_turning_frame, turn_angles
 from tests.test_adapt import box_cloud
 

@@ -31,7 +31,7 @@ from binomap_core.errors import InputError
 from binomap_core.geometry.keyframes import minimum_jerk
 from binomap_core.models import ARMS, BimanualPrimitive, PoseTrajectory, other_arm
 from binomap_core.nominal.model import TrialPlacement
-from binomap_core.stages.adapt import PlanarMotion, move_primitive
+from binomap_core.stages.adapt.placement import PlanarMotion, move_primitive
 from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
 if TYPE_CHECKING:

@@ -6,21 +6,23 @@ A skill is registered through the hook ``binomap_skills`` and declares
   handedness, ``"left"`` or ``"right"``; ``None`` for cooperative skills);
 - ``task_pairs``: the names of the registered task pairs it serves (hook ``binomap_task_pairs``);
 - ``hyperparameters``: its serialisable defaults (stage 2's smoothing ``n_anchors``, ... and contact
-  adjustment ``d1_m``, ``gamma``, ..., and stage 3's bounds), turned into settings by
+  adjustment ``d1_m``, ``gamma``, ..., and stage 3's bounds and rule names), turned into settings by
   :meth:`Skill.refine_settings`, :meth:`Skill.contact_settings` and :meth:`Skill.adapt_settings`;
+  a task pair overrides only the ones it names;
 - its **motion-pattern constraints** (:meth:`Skill.check_constraints`: every arm coplanar, plus
   the skill's own :meth:`Skill.motion_constraints`);
 - its **parameterisation rule**: the characteristic dimension is measured on the horizontal slice
   at the initial contact height along :meth:`Skill.measuring_direction` (default: the inter-arm
-  direction p^L_ts - p^R_ts), and δ_size modulates the verified primitive through
-  :meth:`Skill.resize` (default: the built-in ``size_rule``, see
-  :class:`~binomap_core.stages.adapt.SizeRule`);
+  direction p^L_ts - p^R_ts), and δ_size modulates the verified primitive through the registered
+  size rule that ``size_rule`` names (hook ``binomap_size_rules``,
+  :mod:`binomap_core.stages.adapt.size_rules`); the contact height and depth follow the new object
+  through the registered rules that the ``height_rule`` and ``depth_rule`` hyperparameters name
+  (:mod:`binomap_core.stages.adapt.following`);
 - its **adaptation rule** for new placements (:meth:`Skill.yaw_matters`: dx, dy and yaw for
   objects whose orientation on the table matters, dx, dy only for bodies of revolution; default:
   the object category's ``yaw_defined``).
 
-The contact-height rule is the same for every skill: heights above the table are scaled by the new
-object's height ratio (see :mod:`binomap_core.stages.adapt`).
+Stage 3 itself, which asks a skill for these, is :mod:`binomap_core.skill.adapt`.
 """
 
 from __future__ import annotations
@@ -32,16 +34,12 @@ from typing import ClassVar, TypeVar
 
 import numpy as np
 
+from binomap_core.errors import ConfigError
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
-from binomap_core.stages.adapt import (
-    AdaptSettings,
-    Resized,
-    SizeMeasure,
-    SizeRule,
-    apply_size_rule,
-    inter_arm_direction,
-)
+from binomap_core.skill.rules import RULE_KEYS
+from binomap_core.stages.adapt.measure import inter_arm_direction
+from binomap_core.stages.adapt.settings import AdaptSettings
 from binomap_core.stages.contact import DEFAULT_RULE, RULES, ContactSettings, Rule
 from binomap_core.stages.refine import RefineSettings
 
@@ -82,8 +80,8 @@ class Skill(ABC):
         category: the skill category.
         primary_arm: the manipulating arm (single arm: the handedness), ``None`` if cooperative.
         task_pairs: names of the task pairs the skill serves.
-        size_rule: the built-in rule :meth:`resize` applies (a skill that overrides
-            :meth:`resize` may name its own rule here).
+        size_rule: the name of the registered size rule its pairs get, unless a pair's
+            ``size_rule`` hyperparameter names another (hook ``binomap_size_rules``).
         hyperparameters: serialisable defaults (see :meth:`default_hyperparameters`).
         override: replace a registration of the same name on purpose.
     """
@@ -93,7 +91,7 @@ class Skill(ABC):
     category: ClassVar[SkillCategory]
     primary_arm: ClassVar[Arm | None] = None
     task_pairs: ClassVar[tuple[str, ...]] = ()
-    size_rule: ClassVar[SizeRule | str]
+    size_rule: ClassVar[str]
     hyperparameters: ClassVar[Mapping[str, HyperValue]] = {}
     override: ClassVar[bool] = False
 
@@ -128,32 +126,47 @@ class Skill(ABC):
         }
         return {**base, **self.hyperparameters}
 
-    def _values(self, overrides: Mapping[str, HyperValue] | None) -> dict[str, HyperValue]:
+    def hyperparameter_values(
+        self, overrides: Mapping[str, HyperValue] | None = None
+    ) -> dict[str, HyperValue]:
+        """:meth:`default_hyperparameters` with ``overrides`` (e.g. a task pair's, or a primitive's
+        own ``hyperparameters``) put over them."""
         return {**self.default_hyperparameters(), **(overrides or {})}
+
+    def rule_names(self, overrides: Mapping[str, HyperValue] | None = None) -> dict[str, str]:
+        """The names of the rules in force under ``overrides``: ``contact_rule``, ``size_rule``,
+        ``height_rule`` and ``depth_rule`` (:data:`~binomap_core.skill.rules.RULE_KEYS`)."""
+        values = self.hyperparameter_values(overrides)
+        return {key: str(values[key]) for key in RULE_KEYS}
 
     def contact_rule(self, overrides: Mapping[str, HyperValue] | None = None) -> Rule:
         """Stage 2's Eq. 4 rule (``primary_support``, ``symmetric`` or ``single_arm``).
 
         Raises:
-            ValueError: the hyperparameter names no rule.
+            ConfigError: the hyperparameter names no rule; the message lists the rules.
         """
-        rule = str(self._values(overrides)["contact_rule"])
+        rule = str(self.hyperparameter_values(overrides)["contact_rule"])
         for known in RULES:
             if rule == known:
                 return known
-        raise ValueError(f"skill '{self.name}': unknown contact_rule '{rule}' (rules: {', '.join(RULES)})")
+        raise ConfigError(
+            f"skill '{self.name}': unknown contact_rule '{rule}'",
+            field="contact_rule",
+            choices=RULES,
+            value=rule,
+        )
 
     def refine_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> RefineSettings:
         """Stage 2's smoothing settings from the hyperparameters (``overrides`` win)."""
-        return _settings(RefineSettings, self._values(overrides))
+        return _settings(RefineSettings, self.hyperparameter_values(overrides))
 
     def contact_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> ContactSettings:
         """Stage 2's settings from the hyperparameters (``overrides`` win, e.g. a primitive's own)."""
-        return _settings(ContactSettings, self._values(overrides))
+        return _settings(ContactSettings, self.hyperparameter_values(overrides))
 
     def adapt_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> AdaptSettings:
         """Stage 3's settings from the hyperparameters (``overrides`` win)."""
-        return _settings(AdaptSettings, self._values(overrides))
+        return _settings(AdaptSettings, self.hyperparameter_values(overrides))
 
     # ------------------------------------------------------------------ constraints
     def check_constraints(self, primitive: BimanualPrimitive) -> list[str]:
@@ -170,7 +183,7 @@ class Skill(ABC):
             out.append(f"category is {primitive.category.value}, the skill's is {self.category.value}")
         if primitive.primary_arm != self.primary_arm:
             out.append(f"primary arm is {primitive.primary_arm}, the skill's is {self.primary_arm}")
-        tolerance = float(self._values(primitive.hyperparameters)["coplanar_tolerance_m"])
+        tolerance = float(self.hyperparameter_values(primitive.hyperparameters)["coplanar_tolerance_m"])
         for arm in self.moving_arms():
             residual = plane_residual(primitive.arm(arm).positions)
             if residual > tolerance:
@@ -202,31 +215,3 @@ class Skill(ABC):
     def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
         """Eq. 5's direction: p^L_ts - p^R_ts made horizontal (3,) [-]."""
         return inter_arm_direction(primitive)
-
-    def resize(
-        self,
-        primitive: BimanualPrimitive,
-        delta_size_m: float,
-        direction: np.ndarray,
-        settings: AdaptSettings,
-        size: SizeMeasure | None = None,
-    ) -> Resized:
-        """The parameterisation rule: ``size_rule`` applied once with δ_size [m] along ``direction``
-        (``size``, both objects' measures, for a rule that needs more than δ_size).
-
-        Raises:
-            ValueError: ``size_rule`` is not a built-in :class:`SizeRule` (override this method).
-        """
-        rule = SizeRule(str(self._values(primitive.hyperparameters)["size_rule"]))
-        return apply_size_rule(rule, primitive, delta_size_m, direction, settings, size)
-
-    def summary(self) -> dict[str, HyperValue]:
-        """The skill's declarations as JSON-ready values (for ``binomap show`` and docs)."""
-        return {
-            "name": self.name,
-            "category": self.category.value,
-            "primary_arm": self.primary_arm or "",
-            "size_rule": str(self.size_rule),
-            "contact_rule": self.contact_rule(),
-            "task_pairs": ",".join(self.task_pairs),
-        }

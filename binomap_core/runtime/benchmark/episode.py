@@ -24,7 +24,7 @@ from binomap_core.runtime.execution.results import ObjectPose, TrialResult
 from binomap_core.runtime.execution.runner import RolloutRunner, TrialSpec
 from binomap_core.runtime.sim_verifier import with_lead
 from binomap_core.scenes.model import PhysicsSettings, PlacementRegion, SceneFile, SceneObject, TableSpec
-from binomap_core.stages.adapt import ADAPT_KEY, Level, adapt
+from binomap_core.skill.adapt import ADAPT_KEY, Level, adapt
 from binomap_core.stages.embodiment import fit_to_fingers
 from binomap_core.tasks.model import PlacementRange, TaskPair, find_task_pair
 

@@ -16,7 +16,7 @@ from binomap_core.runtime.benchmark.plan import PlannedTrial
 from binomap_core.runtime.execution.results import TrialResult
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.execution.trials import SeriesResult
-from binomap_core.stages.adapt import Level
+from binomap_core.skill.adapt import Level
 from binomap_core.tasks.model import TaskPair, get_task_pair
 
 Progress = Callable[[Iterable[TrialResult], int], Iterable[TrialResult]]

@@ -42,7 +42,7 @@ def load_cloud(path: Path) -> np.ndarray:
 def _adapt(args: argparse.Namespace) -> CommandResult:
     from binomap_core.perception.scene import perceive_scene_object
     from binomap_core.scenes.model import load_scene
-    from binomap_core.stages.adapt import ADAPT_KEY, adapt, resolve_skill
+    from binomap_core.skill.adapt import ADAPT_KEY, adapt, resolve_skill
 
     if args.out is None:
         raise InputError("--out is required: where to write the adapted primitive")
@@ -165,7 +165,7 @@ def _show(args: argparse.Namespace) -> CommandResult:
 
 def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``adapt`` and ``show``."""
-    from binomap_core.stages.adapt import LEVELS
+    from binomap_core.skill.adapt import LEVELS
 
     p = sub.add_parser("adapt", help="stage 3: adapt a primitive to a new object placement and size")
     p.add_argument("primitive", type=Path, help="a primitive file")

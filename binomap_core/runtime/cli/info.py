@@ -9,15 +9,33 @@ from typing import Any
 from binomap_core import files, plugins
 from binomap_core.runtime import doctor
 from binomap_core.runtime.cli.common import CommandResult, add_output_options
+from binomap_core.skill import Skill
+
+
+def skill_rules(skill: Skill) -> dict[str, Any]:
+    """A skill's rules (``contact_rule``, ``size_rule``, ``height_rule``, ``depth_rule``) and its
+    task pairs, each with its object category and the rules it gets: the skill's, unless the pair's
+    hyperparameters name others (a pair that is not registered has ``None`` for both)."""
+    pairs = plugins.registry("task_pair")
+    served: list[dict[str, Any]] = []
+    for name in skill.task_pairs:
+        pair = pairs.get(name) if name in pairs else None
+        served.append(
+            {
+                "name": name,
+                "object": None if pair is None else pair.category,
+                "rules": None if pair is None else skill.rule_names(pair.hyperparameter_overrides()),
+            }
+        )
+    return {"rules": skill.rule_names(), "task_pairs": served}
 
 
 def _plugins(args: argparse.Namespace) -> CommandResult:
     rows: list[dict[str, Any]] = []
     for kind in plugins.KINDS:
         for reg in plugins.registry(kind):
-            rows.append(
-                {"kind": kind, "name": reg.name, "plugin": reg.plugin, "distribution": reg.distribution}
-            )
+            row = {"kind": kind, "name": reg.name, "plugin": reg.plugin, "distribution": reg.distribution}
+            rows.append({**row, **skill_rules(reg.obj)} if kind == "skill" else row)
     width = max((len(r["kind"]) for r in rows), default=4)
     text = (
         "\n".join(f"{r['kind']:<{width}}  {r['name']:<24} {r['distribution']}" for r in rows) or "no plugins"
@@ -58,7 +76,10 @@ def _doctor(args: argparse.Namespace) -> CommandResult:
 
 def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``plugins``, ``schema``, ``validate`` and ``doctor``."""
-    p = sub.add_parser("plugins", help="list every registered plugin by kind, name and distribution")
+    p = sub.add_parser(
+        "plugins",
+        help="list every registered plugin by kind, name and distribution (--json: each skill's rules and pairs)",
+    )
     add_output_options(p)
     p.set_defaults(handler=_plugins)
 

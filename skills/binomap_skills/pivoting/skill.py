@@ -5,20 +5,28 @@ from __future__ import annotations
 
 from binomap_core.models import BimanualPrimitive, SkillCategory, other_arm
 from binomap_core.skill.base import Skill, path_length
-from binomap_core.stages.adapt import SizeRule
 
 
 class PivotingSkill(Skill):
-    """Primary/support pivoting. Size rule: Eq. 4 with s = (span + δ) / span scales the moving arm's
-    trajectory relative to the support arm, whose motion keeps its shape; placement: dx, dy, and
-    yaw for the box and the bottle."""
+    """Primary/support pivoting; placement: dx, dy, and yaw for the box and the bottle.
+
+    Size rule ``pivot_frame``: for an object raised about its bottom edge at the support (the lying
+    box and bottle), both hands are mapped in the frame of the object as it turns about that edge.
+    The learned primary rides one point of the object through the whole turn (just inside a box's
+    near face, a bottle's cap end) and the support pins the far top corner; a rule that scales the
+    arc about the support and then raises or scales it as a whole (Eq. 4's ``primary_scale`` with a
+    height rule) would end the primary above or inside a new object, while in the turning frame it
+    rides the same point of it. The near face moves by the whole object's length change along the
+    measuring direction, since Eq. 5's slice at the contact height misses a bottle's neck. The bowl
+    flip, whose hands squeeze and carry the bowl, names ``symmetric`` instead.
+    """
 
     name = "pivoting"
     description = "flip a bowl, raise a thin box, help a bottle up: one arm pivots, one stabilises"
     category = SkillCategory.PRIMARY_SUPPORT
     primary_arm = "right"
     task_pairs = ("pivoting-bowl", "pivoting-box", "pivoting-bottle")
-    size_rule = SizeRule.PRIMARY_SCALE
+    size_rule = "pivot_frame"
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The support arm travels no farther than the primary arm."""

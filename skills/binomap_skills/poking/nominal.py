@@ -31,7 +31,8 @@ ENTRY_PITCH_RAD = math.radians(64.0)
 """The finger's pitch below the horizontal when it enters the mouth [rad]. Pointing away from its
 base this low, the Panda hand needs ``panda_joint6`` beyond its limit below about 56 deg on the
 arm's plain branch (lower pitches exist only on contorted branches that most placements cannot
-reach from home); at 60 deg a mug placed 2.6 cm nearer the base was still out of reach."""
+reach from home), and a few degrees above that limit placements nearer the base are still out of
+reach."""
 FINGER_HALF_WIDTH_M = 0.024
 """Half width of the closed Panda fingers along the jaws' closing axis where the rim rests on them
 [m]. The fingers taper from 26 mm at their base to 14 mm at the tip (collision mesh). Their upper

@@ -9,11 +9,10 @@ from binomap_core.tasks.predicates import UprightGoal
 MUG_ARC_SCALE = False
 """Whether stage 3 scales the mug's poke arc with its length ((D + δ) / D): not.
 
-The toppled cup's poke gains from it; the mug's, over its category (10 trials per instance, seed
-0), does not: with it 38/60 (the tall and slim mugs 0/10, not upright; the jumbo 9/10), without it
-50/60 (the jumbo 0/10, over-compression), both measured before poking's ``tip_carry``, which took
-the translated poke to 60/60 (the scaled arc with the carry was not measured). Why the mug differs
-from the cup was not found."""
+The cup's poke arc is scaled with the cup's length; the mug's poke is only translated onto the new
+mouth (and carried on with the tipping mug by poking's ``tip_carry``). The mug's category uprights
+more mugs so (the measurements are in docs/skills-benchmark.md); why the mug differs from the cup
+is not known."""
 
 
 def task_pairs() -> list[TaskPair]:

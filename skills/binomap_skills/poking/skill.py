@@ -10,8 +10,8 @@ import numpy as np
 
 from binomap_core.models import Arm, BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
-from binomap_core.skill.base import Skill, path_length
-from binomap_core.stages.adapt import SizeRule, approach_direction
+from binomap_core.skill import Skill, approach_direction
+from binomap_core.skill.base import path_length
 
 
 class PokingSkill(Skill):
@@ -25,11 +25,12 @@ class PokingSkill(Skill):
     category = SkillCategory.SINGLE_ARM
     primary_arm = "right"
     task_pairs = ("poking-cup", "poking-mug")
-    size_rule = SizeRule.APPROACH_SHIFT
+    size_rule = "approach_shift"
     hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"idle_travel_m": 0.02, "tip_carry": True}
-    """``tip_carry``: translated with the contact alone, a poke of a larger mug ended on its stood
-    rim (the jumbo mug 0/10, over-compression); carried on, 60/60 over the mug's category and 57/60
-    over the cup's, as before (10 trials per instance, seed 0)."""
+    """``tip_carry``: the hand is carried on with the object as it tips over its far bottom edge. That
+    edge moves δ/2 away while the contact moves δ/2 nearer, and the stood object's centre lies its
+    radius beyond the edge, so a poke of a larger object translated with its contact alone would
+    end on the stood object's rim."""
 
     def yaw_matters(self, category: str | None) -> bool:
         """Always: a toppled cup or mug lies on its side, and which way its mouth faces on the table
@@ -42,7 +43,7 @@ class PokingSkill(Skill):
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The idle arm travels at most ``idle_travel_m`` [m]."""
-        limit = float(self._values(primitive.hyperparameters)["idle_travel_m"])
+        limit = float(self.hyperparameter_values(primitive.hyperparameters)["idle_travel_m"])
         idle: Arm = "left" if (primitive.primary_arm or self.primary_arm) == "right" else "right"
         travel = path_length(primitive.arm(idle).positions)
         return (

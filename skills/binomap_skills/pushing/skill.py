@@ -11,24 +11,28 @@ import numpy as np
 from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
 from binomap_core.skill.base import Skill
-from binomap_core.stages.adapt import SizeRule
 
 
 class PushingSkill(Skill):
-    """Cooperative pushing. Size rule: the inter-arm distance changes by δ symmetrically (δ/2 per
-    arm); placement: dx, dy and yaw (a basket's orientation matters)."""
+    """Cooperative pushing; placement: dx, dy and yaw (a basket's orientation matters).
+
+    Size rule ``proportional``: the hands' gap along the wall scales with the object's width, so
+    that they keep their fraction of the near wall. The hands push a wall wider than their gap;
+    closed by the whole width change (``symmetric``), they would come within the inter-arm gap on
+    a narrower object.
+    """
 
     name = "pushing"
     description = "push a heavy basket a set distance with both hands without tipping its load"
     category = SkillCategory.COOPERATIVE
     task_pairs = ("pushing-heavy_basket",)
-    size_rule = SizeRule.SYMMETRIC
+    size_rule = "proportional"
     hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"max_heading_difference_rad": math.radians(30.0)}
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """Both hands move the same way: their net horizontal displacements differ in heading by at
         most ``max_heading_difference_rad`` [rad]."""
-        limit = float(self._values(primitive.hyperparameters)["max_heading_difference_rad"])
+        limit = float(self.hyperparameter_values(primitive.hyperparameters)["max_heading_difference_rad"])
         moves = [
             (primitive.arm(a).positions[-1] - primitive.arm(a).positions[0])[:2] for a in ("left", "right")
         ]

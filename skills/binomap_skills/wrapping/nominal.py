@@ -28,8 +28,8 @@ BALL_CONTACT_ALONG_M = -0.005
 BALL_SQUEEZE_M = 0.0
 """Squeeze stroke of each hand into the ball after touching it, inside the contact window [m]. None:
 the ball sits in the cradle of the two leaned faces 20 deg below its equator, which holds it with the
-few millimetres of gap that a learned primitive keeps (Eq. 4's d_k > 0); a 3-5 mm squeeze peaked at
-160-210 N and squirted the ball along x when the hands were a few mm off its centre."""
+few millimetres of gap that a learned primitive keeps (Eq. 4's d_k > 0); a squeeze of a few
+millimetres pushes hard on the rigid ball and squirts it along x when the hands are off its centre."""
 BALL_LIFT_M = 0.03
 """Height the ball is carried at [m]."""
 OPEN_M = 0.04
@@ -40,8 +40,8 @@ def ball(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimit
     """Squeeze from both sides below the equator, lift, carry along +x, set down, release.
 
     While in contact each hand moves in the vertical x-z plane of its contact; only the squeeze and
-    release strokes (along y) leave it. Carrying along y instead keeps the whole path in one plane
-    but puts the far arm out of reach (1/10 in ``binomap nominal``)."""
+    release strokes (along y) leave it. Carrying along y instead would keep the whole path in one
+    plane but puts the far arm out of reach."""
     r = float(size["radius"])
     c = np.array([placement.x, placement.y, r])
     lat = BALL_CONTACT_BELOW_EQUATOR_RAD
@@ -83,9 +83,8 @@ the Panda and the xArm6 follow on one wrist branch: the xArm's wrist passes a si
 -35 deg and its joint 5 meets its limit near 60 deg (a half turn, or -45..45 deg, is unreachable)."""
 BASKET_TURN_X_M = -0.05
 """Where the lifted basket's centre of mass is turned, along task x from the placement: nearer the
-xArm's shoulders, which keeps its wrist within reach at the end of the second turn [m]. At -0.03 m
-the xArm found no IK branch through the second turn at 4 of 20 placements (x 0.4 to 2.5 cm, yaw
--7 to 12 deg); at -0.05 m all 20 plan on both robots, at -0.01 m only 12 on the xArm."""
+xArm's shoulders, which keeps its wrist within reach at the end of the second turn, at every trial
+placement on both robots [m]."""
 QUARTER_TURN_RAD = math.pi / 2.0
 """Turn between two resting faces: inverted, standing on the +x end, upright [rad]."""
 BASKET_SET_DOWN_M = 0.002
@@ -94,9 +93,9 @@ BASKET_SWING_S = 3.0
 """Time for the open hands to swing back from one grip's end pitch to the next grip [s]."""
 BASKET_TURN_S = 4.0
 """Duration of each turn [s]. The Panda follows the 80 deg turn about its TCP x axis with 1.2-1.3 rad
-of joints 1, 3, 5 and 7; in 1.5 s its wrist joints reached their speed limit, the chained joint
-timing stretched the turn to 11 s and overshot between waypoints (the TCP left the path by 135 mm,
-the basket slipped in the grip). In 4 s the TCP stays within 8 mm of the path."""
+of joints 1, 3, 5 and 7; a quicker turn drives its wrist joints to their speed limit, and the
+chained joint timing then stretches the turn and overshoots between waypoints, off the path, so
+that the basket slips in the grip."""
 
 
 def _basket_mass_centre(size: Mapping[str, float]) -> np.ndarray:

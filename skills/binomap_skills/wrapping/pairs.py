@@ -14,10 +14,9 @@ plane [m]."""
 BASKET_ANCHORS = 22
 """Stage 2's intermediate orientation anchors n for the face-down basket [-].
 
-Its 17 s contact window holds two grips, each turning the hands from -20 to 60 deg, and two swings
-back between them: four turns, which SLERP through 3 anchors flattens (refined orientation error
-24.3-24.6 deg on seeds 0-1). Over seeds 0-2: n = 14 gives 4.0-5.3 deg, n = 18 3.7-4.5 deg, n = 22
-2.9-3.9 deg, n = 26 3.0-3.8 deg. The ball, the other wrapping pair, keeps n = 3."""
+Its contact window holds two grips, each turning the hands from -20 to 60 deg, and two swings back
+between them: four turns, which SLERP through the paper's n = 3 anchors flattens. 22 anchors follow
+all four; the ball, the other wrapping pair, keeps n = 3."""
 BASKET_SECTION_RULES: dict[str, HyperValue] = {
     "height_rule": "turned",
     "depth_rule": "scale",
@@ -30,12 +29,10 @@ Eq. 5's δ_size gives (6 mm each hand).
 The hands turn the basket about the axis between them, twice: the first grip holds it face down,
 the second stands on its end, where its height is its length. ``turned`` scales each waypoint's
 height by the ratio of the two baskets' vertical extents at the turn the hands have given it
-there; ``scale`` (its height ratio throughout) sent the deep basket's second grip 11 cm above the
-designed one, ``turned`` to within 1 cm on every instance. Alone it screened 4/20 against about
-7/20; the squeeze is what holds the unseen baskets (12 mm, 3 per instance: small 0/3, deep 3/3,
-long 2/3; 8 and 16 mm each lost another instance). Category row (10 per instance, seed 0):
-``scale`` without squeeze 12/50, this 28/50; held-out sizes no screening used (0.27 x 0.20 x
-0.10, 0.32 x 0.24 x 0.14 and 0.26 x 0.19 x 0.13 m, 10 each at seed 7): 26/30 against 2/30."""
+there, so that the second grip follows the basket's length, and ``scale`` depths move the lift and
+the second grip with its depth. Eq. 5's chord is measured on one slice while the fingers squeeze
+the walls over their height; a grip looser than verified drops an unseen basket, so it is squeezed
+with a margin."""
 
 
 def task_pairs() -> list[TaskPair]:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.skill.base import Skill
-from binomap_core.stages.adapt import SizeRule
 
 
 class WrappingSkill(Skill):
@@ -16,7 +15,7 @@ class WrappingSkill(Skill):
     description = "move a ball or reorient a basket by holding it from both sides (and below)"
     category = SkillCategory.COOPERATIVE
     task_pairs = ("wrapping-ball", "wrapping-basket")
-    size_rule = SizeRule.SYMMETRIC
+    size_rule = "symmetric"
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The arms start on opposite sides of o_base: the left arm on the side the base object's
