@@ -9,6 +9,7 @@ as a site directory, read-only. pip installs without network (``--no-index --no-
 
 from __future__ import annotations
 
+import ast
 import importlib.util
 import json
 import shutil
@@ -65,8 +66,31 @@ def test_plugins_lists_the_skill_with_its_distribution(venv_python: Path) -> Non
         "plugins"
     ]
     mine = {(r["kind"], r["name"]) for r in rows if r["distribution"] == "binomap-tilting"}
-    assert mine == {("skill", "tilting"), ("task_pair", "tilting-box"), ("nominal_motion", "tilting-box")}
+    assert mine == {
+        ("skill", "tilting"),
+        ("size_rule", "stroke_scale"),
+        ("task_pair", "tilting-box"),
+        ("nominal_motion", "tilting-box"),
+    }
     assert ("skill", "pivoting") in {(r["kind"], r["name"]) for r in rows}
+    tilting = next(r for r in rows if r["kind"] == "skill" and r["name"] == "tilting")
+    assert tilting["rules"]["size_rule"] == "stroke_scale"
+    assert tilting["task_pairs"] == [{"name": "tilting-box", "object": "box", "rules": tilting["rules"]}]
+
+
+def _private(name: str) -> bool:
+    return any(p.startswith("_") and not (p.startswith("__") and p.endswith("__")) for p in name.split("."))
+
+
+def test_the_example_uses_no_private_names() -> None:
+    """It is written against exactly the API the built-in skills use: no ``_name`` of binomap's."""
+    for path in sorted((PACKAGE / "binomap_tilting").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Attribute):
+                assert not _private(node.attr), f"{path.name}:{node.lineno} uses {node.attr}"
+            if isinstance(node, ast.ImportFrom):
+                names = [node.module or "", *(alias.name for alias in node.names)]
+                assert not any(map(_private, names)), f"{path.name}:{node.lineno} imports {names}"
 
 
 def test_the_skill_runs_through_binomap_adapt(venv_python: Path, tmp_path: Path) -> None:

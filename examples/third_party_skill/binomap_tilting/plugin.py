@@ -1,4 +1,5 @@
-"""The plugin module named by the ``binomap`` entry point: skill, task pair and nominal motion."""
+"""The plugin module named by the ``binomap`` entry point: skill, size rule, task pair and nominal
+motion, through the same hooks the built-in skills use."""
 
 from __future__ import annotations
 
@@ -13,6 +14,14 @@ def binomap_skills() -> list[Any]:
     from binomap_tilting.skill import TiltingSkill
 
     return [TiltingSkill()]
+
+
+@hookimpl
+def binomap_size_rules() -> list[Any]:
+    """Its size rule, ``stroke_scale``."""
+    from binomap_tilting.rules import STROKE_SCALE
+
+    return [STROKE_SCALE]
 
 
 @hookimpl

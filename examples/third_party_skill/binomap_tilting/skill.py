@@ -9,17 +9,16 @@ import numpy as np
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
-from binomap_core.skill.base import Skill
-from binomap_core.stages.adapt import AdaptSettings, Resized, SizeMeasure, approach_direction
+from binomap_core.skill import Skill, approach_direction
 
 
 class TiltingSkill(Skill):
     """Single-arm tilting (right hand).
 
-    Parameterisation: the characteristic dimension is the box's thickness along the arm's approach.
-    A box δ thicker is met δ/2 earlier (the arm is shifted back by δ/2) and must be pushed farther
-    before it tips: the horizontal stroke is scaled by (D + δ) / D. Placement: dx, dy and yaw (a
-    box's orientation matters). Constraint: the stroke pushes towards the box.
+    Parameterisation: the characteristic dimension is the box's thickness along the arm's approach,
+    and δ_size changes the motion through the size rule ``stroke_scale`` (:mod:`binomap_tilting.rules`,
+    registered by the same plugin). Placement: dx, dy and yaw (a box's orientation matters).
+    Constraint: the stroke pushes towards the box.
     """
 
     name = "tilting"
@@ -34,32 +33,12 @@ class TiltingSkill(Skill):
         """The pushing arm's horizontal approach direction (3,) [-]."""
         return approach_direction(primitive, primitive.primary_arm or "right")
 
-    def resize(
-        self,
-        primitive: BimanualPrimitive,
-        delta_size_m: float,
-        direction: np.ndarray,
-        settings: AdaptSettings,
-        size: SizeMeasure | None = None,
-    ) -> Resized:
-        """Shift back by δ/2 along the approach, then scale the horizontal stroke by (D + δ) / D; the
-        stroke's height profile is kept (the top edge's height is the contact-height rule's, so
-        the objects' other measures, ``size``, are not used here)."""
-        arm = primitive.primary_arm or "right"
-        ratio = 1.0 + delta_size_m / primitive.base_object.characteristic_dimension_m
-        traj = primitive.arm(arm)
-        stroke = traj.positions - traj.positions[0]
-        start = traj.positions[0] - 0.5 * delta_size_m * direction
-        positions = start + stroke * np.array([ratio, ratio, 1.0])
-        moved = traj.model_copy(update={"positions": positions})
-        return Resized(primitive.model_copy(update={arm: moved}), self.size_rule, ratio, delta_size_m, False)
-
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The arm's stroke advances at least ``min_stroke_m`` [m] towards the box."""
         arm = primitive.primary_arm or "right"
         pos = primitive.arm(arm).positions
         advance = float(((pos - pos[0]) @ self.measuring_direction(primitive)).max())
-        limit = float(self._values(primitive.hyperparameters)["min_stroke_m"])
+        limit = float(self.hyperparameter_values(primitive.hyperparameters)["min_stroke_m"])
         return (
             []
             if advance >= limit
