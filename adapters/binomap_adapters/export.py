@@ -9,6 +9,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from binomap_core.errors import ConfigError
 from binomap_core.io import write_json, write_text
 from binomap_core.models import JointTrajectory
 
@@ -76,7 +77,7 @@ def export_trajectory(
     """Write ``trajectory`` to ``path`` atomically as ``csv`` or ``ros2`` JSON.
 
     Raises:
-        ValueError: unknown format.
+        ConfigError: unknown format.
         OutputExistsError: ``path`` exists and ``force`` is false.
     """
     if fmt == "csv":
@@ -84,4 +85,4 @@ def export_trajectory(
     elif fmt == "ros2":
         write_json(path, to_ros2(trajectory), force=force)
     else:
-        raise ValueError(f"unknown export format '{fmt}' (one of: {', '.join(FORMATS)})")
+        raise ConfigError(f"unknown export format '{fmt}'", field="format", choices=FORMATS, value=fmt)

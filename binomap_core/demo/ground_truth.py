@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from binomap_core.errors import InputError
 from binomap_core.models import ARMS, Arm, PoseTrajectory
 from binomap_core.models.base import FrozenModel, VersionedFile
 
@@ -91,7 +92,7 @@ def trajectory_errors(
     nearest truth sample's neighbours (orientations, slerped) at t. Arms without truth are skipped.
 
     Raises:
-        ValueError: no sample of any arm lies in the truth's range.
+        InputError: no sample of any arm lies in the truth's range.
     """
     from scipy.spatial.transform import Slerp
 
@@ -110,7 +111,7 @@ def trajectory_errors(
         sq_pos.append(np.sum((traj.positions[inside] - pos) ** 2, axis=1))
         sq_ang.append((traj.rotations()[np.flatnonzero(inside)] * rot.inv()).magnitude() ** 2)
     if not sq_pos:
-        raise ValueError("no trajectory sample lies inside the ground truth's time range")
+        raise InputError("no trajectory sample lies inside the ground truth's time range")
     return TrajectoryErrors(
         float(np.sqrt(np.mean(np.concatenate(sq_pos)))),
         float(np.rad2deg(np.sqrt(np.mean(np.concatenate(sq_ang))))),

@@ -12,7 +12,7 @@ import numpy as np
 import pybullet as p
 from scipy.spatial.transform import Rotation
 
-from binomap_core.errors import InputError, SimulationError
+from binomap_core.errors import ConfigError, InputError, SimulationError
 from binomap_core.models import Pose
 from binomap_core.objects.materials import Material, get_material
 from binomap_core.objects.pieces import Piece, aabb, mass_properties, support
@@ -90,25 +90,29 @@ class ObjectCategory(ABC):
         """Check that ``size`` has exactly the category's parameters, positive and finite [m].
 
         Raises:
-            ValueError: a parameter is missing, unknown, non-positive or inconsistent.
+            ConfigError: a parameter is missing, unknown, non-positive or inconsistent.
         """
         missing = [k for k in self.parameters if k not in size]
         unknown = [k for k in size if k not in self.parameters]
         if missing or unknown:
-            raise ValueError(
+            raise ConfigError(
                 f"{self.name}: size parameters are {', '.join(self.parameters)}"
                 + (f"; missing {', '.join(missing)}" if missing else "")
-                + (f"; unknown {', '.join(unknown)}" if unknown else "")
+                + (f"; unknown {', '.join(unknown)}" if unknown else ""),
+                field="size",
             )
         out = {k: float(size[k]) for k in self.parameters}
         bad = [k for k, v in out.items() if not (math.isfinite(v) and v > 0.0)]
         if bad:
-            raise ValueError(f"{self.name}: size parameters must be positive and finite: {', '.join(bad)}")
+            raise ConfigError(
+                f"{self.name}: size parameters must be positive and finite: {', '.join(bad)}", field="size"
+            )
         self._check_relations(out)
         return out
 
     def _check_relations(self, size: Size) -> None:  # noqa: B027 (optional hook, no check by default)
-        """Raise ``ValueError`` if the parameters are inconsistent (a wall thicker than the radius)."""
+        """Raise :class:`~binomap_core.errors.ConfigError` (field ``size``) if the parameters are
+        inconsistent (a wall thicker than the radius)."""
 
     def resolve_size(self, spec: str | Mapping[str, float]) -> ResolvedSize:
         """An instance name, or explicit parameters that override the base instance's.
@@ -121,10 +125,7 @@ class ObjectCategory(ABC):
                 names = ", ".join(self.instances)
                 raise InputError(f"{self.name} has no instance '{spec}' (instances: {names})", field="size")
             return ResolvedSize(spec, self.validate_size(self.instances[spec]))
-        try:
-            return ResolvedSize("custom", self.validate_size({**self.base, **spec}))
-        except ValueError as exc:
-            raise InputError(str(exc), field="size") from None
+        return ResolvedSize("custom", self.validate_size({**self.base, **spec}))
 
     # ------------------------------------------------------------------ geometry
     @abstractmethod

@@ -8,6 +8,7 @@ from typing import ClassVar
 
 from scipy.optimize import brentq
 
+from binomap_core.errors import ConfigError
 from binomap_core.objects.category import ObjectCategory, Size
 from binomap_core.objects.materials import Material, get_material
 from binomap_core.objects.pieces import Piece, box_walls, ring_wall, spherical_shell
@@ -42,7 +43,7 @@ class Cup(ObjectCategory):
 
     def _check_relations(self, size: Size) -> None:
         if not size["wall"] < 0.3 * size["radius"]:
-            raise ValueError(f"{self.name}: wall must be under 0.3 x radius")
+            raise ConfigError(f"{self.name}: wall must be under 0.3 x radius", field="size")
 
     def pieces(self, size: Size) -> list[Piece]:
         """Wall and floor [m]."""
@@ -77,7 +78,7 @@ class Mug(Cup):
     def _check_relations(self, size: Size) -> None:
         super()._check_relations(size)
         if size["handle_reach"] < 0.015:
-            raise ValueError(f"{self.name}: handle_reach must be at least 0.015 m")
+            raise ConfigError(f"{self.name}: handle_reach must be at least 0.015 m", field="size")
 
     def pieces(self, size: Size) -> list[Piece]:
         """Cup, then a handle of three bars (top, outer, bottom) [m]."""
@@ -140,12 +141,13 @@ class Bowl(ObjectCategory):
     def _check_relations(self, size: Size) -> None:
         r, rf = size["radius"], self.foot_radius(size)
         if size["height"] - FOOT_HEIGHT_M > math.sqrt(r * r - rf * rf) - 1e-4 or size["height"] < 0.02:
-            raise ValueError(
+            raise ConfigError(
                 f"{self.name}: height must be in [0.02, {math.sqrt(r * r - rf * rf) + FOOT_HEIGHT_M:.4f}]"
-                " m: the bowl is at most a hemisphere"
+                " m: the bowl is at most a hemisphere",
+                field="size",
             )
         if not size["wall"] < 0.1 * r:
-            raise ValueError(f"{self.name}: wall must be under 0.1 x radius")
+            raise ConfigError(f"{self.name}: wall must be under 0.1 x radius", field="size")
 
     def sphere_centre_height(self, size: Size) -> float:
         """Height of the outer sphere's centre above the support surface [m]."""
@@ -209,8 +211,9 @@ class Basket(ObjectCategory):
 
     def _check_relations(self, size: Size) -> None:
         if not size["wall"] < 0.1 * min(size["length"], size["width"]) or size["height"] < 2 * RIM_HEIGHT_M:
-            raise ValueError(
-                f"{self.name}: wall must be under 0.1 x the footprint, height above {2 * RIM_HEIGHT_M} m"
+            raise ConfigError(
+                f"{self.name}: wall must be under 0.1 x the footprint, height above {2 * RIM_HEIGHT_M} m",
+                field="size",
             )
 
     def pieces(self, size: Size) -> list[Piece]:

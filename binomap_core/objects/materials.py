@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from binomap_core.errors import UnknownPluginError
+from binomap_core.errors import ConfigError, UnknownPluginError
 
 
 @dataclass(frozen=True)
@@ -34,17 +34,17 @@ class Material:
 
     def __post_init__(self) -> None:
         if not self.name:
-            raise ValueError("a material needs a name")
+            raise ConfigError("a material needs a name")
         if self.density_kg_m3 <= 0.0:
-            raise ValueError(f"material {self.name}: density must be positive, got {self.density_kg_m3}")
+            raise ConfigError(f"material {self.name}: density must be positive, got {self.density_kg_m3}")
         for field_name in ("lateral_friction", "rolling_friction", "spinning_friction"):
             if getattr(self, field_name) < 0.0:
-                raise ValueError(f"material {self.name}: {field_name} must be non-negative")
+                raise ConfigError(f"material {self.name}: {field_name} must be non-negative")
         if not 0.0 <= self.restitution <= 1.0:
-            raise ValueError(f"material {self.name}: restitution must be in [0, 1], got {self.restitution}")
+            raise ConfigError(f"material {self.name}: restitution must be in [0, 1], got {self.restitution}")
         k, d = self.contact_stiffness_n_m, self.contact_damping_n_s_m
         if (k is None) != (d is None) or (k is not None and d is not None and min(k, d) <= 0.0):
-            raise ValueError(
+            raise ConfigError(
                 f"material {self.name}: contact stiffness and damping go together and are positive"
             )
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import ClassVar
 
+from binomap_core.errors import ConfigError
 from binomap_core.objects.category import ObjectCategory, Size
 from binomap_core.objects.pieces import Piece
 
@@ -40,7 +41,7 @@ class Box(ObjectCategory):
 
     def _check_relations(self, size: Size) -> None:
         if min(size.values()) < 6 * BOX_WALL_M:
-            raise ValueError(f"{self.name}: every side must be at least {6 * BOX_WALL_M} m")
+            raise ConfigError(f"{self.name}: every side must be at least {6 * BOX_WALL_M} m", field="size")
 
     def pieces(self, size: Size) -> list[Piece]:
         """The six plates [m]."""
@@ -98,8 +99,9 @@ class Bottle(ObjectCategory):
 
     def _check_relations(self, size: Size) -> None:
         if not size["neck_radius"] < 0.8 * size["radius"] or not size["neck_height"] < 0.5 * size["height"]:
-            raise ValueError(
-                f"{self.name}: neck_radius must be under 0.8 x radius, neck_height under half the height"
+            raise ConfigError(
+                f"{self.name}: neck_radius must be under 0.8 x radius, neck_height under half the height",
+                field="size",
             )
 
     def pieces(self, size: Size) -> list[Piece]:
@@ -142,7 +144,7 @@ class Ball(ObjectCategory):
 
     def _check_relations(self, size: Size) -> None:
         if size["radius"] < 2 * BALL_WALL_M:
-            raise ValueError(f"{self.name}: radius must be at least {2 * BALL_WALL_M} m")
+            raise ConfigError(f"{self.name}: radius must be at least {2 * BALL_WALL_M} m", field="size")
 
     def pieces(self, size: Size) -> list[Piece]:
         """One sphere [m]."""

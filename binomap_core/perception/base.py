@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from binomap_core.errors import PerceptionError
+from binomap_core.errors import ConfigError, PerceptionError
 from binomap_core.geometry.cloud import MIN_POINTS
 from binomap_core.sensing import RGBDFrame, back_project, masked_median
 
@@ -27,7 +27,7 @@ class RegionBox:
 
     def __post_init__(self) -> None:
         if self.x_max_m < self.x_min_m or self.y_max_m < self.y_min_m:
-            raise ValueError("region bounds must be ordered (min <= max)")
+            raise ConfigError("region bounds must be ordered (min <= max)")
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """(N,) bool: which (N,3) points [m] lie inside the rectangle."""

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from binomap_core.errors import PerceptionError
+from binomap_core.errors import ConfigError, PerceptionError
 from binomap_core.geometry.cloud import MIN_POINTS
 from binomap_core.perception.base import (
     PerceptionBackend,
@@ -52,7 +52,7 @@ class GeometricBackend(PerceptionBackend):
         seed: int = 0,
     ) -> None:
         if min(plane_threshold_m, voxel_m, eps_m) <= 0.0 or min_cluster_points < 1:
-            raise ValueError("thresholds, voxel size and eps must be positive, min_cluster_points >= 1")
+            raise ConfigError("thresholds, voxel size and eps must be positive, min_cluster_points >= 1")
         self.plane_threshold_m = plane_threshold_m
         self.voxel_m = voxel_m
         self.eps_m = eps_m

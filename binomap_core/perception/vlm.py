@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from binomap_core.errors import ModelMissingError, PerceptionError
+from binomap_core.errors import ConfigError, ModelMissingError, PerceptionError
 from binomap_core.perception.base import (
     PerceptionBackend,
     PerceptionRequest,
@@ -66,7 +66,7 @@ class VlmBackend(PerceptionBackend):
 
     def __init__(self, model_dir: str | Path | None = None, score_threshold: float = 0.1) -> None:
         if not 0.0 <= score_threshold <= 1.0:
-            raise ValueError(f"score_threshold must be in [0, 1], got {score_threshold}")
+            raise ConfigError(f"score_threshold must be in [0, 1], got {score_threshold}")
         self.model_dir = None if model_dir is None else Path(model_dir)
         self.score_threshold = score_threshold
         self._models: tuple[Any, Any, str, Any, Any] | None = None

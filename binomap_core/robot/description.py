@@ -11,6 +11,7 @@ from functools import cached_property
 
 import numpy as np
 
+from binomap_core.errors import ConfigError
 from binomap_core.models import ARMS, Arm, Pose
 from binomap_core.robot.frames import TaskFrameMapping
 
@@ -19,13 +20,13 @@ def frozen_array(value: object, shape: tuple[int, ...], what: str) -> np.ndarray
     """``value`` as a read-only float64 array of ``shape``.
 
     Raises:
-        ValueError: wrong shape or a non-finite element.
+        ConfigError: wrong shape or a non-finite element.
     """
     arr = np.array(value, dtype=np.float64)
     if arr.shape != shape:
-        raise ValueError(f"{what} must have shape {shape}, got {arr.shape}")
+        raise ConfigError(f"{what} must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{what} must be finite")
+        raise ConfigError(f"{what} must be finite")
     arr.setflags(write=False)
     return arr
 
@@ -51,7 +52,7 @@ class GripperSpec:
         object.__setattr__(self, "closed", frozen_array(self.closed, (k,), "gripper closed"))
         object.__setattr__(self, "opened", frozen_array(self.opened, (k,), "gripper opened"))
         if not self.max_opening_m > 0.0:
-            raise ValueError("max_opening_m must be positive")
+            raise ConfigError("max_opening_m must be positive")
 
     def targets(self, opening: float) -> np.ndarray:
         """Joint targets (k,) [rad or m] for an opening fraction in [0, 1] [-] (0 closed, 1 open).
@@ -84,11 +85,11 @@ class FingerPads:
 
     def __post_init__(self) -> None:
         if not self.links or len(set(self.links)) != len(self.links):
-            raise ValueError("finger pad links must be non-empty and unique")
+            raise ConfigError("finger pad links must be non-empty and unique")
         if not (np.isfinite(self.lateral_friction) and self.lateral_friction > 0.0):
-            raise ValueError("finger pad lateral_friction must be positive")
+            raise ConfigError("finger pad lateral_friction must be positive")
         if not (np.isfinite(self.spinning_friction) and self.spinning_friction >= 0.0):
-            raise ValueError("finger pad spinning_friction must be non-negative")
+            raise ConfigError("finger pad spinning_friction must be non-negative")
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,28 +136,28 @@ class ArmSpec:
     def __post_init__(self) -> None:
         n = len(self.joint_names)
         if n == 0 or len(set(self.joint_names)) != n:
-            raise ValueError("joint_names must be non-empty and unique")
+            raise ConfigError("joint_names must be non-empty and unique")
         for name in ("lower", "upper", "max_velocity", "max_acceleration", "max_jerk", "home"):
             object.__setattr__(self, name, frozen_array(getattr(self, name), (n,), name))
         object.__setattr__(self, "tcp_offset", frozen_array(self.tcp_offset, (4, 4), "tcp_offset"))
         extents = frozen_array(self.finger_half_extents_m, (3,), "finger_half_extents_m")
         if np.any(extents < 0.0):
-            raise ValueError("finger_half_extents_m must be non-negative")
+            raise ConfigError("finger_half_extents_m must be non-negative")
         if self.palm_above_tcp_m is not None and not self.palm_above_tcp_m > 0.0:
-            raise ValueError("palm_above_tcp_m must be positive (or None)")
+            raise ConfigError("palm_above_tcp_m must be positive (or None)")
         object.__setattr__(self, "finger_half_extents_m", extents)
         if np.any(self.lower >= self.upper):
-            raise ValueError("every lower position limit must be below its upper limit")
+            raise ConfigError("every lower position limit must be below its upper limit")
         for name in ("max_velocity", "max_acceleration", "max_jerk"):
             if np.any(getattr(self, name) <= 0.0):
-                raise ValueError(f"{name} must be positive")
+                raise ConfigError(f"{name} must be positive")
         if np.any(self.home < self.lower) or np.any(self.home > self.upper):
-            raise ValueError("home must lie inside the position limits")
+            raise ConfigError("home must lie inside the position limits")
         rot = self.tcp_offset[:3, :3]
         if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-9) or not np.allclose(
             self.tcp_offset[3], [0, 0, 0, 1]
         ):
-            raise ValueError("tcp_offset must be a rigid transform")
+            raise ConfigError("tcp_offset must be a rigid transform")
 
     @property
     def dof(self) -> int:
@@ -181,7 +182,7 @@ class BoxSpec:
     def __post_init__(self) -> None:
         object.__setattr__(self, "size", frozen_array(self.size, (3,), "box size"))
         if np.any(self.size <= 0.0):
-            raise ValueError("box size must be positive")
+            raise ConfigError("box size must be positive")
 
     @property
     def top_height_m(self) -> float:
@@ -200,7 +201,7 @@ class WorkspaceBox:
         object.__setattr__(self, "lower", frozen_array(self.lower, (3,), "workspace lower"))
         object.__setattr__(self, "upper", frozen_array(self.upper, (3,), "workspace upper"))
         if np.any(self.lower >= self.upper):
-            raise ValueError("workspace lower corner must be below the upper corner")
+            raise ConfigError("workspace lower corner must be below the upper corner")
 
     def contains(self, points: np.ndarray) -> np.ndarray:
         """(N,) bool: which of the (N,3) task-frame points [m] lie inside."""
@@ -237,10 +238,10 @@ class Embodiment:
         for what in ("urdfs", "base_poses", "arms", "workspaces"):
             keys = set(getattr(self, what))
             if keys != set(ARMS):
-                raise ValueError(f"{what} must have exactly the arms {ARMS}, got {sorted(keys)}")
+                raise ConfigError(f"{what} must have exactly the arms {ARMS}, got {sorted(keys)}")
         origin_z = float(self.task_frame.T_world_task[2, 3])
         if abs(origin_z - self.table.top_height_m) > 1e-9:
-            raise ValueError(
+            raise ConfigError(
                 f"the task-frame origin (z={origin_z:.4f} m) must lie on the table top "
                 f"(z={self.table.top_height_m:.4f} m)"
             )
@@ -263,7 +264,7 @@ class RobotAdapter(ABC):
         """The declared embodiment (built once)."""
         emb = self.build_embodiment()
         if emb.name != self.name:
-            raise ValueError(f"adapter '{self.name}' built an embodiment named '{emb.name}'")
+            raise ConfigError(f"adapter '{self.name}' built an embodiment named '{emb.name}'")
         return emb
 
     def task_to_world(self, T_task_object_origin: np.ndarray | None = None) -> np.ndarray:

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from binomap_core.errors import ConfigError
+
 HAND_TO_TCP_DEFAULT = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
 """Columns are the TCP axes in the hand frame: x_tcp = v_z, y_tcp = v_x (closing), z_tcp = v_y (approach)."""
 
@@ -69,9 +71,9 @@ class TaskFrameMapping:
         T = np.array(self.T_world_task, dtype=np.float64)
         R = np.array(self.R_hand_tcp, dtype=np.float64)
         if T.shape != (4, 4) or not _is_rotation(T[:3, :3]) or not np.allclose(T[3], [0, 0, 0, 1]):
-            raise ValueError("T_world_task must be a 4x4 rigid transform (a proper rotation)")
+            raise ConfigError("T_world_task must be a 4x4 rigid transform (a proper rotation)")
         if R.shape != (3, 3) or not _is_rotation(R):
-            raise ValueError("R_hand_tcp must be a proper 3x3 rotation (not a reflection)")
+            raise ConfigError("R_hand_tcp must be a proper 3x3 rotation (not a reflection)")
         T.setflags(write=False)
         R.setflags(write=False)
         object.__setattr__(self, "T_world_task", T)

@@ -45,7 +45,7 @@ from binomap_core.demo.models import (
     ObjectPlacement,
 )
 from binomap_core.demo.writer import write_demo
-from binomap_core.errors import InputError, OutputExistsError
+from binomap_core.errors import ConfigError, InputError, OutputExistsError
 from binomap_core.geometry.keyframes import minimum_jerk
 from binomap_core.io import save_model
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, PoseTrajectory, SkillCategory, other_arm
@@ -95,14 +95,14 @@ class HumanGap:
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.along_min_m <= self.along_max_m or self.tangential_m < 0.0:
-            raise ValueError("need 0 <= along_min_m <= along_max_m and tangential_m >= 0")
+            raise ConfigError("need 0 <= along_min_m <= along_max_m and tangential_m >= 0")
         if min(self.rotation_deg, self.wobble_deg) < 0.0 or not 0.0 <= self.time_warp < 1.0:
-            raise ValueError("rotation_deg and wobble_deg must be >= 0 and time_warp in [0, 1)")
+            raise ConfigError("rotation_deg and wobble_deg must be >= 0 and time_warp in [0, 1)")
         if (
             not 0.0 < self.hand_scale[0] <= self.hand_scale[1]
             or not 0.0 <= self.pinch_gap_m[0] <= self.pinch_gap_m[1]
         ):
-            raise ValueError("hand_scale and pinch_gap_m must be ordered non-negative ranges")
+            raise ConfigError("hand_scale and pinch_gap_m must be ordered non-negative ranges")
 
 
 @dataclass(frozen=True)
@@ -129,10 +129,10 @@ class TrackerNoise:
 
     def __post_init__(self) -> None:
         if min(self.pixel_jitter_px, self.joint_noise_m) < 0.0 or self.non_metric_scale[0] <= 0.0:
-            raise ValueError("noise levels must be non-negative and the 3D scale positive")
+            raise ConfigError("noise levels must be non-negative and the 3D scale positive")
         for name in ("mislabel_fraction", "outlier_fraction", "missing_fraction"):
             if not 0.0 <= getattr(self, name) < 0.5:
-                raise ValueError(f"{name} must be in [0, 0.5)")
+                raise ConfigError(f"{name} must be in [0, 0.5)")
 
 
 @dataclass(frozen=True)
@@ -166,7 +166,7 @@ class SynthSettings:
 
     def __post_init__(self) -> None:
         if self.fps <= 0.0 or min(self.approach_s, self.retreat_s) <= 0.0 or self.approach_m < 0.0:
-            raise ValueError("fps, approach_s and retreat_s must be positive and approach_m >= 0")
+            raise ConfigError("fps, approach_s and retreat_s must be positive and approach_m >= 0")
 
 
 @dataclass(frozen=True)

@@ -130,6 +130,8 @@ def learn(
 
     Raises:
         InputError: the demo names no object category and none is given, or has no object cloud.
+        ConfigError: a hyperparameter override names no hyperparameter of the skill, or has the
+            wrong type or range.
         UnknownPluginError: the skill, category or task pair is not registered.
     """
     s = settings or LearnSettings()
@@ -148,6 +150,7 @@ def learn(
         )
     resolved = get_category(category).resolve_size(size or meta.object_size or "base").size
     pair = find_task_pair(skill.name, category)
+    hyper = skill.hyperparameter_values({**pair.hyperparameter_overrides(), **s.hyperparameters})
     tic = time.perf_counter()
     coarse = extract(demo, s.extract)
     timings["stage1_extract"] = time.perf_counter() - tic
@@ -155,7 +158,6 @@ def learn(
         raise InputError(
             "the demo has no object cloud (no masks)", path=demo.folder / DEMO_FILE, field="has_masks"
         )
-    hyper = {**skill.default_hyperparameters(), **pair.hyperparameter_overrides(), **s.hyperparameters}
     smoothing = skill.refine_settings(hyper)
     tic = time.perf_counter()
     refined = refine(coarse, smoothing)
@@ -274,6 +276,7 @@ def skill_settings(skill: str | None, category: str | None = None) -> RefineSett
 
     Raises:
         UnknownPluginError: no such skill or task pair is registered.
+        ConfigError: the task pair's hyperparameters do not fit its skill.
     """
     if skill is None:
         return RefineSettings()

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from binomap_core import plugins
-from binomap_core.errors import InputError
+from binomap_core.errors import ConfigError, InputError
 from binomap_core.geometry.keyframes import minimum_jerk
 from binomap_core.models import ARMS, BimanualPrimitive, PoseTrajectory, other_arm
 from binomap_core.nominal.model import TrialPlacement
@@ -65,9 +65,9 @@ class LeadSettings:
 
     def __post_init__(self) -> None:
         if min(self.clearance_m, self.rise_m) < 0.0 or min(self.lead_in_s, self.lead_out_s) <= 0.0:
-            raise ValueError("clearances must be non-negative and lead durations positive")
+            raise ConfigError("clearances must be non-negative and lead durations positive")
         if self.samples < 1:
-            raise ValueError("samples must be >= 1")
+            raise ConfigError("samples must be >= 1")
 
 
 def _outwards(point: np.ndarray, centre: np.ndarray) -> np.ndarray:
@@ -153,7 +153,7 @@ class SimVerifier(ContactVerifier):
     call :meth:`close` to free them.
 
     Raises:
-        ValueError: no placement, or ``workers`` < 1.
+        ConfigError: no placement, or ``workers`` < 1.
     """
 
     name = "sim"
@@ -165,9 +165,9 @@ class SimVerifier(ContactVerifier):
         workers: int = 1,
     ) -> None:
         if not placement_offsets_m:
-            raise ValueError("the sim verifier needs at least one placement")
+            raise ConfigError("the sim verifier needs at least one placement")
         if workers < 1:
-            raise ValueError("the sim verifier needs workers >= 1")
+            raise ConfigError("the sim verifier needs workers >= 1")
         self.lead = lead or LeadSettings()
         self.placement_offsets_m = placement_offsets_m
         self.workers = workers

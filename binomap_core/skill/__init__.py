@@ -1,6 +1,7 @@
-"""The :class:`Skill` base class that every skill plugin subclasses, beside the stage maths whose
-settings its defaults are made of."""
+"""The :class:`Skill` base class that every skill plugin subclasses, and its typed
+:class:`Hyperparameters`, beside the stage maths whose settings their defaults are made of."""
 
 from binomap_core.skill.base import Skill
+from binomap_core.skill.hyperparameters import Hyperparameters
 
-__all__ = ["Skill"]
+__all__ = ["Hyperparameters", "Skill"]

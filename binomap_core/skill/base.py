@@ -5,7 +5,8 @@ A skill is registered through the hook ``binomap_skills`` and declares
 - ``name``, ``category`` (:class:`SkillCategory`) and ``primary_arm`` (for a single-arm skill its
   handedness, ``"left"`` or ``"right"``; ``None`` for cooperative skills);
 - ``task_pairs``: the names of the registered task pairs it serves (hook ``binomap_task_pairs``);
-- ``hyperparameters``: its serialisable defaults (stage 2's smoothing ``n_anchors``, ... and contact
+- ``hyperparameters``: its typed hyperparameter model (:class:`~binomap_core.skill.hyperparameters.Hyperparameters`
+  or a subclass with the skill's own keys: stage 2's smoothing ``n_anchors``, ... and contact
   adjustment ``d1_m``, ``gamma``, ..., and stage 3's bounds), turned into settings by
   :meth:`Skill.refine_settings`, :meth:`Skill.contact_settings` and :meth:`Skill.adapt_settings`;
 - its **motion-pattern constraints** (:meth:`Skill.check_constraints`: every arm coplanar, plus
@@ -25,15 +26,17 @@ object's height ratio (see :mod:`binomap_core.stages.adapt`).
 
 from __future__ import annotations
 
-import dataclasses
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from typing import ClassVar, TypeVar
+from typing import ClassVar
 
 import numpy as np
 
+from binomap_core.errors import ConfigError
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.models.primitive import HyperValue
+from binomap_core.skill.hyperparameters import COPLANAR_TOLERANCE_M as COPLANAR_TOLERANCE_M
+from binomap_core.skill.hyperparameters import Hyperparameters, parse_hyperparameters
 from binomap_core.stages.adapt import (
     AdaptSettings,
     Resized,
@@ -44,11 +47,6 @@ from binomap_core.stages.adapt import (
 )
 from binomap_core.stages.contact import DEFAULT_RULE, RULES, ContactSettings, Rule
 from binomap_core.stages.refine import RefineSettings
-
-COPLANAR_TOLERANCE_M = 0.01
-"""Default largest distance of an arm's waypoint from that arm's best-fit plane [m]."""
-
-S = TypeVar("S")
 
 
 def plane_residual(positions: np.ndarray) -> float:
@@ -66,11 +64,6 @@ def path_length(positions: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(np.asarray(positions), axis=0), axis=1).sum())
 
 
-def _settings(cls: type[S], values: Mapping[str, HyperValue]) -> S:
-    names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    return cls(**{k: v for k, v in values.items() if k in names})
-
-
 class Skill(ABC):
     """Base class of a skill plugin (hook ``binomap_skills``).
 
@@ -84,7 +77,8 @@ class Skill(ABC):
         task_pairs: names of the task pairs the skill serves.
         size_rule: the built-in rule :meth:`resize` applies (a skill that overrides
             :meth:`resize` may name its own rule here).
-        hyperparameters: serialisable defaults (see :meth:`default_hyperparameters`).
+        hyperparameters: the skill's hyperparameter model: :class:`Hyperparameters`, or a subclass
+            that adds the skill's own keys or changes defaults (see :meth:`hyperparameter_values`).
         override: replace a registration of the same name on purpose.
     """
 
@@ -94,66 +88,85 @@ class Skill(ABC):
     primary_arm: ClassVar[Arm | None] = None
     task_pairs: ClassVar[tuple[str, ...]] = ()
     size_rule: ClassVar[SizeRule | str]
-    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {}
+    hyperparameters: ClassVar[type[Hyperparameters]] = Hyperparameters
     override: ClassVar[bool] = False
 
     def __init__(self) -> None:
         if not self.name:
-            raise ValueError(f"{type(self).__name__} must set a name")
+            raise ConfigError(f"{type(self).__name__} must set a name")
         if (self.category is SkillCategory.COOPERATIVE) != (self.primary_arm is None):
-            raise ValueError(
+            raise ConfigError(
                 f"skill '{self.name}': cooperative skills have no primary arm, the others need one"
             )
         if self.primary_arm is not None and self.primary_arm not in ARMS:
-            raise ValueError(f"skill '{self.name}': primary_arm must be 'left' or 'right'")
+            raise ConfigError(f"skill '{self.name}': primary_arm must be 'left' or 'right'")
 
     # ------------------------------------------------------------------ hyperparameters
     def default_hyperparameters(self) -> dict[str, HyperValue]:
-        """The defaults: stage 2's smoothing settings, contact rule and contact settings, stage 3's
-        bounds, then the skill's own (which may override any of them, e.g. ``n_anchors``)."""
-        contact = ContactSettings()
-        adapt = AdaptSettings()
-        base: dict[str, HyperValue] = {
-            **RefineSettings().as_hyperparameters(),
-            "contact_rule": DEFAULT_RULE[self.category],
-            "size_rule": str(self.size_rule),
-            "coplanar_tolerance_m": COPLANAR_TOLERANCE_M,
-            # surface_offset_m is the robot's (its fingers' size), set by learning from the adapter
-            **{
-                f.name: getattr(contact, f.name)
-                for f in dataclasses.fields(contact)
-                if f.name != "surface_offset_m"
-            },
-            **{f.name: getattr(adapt, f.name) for f in dataclasses.fields(adapt)},
-        }
-        return {**base, **self.hyperparameters}
+        """The defaults of every key of :attr:`hyperparameters`: stage 2's smoothing settings,
+        contact rule and contact settings, stage 3's size rule and bounds, ``coplanar_tolerance_m``
+        and the skill's own keys (see :meth:`hyperparameter_values`)."""
+        return self.hyperparameter_values()
 
-    def _values(self, overrides: Mapping[str, HyperValue] | None) -> dict[str, HyperValue]:
-        return {**self.default_hyperparameters(), **(overrides or {})}
+    def hyperparameter_values(
+        self, overrides: Mapping[str, HyperValue] | None = None
+    ) -> dict[str, HyperValue]:
+        """Every hyperparameter of the skill: its defaults, with ``overrides`` (a task pair's, a
+        primitive's own or a command line's) winning. The rules left ``None`` by the model are the
+        skill's: its category's Eq. 4 rule and its ``size_rule``.
+
+        Raises:
+            ConfigError: an override names no hyperparameter of the skill (the message names the
+                closest one) or has the wrong type.
+        """
+        return self._hyperparameters(overrides).model_dump()
+
+    def _hyperparameters(self, overrides: Mapping[str, HyperValue] | None) -> Hyperparameters:
+        given = parse_hyperparameters(self.hyperparameters, overrides or {}, f"skill '{self.name}'")
+        rules = {"contact_rule": DEFAULT_RULE[self.category], "size_rule": str(self.size_rule)}
+        return given.model_copy(update={k: v for k, v in rules.items() if getattr(given, k) is None})
 
     def contact_rule(self, overrides: Mapping[str, HyperValue] | None = None) -> Rule:
         """Stage 2's Eq. 4 rule (``primary_support``, ``symmetric`` or ``single_arm``).
 
         Raises:
-            ValueError: the hyperparameter names no rule.
+            ConfigError: the hyperparameter names no rule, or what :meth:`hyperparameter_values`
+                raises.
         """
-        rule = str(self._values(overrides)["contact_rule"])
+        rule = self._hyperparameters(overrides).contact_rule
         for known in RULES:
             if rule == known:
                 return known
-        raise ValueError(f"skill '{self.name}': unknown contact_rule '{rule}' (rules: {', '.join(RULES)})")
+        raise ConfigError(
+            f"skill '{self.name}': unknown contact_rule '{rule}'",
+            field="contact_rule",
+            choices=RULES,
+            value=rule,
+        )
 
     def refine_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> RefineSettings:
-        """Stage 2's smoothing settings from the hyperparameters (``overrides`` win)."""
-        return _settings(RefineSettings, self._values(overrides))
+        """Stage 2's smoothing settings from the hyperparameters (``overrides`` win).
+
+        Raises:
+            ConfigError: what :meth:`hyperparameter_values` raises, or a value out of range.
+        """
+        return self._hyperparameters(overrides).refine_settings()
 
     def contact_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> ContactSettings:
-        """Stage 2's settings from the hyperparameters (``overrides`` win, e.g. a primitive's own)."""
-        return _settings(ContactSettings, self._values(overrides))
+        """Stage 2's settings from the hyperparameters (``overrides`` win, e.g. a primitive's own).
+
+        Raises:
+            ConfigError: what :meth:`hyperparameter_values` raises, or a value out of range.
+        """
+        return self._hyperparameters(overrides).contact_settings()
 
     def adapt_settings(self, overrides: Mapping[str, HyperValue] | None = None) -> AdaptSettings:
-        """Stage 3's settings from the hyperparameters (``overrides`` win)."""
-        return _settings(AdaptSettings, self._values(overrides))
+        """Stage 3's settings from the hyperparameters (``overrides`` win).
+
+        Raises:
+            ConfigError: what :meth:`hyperparameter_values` raises, or a value out of range.
+        """
+        return self._hyperparameters(overrides).adapt_settings()
 
     # ------------------------------------------------------------------ constraints
     def check_constraints(self, primitive: BimanualPrimitive) -> list[str]:
@@ -170,7 +183,7 @@ class Skill(ABC):
             out.append(f"category is {primitive.category.value}, the skill's is {self.category.value}")
         if primitive.primary_arm != self.primary_arm:
             out.append(f"primary arm is {primitive.primary_arm}, the skill's is {self.primary_arm}")
-        tolerance = float(self._values(primitive.hyperparameters)["coplanar_tolerance_m"])
+        tolerance = self._hyperparameters(primitive.hyperparameters).coplanar_tolerance_m
         for arm in self.moving_arms():
             residual = plane_residual(primitive.arm(arm).positions)
             if residual > tolerance:
@@ -217,7 +230,7 @@ class Skill(ABC):
         Raises:
             ValueError: ``size_rule`` is not a built-in :class:`SizeRule` (override this method).
         """
-        rule = SizeRule(str(self._values(primitive.hyperparameters)["size_rule"]))
+        rule = SizeRule(str(self.hyperparameter_values(primitive.hyperparameters)["size_rule"]))
         return apply_size_rule(rule, primitive, delta_size_m, direction, settings, size)
 
     def summary(self) -> dict[str, HyperValue]:

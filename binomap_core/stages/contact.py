@@ -29,7 +29,7 @@ from typing import Literal
 import numpy as np
 from scipy.spatial import cKDTree
 
-from binomap_core.errors import InputError
+from binomap_core.errors import ConfigError, InputError
 from binomap_core.models import (
     ARMS,
     Arm,
@@ -86,13 +86,13 @@ class ContactSettings:
 
     def __post_init__(self) -> None:
         if self.d1_m <= 0.0 or not 0.0 < self.gamma < 1.0 or self.max_iterations < 1:
-            raise ValueError("need d1_m > 0, 0 < gamma < 1 and max_iterations >= 1")
+            raise ConfigError("need d1_m > 0, 0 < gamma < 1 and max_iterations >= 1")
         if self.surface_offset_m < 0.0 or self.ray_radius_m <= 0.0 or self.min_gap_m < 0.0:
-            raise ValueError("surface_offset_m >= 0, ray_radius_m > 0 and min_gap_m >= 0 are required")
+            raise ConfigError("surface_offset_m >= 0, ray_radius_m > 0 and min_gap_m >= 0 are required")
         if self.press_m < 0.0:
-            raise ValueError("press_m must be non-negative")
+            raise ConfigError("press_m must be non-negative")
         if not 0.0 < self.max_scale_change < 1.0:
-            raise ValueError("max_scale_change must be in (0, 1)")
+            raise ConfigError("max_scale_change must be in (0, 1)")
 
     def distance(self, k: int) -> float:
         """d_k = d_1 * gamma^(k-1) [m]."""

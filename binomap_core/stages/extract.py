@@ -23,7 +23,7 @@ from scipy.spatial.transform import Rotation
 
 from binomap_core.demo.loader import DEMO_FILE, Demo
 from binomap_core.demo.models import HandObservation
-from binomap_core.errors import InputError, PerceptionError
+from binomap_core.errors import ConfigError, InputError, PerceptionError
 from binomap_core.models import ARMS, Arm, PoseTrajectory
 from binomap_core.stages.filters import orientation_inliers
 from binomap_core.stages.hand_pose import contact_point, hand_rotation
@@ -72,13 +72,13 @@ class ExtractSettings:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.depth_min_m < self.depth_max_m:
-            raise ValueError("need 0 < depth_min_m < depth_max_m")
+            raise ConfigError("need 0 < depth_min_m < depth_max_m")
         if any(lo >= hi for lo, hi in zip(self.workspace_min, self.workspace_max, strict=True)):
-            raise ValueError("workspace_min must be below workspace_max on every axis")
+            raise ConfigError("workspace_min must be below workspace_max on every axis")
         if self.depth_half_window_px < 0 or not 0.0 < self.min_depth_fraction <= 1.0:
-            raise ValueError("depth_half_window_px >= 0 and 0 < min_depth_fraction <= 1 are required")
+            raise ConfigError("depth_half_window_px >= 0 and 0 < min_depth_fraction <= 1 are required")
         if self.gate_px <= 0.0 or self.contact_distance_m <= 0.0 or self.cloud_max_points < 1:
-            raise ValueError("gate_px, contact_distance_m and cloud_max_points must be positive")
+            raise ConfigError("gate_px, contact_distance_m and cloud_max_points must be positive")
 
 
 def back_project(demo: Demo, uv: np.ndarray, depth_m: np.ndarray) -> np.ndarray:

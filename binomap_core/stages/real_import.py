@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from binomap_core.errors import InputError
+from binomap_core.errors import ConfigError, InputError
 from binomap_core.io import read_text
 from binomap_core.models import ARMS, Arm, PoseTrajectory
 from binomap_core.stages.filters import orientation_inliers, position_inliers, resolve_flips
@@ -47,9 +47,9 @@ class ImportSettings:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.max_orientation_deviation_deg <= 180.0:
-            raise ValueError("max_orientation_deviation_deg must be in (0, 180]")
+            raise ConfigError("max_orientation_deviation_deg must be in (0, 180]")
         if self.orientation_half_window < 1 or self.position_floor_m <= 0.0:
-            raise ValueError("orientation_half_window must be >= 1 and position_floor_m > 0")
+            raise ConfigError("orientation_half_window must be >= 1 and position_floor_m > 0")
 
 
 def _read_rows(path: Path) -> np.ndarray:

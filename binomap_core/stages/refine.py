@@ -23,6 +23,7 @@ from scipy.interpolate import splev, splprep
 from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation, Slerp
 
+from binomap_core.errors import ConfigError
 from binomap_core.models import Arm, PoseTrajectory
 from binomap_core.models.primitive import HyperValue
 from binomap_core.stages.filters import position_inliers
@@ -76,7 +77,7 @@ class RefineSettings:
 
     def __post_init__(self) -> None:
         if self.n_anchors < 0 or self.anchor_half_window < 0:
-            raise ValueError("n_anchors and anchor_half_window must be non-negative")
+            raise ConfigError("n_anchors and anchor_half_window must be non-negative")
         if (
             self.end_window < 2
             or self.end_weight <= 0.0
@@ -84,7 +85,7 @@ class RefineSettings:
             or self.rate_hz < 0.0
             or self.planar_noise_ratio <= 0.0
         ):
-            raise ValueError(
+            raise ConfigError(
                 "end_window >= 2, end_weight > 0, noise_floor_m > 0, rate_hz >= 0 and "
                 "planar_noise_ratio > 0 are required"
             )

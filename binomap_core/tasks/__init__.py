@@ -1,6 +1,13 @@
 """Registered object-task pairs: skill, object category, initial state and success predicate."""
 
-from binomap_core.tasks.model import PlacementRange, SettledState, TaskPair, find_task_pair, get_task_pair
+from binomap_core.tasks.model import (
+    PlacementRange,
+    SettledState,
+    TaskPair,
+    check_task_pair,
+    find_task_pair,
+    get_task_pair,
+)
 from binomap_core.tasks.predicates import (
     FaceGoal,
     Goal,
@@ -19,6 +26,7 @@ __all__ = [
     "TargetGoal",
     "TaskPair",
     "UprightGoal",
+    "check_task_pair",
     "find_task_pair",
     "get_task_pair",
     "judge_common",

@@ -9,15 +9,19 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from binomap_core.errors import UnknownPluginError
+from binomap_core.errors import ConfigError, UnknownPluginError
 from binomap_core.models import Arm, SkillCategory
 from binomap_core.models.primitive import HyperValue
 from binomap_core.objects.category import OBJECT_STATES
 from binomap_core.tasks.predicates import Goal, judge_common
 from binomap_core.verifiers import Verdict
+
+if TYPE_CHECKING:
+    from binomap_core.skill.base import Skill
 
 DEFAULT_FORCE_BOUND_N = 250.0
 """Peak object-gripper contact force above which a trial fails as over-compression [N]. The nominal
@@ -73,7 +77,7 @@ class PlacementRange:
 
     def __post_init__(self) -> None:
         if min(self.half_x_m, self.half_y_m, self.half_yaw_rad) < 0.0:
-            raise ValueError("placement half ranges must be non-negative")
+            raise ConfigError("placement half ranges must be non-negative")
 
 
 YAWED = PlacementRange(half_yaw_rad=math.radians(15.0))
@@ -98,7 +102,9 @@ class TaskPair:
         timestep_s: physics step of the scene [s].
         solver_iterations: constraint-solver iterations of the scene [-].
         hyperparameters: skill hyperparameters this pair overrides for its demonstrations, e.g.
-            stage 2's ``n_anchors`` or Eq. 4's ``press_m`` (the skill's defaults otherwise).
+            stage 2's ``n_anchors`` or Eq. 4's ``press_m`` (the skill's defaults otherwise); keys
+            of the skill's :class:`~binomap_core.skill.hyperparameters.Hyperparameters` model,
+            checked when the pair is looked up (:func:`check_task_pair`).
     """
 
     name: str
@@ -117,15 +123,15 @@ class TaskPair:
 
     def __post_init__(self) -> None:
         if self.name != f"{self.skill}-{self.category}":
-            raise ValueError(f"task pair name must be '<skill>-<category>', got '{self.name}'")
+            raise ConfigError(f"task pair name must be '<skill>-<category>', got '{self.name}'")
         if self.initial_state not in OBJECT_STATES:
-            raise ValueError(
+            raise ConfigError(
                 f"unknown initial state '{self.initial_state}' (states: {', '.join(OBJECT_STATES)})"
             )
         if (self.skill_category is SkillCategory.COOPERATIVE) != (self.primary_arm is None):
-            raise ValueError("cooperative pairs have no primary arm; the others need one")
+            raise ConfigError("cooperative pairs have no primary arm; the others need one")
         if self.max_force_n <= 0.0 or self.timestep_s <= 0.0 or self.solver_iterations < 1:
-            raise ValueError("max_force_n and timestep_s must be positive, solver_iterations >= 1")
+            raise ConfigError("max_force_n and timestep_s must be positive, solver_iterations >= 1")
 
     def hyperparameter_overrides(self) -> dict[str, HyperValue]:
         """The skill hyperparameters this pair overrides (a copy of :attr:`hyperparameters`)."""
@@ -137,25 +143,47 @@ class TaskPair:
         return common if not common.success else self.goal.judge(state)
 
 
-def get_task_pair(name: str) -> TaskPair:
-    """The registered task pair ``name`` (raises UnknownPluginError listing the others)."""
+def check_task_pair(pair: TaskPair) -> TaskPair:
+    """``pair``, once its hyperparameter overrides are checked against its skill's model.
+
+    Raises:
+        ConfigError: an override names no hyperparameter of the skill (the message names the pair,
+            the key and the closest valid one) or has the wrong type.
+        UnknownPluginError: the pair's skill is not registered.
+    """
     from binomap_core import plugins
 
-    pair: TaskPair = plugins.get("task_pair", name)
+    skill: Skill = plugins.get("skill", pair.skill)
+    try:
+        skill.hyperparameter_values(pair.hyperparameters)
+    except ConfigError as err:
+        raise ConfigError(f"task pair '{pair.name}': {err.message}", field=err.field) from None
     return pair
 
 
-def find_task_pair(skill: str, category: str) -> TaskPair:
-    """The registered task pair of ``skill`` on object ``category``.
+def get_task_pair(name: str) -> TaskPair:
+    """The registered task pair ``name``, checked (:func:`check_task_pair`).
 
     Raises:
         UnknownPluginError: no such pair; the message lists the registered ones.
+        ConfigError: what :func:`check_task_pair` raises.
+    """
+    from binomap_core import plugins
+
+    return check_task_pair(plugins.get("task_pair", name))
+
+
+def find_task_pair(skill: str, category: str) -> TaskPair:
+    """The registered task pair of ``skill`` on object ``category``, checked (:func:`check_task_pair`).
+
+    Raises:
+        UnknownPluginError: no such pair; the message lists the registered ones.
+        ConfigError: what :func:`check_task_pair` raises.
     """
     from binomap_core import plugins
 
     reg = plugins.registry("task_pair")
     for entry in reg:
         if entry.obj.skill == skill and entry.obj.category == category:
-            found: TaskPair = entry.obj
-            return found
+            return check_task_pair(entry.obj)
     raise UnknownPluginError("task pair", f"{skill}-{category}", reg.names())

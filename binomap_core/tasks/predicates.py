@@ -11,6 +11,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from binomap_core.errors import ConfigError
 from binomap_core.scenes.predicates import plane_motion, tilt_deg
 from binomap_core.verifiers import Verdict
 
@@ -82,7 +83,7 @@ class FaceGoal(Goal):
 
     def __post_init__(self) -> None:
         if not self.standing_axes or any(a not in (0, 1, 2) for a in self.standing_axes):
-            raise ValueError("standing_axes must be a non-empty subset of (0, 1, 2)")
+            raise ConfigError("standing_axes must be a non-empty subset of (0, 1, 2)")
 
     def judge(self, state: SettledState) -> Verdict:
         """On one of the narrow faces within the tolerance."""

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from binomap_core.errors import UnreachablePose
+from binomap_core.errors import ConfigError, UnreachablePose
 from binomap_core.geometry.keyframes import PEAK_SPEED_RATIO, HandKey, KeyTimeline, minimum_jerk
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, PoseTrajectory
 from binomap_core.robot.description import RobotAdapter, WorkspaceBox
@@ -69,10 +69,10 @@ class ApproachSettings:
 
     def __post_init__(self) -> None:
         if min(self.above_m, self.back_off_m, self.rise_m) < 0.0:
-            raise ValueError("approach distances must be non-negative")
+            raise ConfigError("approach distances must be non-negative")
         speeds = (self.speed_m_s, self.turn_rad_s, self.transit_speed_m_s, self.transit_turn_rad_s)
         if min(*speeds, self.min_segment_s) <= 0.0:
-            raise ValueError("approach speeds and min_segment_s must be positive")
+            raise ConfigError("approach speeds and min_segment_s must be positive")
 
 
 def _key(T: np.ndarray) -> HandKey:

@@ -14,7 +14,7 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from binomap_core.errors import UnsafeTrajectory
+from binomap_core.errors import ConfigError, UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, JointTrajectory
 from binomap_core.robot.description import RobotAdapter
 
@@ -42,9 +42,9 @@ class CollisionSettings:
 
     def __post_init__(self) -> None:
         if not self.sample_period_s > 0.0:
-            raise ValueError("sample_period_s must be positive")
+            raise ConfigError("sample_period_s must be positive")
         if not 0.0 <= self.min_arm_gap_m < QUERY_RANGE_M:
-            raise ValueError(f"min_arm_gap_m must be in [0, {QUERY_RANGE_M}) m")
+            raise ConfigError(f"min_arm_gap_m must be in [0, {QUERY_RANGE_M}) m")
 
 
 @dataclass(frozen=True)

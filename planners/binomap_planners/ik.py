@@ -16,7 +16,7 @@ import numpy as np
 import placo
 from scipy.spatial.transform import Rotation, Slerp
 
-from binomap_core.errors import UnreachablePose
+from binomap_core.errors import ConfigError, UnreachablePose
 from binomap_core.models import ARMS, Arm, Pose
 from binomap_core.robot.description import ArmSpec, RobotAdapter
 from binomap_core.robot.frames import invert
@@ -55,11 +55,11 @@ class IKSettings:
 
     def __post_init__(self) -> None:
         if self.orientation_weight <= 0.0 or self.posture_weight < 0.0:
-            raise ValueError("orientation_weight must be positive and posture_weight non-negative")
+            raise ConfigError("orientation_weight must be positive and posture_weight non-negative")
         if min(self.max_iterations, self.first_waypoint_iterations) < 1 or self.restarts < 0:
-            raise ValueError("iteration counts must be >= 1 and restarts >= 0")
+            raise ConfigError("iteration counts must be >= 1 and restarts >= 0")
         if min(self.position_tolerance_m, self.orientation_tolerance_rad, self.max_joint_step_rad) <= 0.0:
-            raise ValueError("tolerances and max_joint_step_rad must be positive")
+            raise ConfigError("tolerances and max_joint_step_rad must be positive")
 
 
 MEMO_SIZE = 4096
@@ -118,7 +118,7 @@ class ArmIK:
         self._T_tcp_ee = invert(spec.tcp_offset)
         missing = [j for j in spec.joint_names if j not in self.robot.joint_names()]
         if missing:
-            raise ValueError(
+            raise ConfigError(
                 f"{arm} arm: joints {missing} not in the URDF (has {list(self.robot.joint_names())})"
             )
         self._idx = np.array([self.robot.get_joint_offset(j) for j in spec.joint_names])

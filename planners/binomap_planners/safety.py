@@ -29,7 +29,7 @@ from typing import Literal
 
 import numpy as np
 
-from binomap_core.errors import BinomapError, UnsafeTrajectory
+from binomap_core.errors import BinomapError, ConfigError, UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
 from binomap_core.robot.description import RobotAdapter, WorkspaceBox
 from binomap_planners.collision import CollisionSettings, check_configurations, collision_world
@@ -72,13 +72,13 @@ class SafetySettings:
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.limit_tolerance < 0.1:
-            raise ValueError("limit_tolerance must be in [0, 0.1)")
+            raise ConfigError("limit_tolerance must be in [0, 0.1)")
         if min(self.workspace_margin_m, self.workspace_headroom_m) < 0.0:
-            raise ValueError("workspace margins must be non-negative")
+            raise ConfigError("workspace margins must be non-negative")
         if not self.max_step_m > 0.0 or not self.near_object_radius_m > 0.0:
-            raise ValueError("max_step_m and near_object_radius_m must be positive")
+            raise ConfigError("max_step_m and near_object_radius_m must be positive")
         if not self.max_tcp_speed_near_object_mps > 0.0:
-            raise ValueError("max_tcp_speed_near_object_mps must be positive")
+            raise ConfigError("max_tcp_speed_near_object_mps must be positive")
         CollisionSettings(min_clearance_m=self.min_clearance_m, min_arm_gap_m=self.min_arm_gap_m)
 
 

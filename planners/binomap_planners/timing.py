@@ -29,7 +29,7 @@ import ruckig
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import maximum_filter1d
 
-from binomap_core.errors import BinomapError
+from binomap_core.errors import BinomapError, ConfigError
 from binomap_core.models import ARMS, Arm, ArmJoints, JointTrajectory
 from binomap_core.robot.description import RobotAdapter
 
@@ -77,13 +77,13 @@ class TimingSettings:
 
     def __post_init__(self) -> None:
         if not self.control_rate_hz > 0.0:
-            raise ValueError("control_rate_hz must be positive")
+            raise ConfigError("control_rate_hz must be positive")
         if not 0.0 < self.limit_scale <= 1.0:
-            raise ValueError("limit_scale must be in (0, 1]")
+            raise ConfigError("limit_scale must be in (0, 1]")
         if not 0.0 < self.spline_margin <= 1.0:
-            raise ValueError("spline_margin must be in (0, 1]")
+            raise ConfigError("spline_margin must be in (0, 1]")
         if self.stretch_window < 0 or self.stretch_rounds < 0:
-            raise ValueError("stretch_window and stretch_rounds must be non-negative")
+            raise ConfigError("stretch_window and stretch_rounds must be non-negative")
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog
-from binomap_core.errors import SimulationError
+from binomap_core.errors import ConfigError, SimulationError
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
 from binomap_core.robot.description import BoxSpec, RobotAdapter
 
@@ -47,11 +47,11 @@ class PhysicsSettings:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.timestep_s <= 0.05:
-            raise ValueError("timestep_s must be in (0, 0.05]")
+            raise ConfigError("timestep_s must be in (0, 0.05]")
         if self.solver_iterations < 1:
-            raise ValueError("solver_iterations must be >= 1")
+            raise ConfigError("solver_iterations must be >= 1")
         if self.joint_force_n <= 0.0 or self.gripper_force_n <= 0.0 or not 0.0 < self.position_gain <= 1.0:
-            raise ValueError("forces must be positive and position_gain in (0, 1]")
+            raise ConfigError("forces must be positive and position_gain in (0, 1]")
 
 
 @dataclass(frozen=True, eq=False)

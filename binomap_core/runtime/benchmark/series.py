@@ -9,6 +9,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from binomap_core.errors import ConfigError
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.benchmark.episode import run_episode, trial_scene
 from binomap_core.runtime.benchmark.levels import BenchLevel
@@ -93,10 +94,10 @@ def run_bench(
     plan's order, and each trial depends only on its own seed, so any ``workers`` gives the same.
 
     Raises:
-        ValueError: ``workers`` < 1 or no trials.
+        ConfigError: ``workers`` < 1 or no trials.
     """
     if workers < 1 or not trials:
-        raise ValueError("need workers >= 1 and at least one trial")
+        raise ConfigError("need workers >= 1 and at least one trial")
     if job.video_dir is not None:
         job.video_dir.mkdir(parents=True, exist_ok=True)
     tic = time.perf_counter()

@@ -11,7 +11,7 @@ import numpy as np
 from binomap_core.errors import InputError
 from binomap_core.io import load_model, save_model
 from binomap_core.models import ARMS, BimanualPrimitive
-from binomap_core.runtime.cli.common import CommandResult, add_output_options
+from binomap_core.runtime.cli.common import CommandResult, add_output_options, load_primitive
 
 
 def load_cloud(path: Path) -> np.ndarray:
@@ -42,12 +42,11 @@ def load_cloud(path: Path) -> np.ndarray:
 def _adapt(args: argparse.Namespace) -> CommandResult:
     from binomap_core.perception.scene import perceive_scene_object
     from binomap_core.scenes.model import load_scene
-    from binomap_core.stages.adapt import ADAPT_KEY, adapt, resolve_skill
+    from binomap_core.stages.adapt import ADAPT_KEY, adapt
 
     if args.out is None:
         raise InputError("--out is required: where to write the adapted primitive")
-    primitive = load_model(BimanualPrimitive, args.primitive)
-    skill = resolve_skill(primitive, args.skill)
+    primitive, skill = load_primitive(args.primitive, args.skill)
     source: dict[str, Any]
     if args.scene is not None:
         seen = perceive_scene_object(load_scene(args.scene), args.object, args.perception, args.seed)
@@ -57,7 +56,7 @@ def _adapt(args: argparse.Namespace) -> CommandResult:
         )
     else:
         cloud, source = load_cloud(args.object_cloud), {"object_cloud": str(args.object_cloud)}
-    adapted = adapt(primitive, cloud, skill, level=args.level)
+    adapted = adapt(primitive, cloud, skill.name, level=args.level)
     record = adapted.provenance.stage_settings[ADAPT_KEY]
     violations = skill.check_constraints(adapted)
     data = {"primitive": str(args.primitive), **source, "adapt": record, "constraint_violations": violations}

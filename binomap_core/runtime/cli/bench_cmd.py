@@ -8,7 +8,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from binomap_core.runtime.cli.common import CommandResult, add_output_options, progress
+from binomap_core.runtime.cli.common import CommandResult, add_output_options, load_primitive, progress
 
 if TYPE_CHECKING:
     from binomap_core.runtime.execution.results import TrialResult
@@ -16,8 +16,6 @@ if TYPE_CHECKING:
 
 def _bench(args: argparse.Namespace) -> CommandResult:
     from binomap_core.errors import InputError
-    from binomap_core.io import load_model
-    from binomap_core.models import BimanualPrimitive
     from binomap_core.runtime.benchmark import environment
     from binomap_core.runtime.benchmark.learning import learn_for_bench
     from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
@@ -34,7 +32,7 @@ def _bench(args: argparse.Namespace) -> CommandResult:
     if args.primitive is not None:
         if args.ablate is not None:
             raise InputError("--ablate acts on learning: it cannot be combined with --primitive")
-        primitive = load_model(BimanualPrimitive, args.primitive)
+        primitive, _ = load_primitive(args.primitive)
         if primitive.skill != pair.skill:
             raise InputError(
                 f"the primitive is a '{primitive.skill}' primitive, not '{pair.skill}'", path=args.primitive

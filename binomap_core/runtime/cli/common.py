@@ -8,9 +8,14 @@ import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
-from binomap_core.io import write_json
+from binomap_core.errors import ConfigError
+from binomap_core.io import load_model, write_json
+from binomap_core.models import BimanualPrimitive
+
+if TYPE_CHECKING:
+    from binomap_core.skill.base import Skill
 
 T = TypeVar("T")
 
@@ -68,3 +73,33 @@ def progress(items: Iterable[T], total: int | None = None, desc: str = "") -> It
     yield from tqdm(
         items, total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False
     )
+
+
+def primitive_skill(primitive: BimanualPrimitive, path: Path, skill: str | None = None) -> Skill:
+    """The registered skill whose rules apply to the primitive read from ``path`` (``skill``, by
+    default the primitive's own), once it has checked the primitive's hyperparameters.
+
+    Raises:
+        UnknownPluginError: no such skill.
+        ConfigError: a hyperparameter of the primitive is not one of the skill's (the message names
+            the file, the key and the closest valid one) or has the wrong type.
+    """
+    from binomap_core import plugins
+
+    found: Skill = plugins.get("skill", skill or primitive.skill)
+    try:
+        found.hyperparameter_values(primitive.hyperparameters)
+    except ConfigError as err:
+        raise ConfigError(err.message, path=path, field=f"hyperparameters.{err.field}") from None
+    return found
+
+
+def load_primitive(path: Path, skill: str | None = None) -> tuple[BimanualPrimitive, Skill]:
+    """The primitive file at ``path`` and the skill whose rules apply (:func:`primitive_skill`).
+
+    Raises:
+        InputError: the file is missing or malformed.
+        UnknownPluginError, ConfigError: see :func:`primitive_skill`.
+    """
+    primitive = load_model(BimanualPrimitive, path)
+    return primitive, primitive_skill(primitive, path, skill)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from binomap_core.runtime.cli.common import CommandResult, add_output_options
+from binomap_core.runtime.cli.common import CommandResult, add_output_options, load_primitive
 
 
 def _pose_text(label: str, pose: dict[str, list[float]]) -> str:
@@ -16,14 +16,12 @@ def _pose_text(label: str, pose: dict[str, list[float]]) -> str:
 
 def _execute(args: argparse.Namespace) -> CommandResult:
     from binomap_core import plugins
-    from binomap_core.io import load_model
-    from binomap_core.models import BimanualPrimitive
     from binomap_core.runtime.benchmark.episode import run_episode
     from binomap_core.runtime.benchmark.gui import GuiRunner
     from binomap_core.runtime.execution.runner import RolloutRunner
     from binomap_core.scenes.model import load_scene
 
-    primitive = load_model(BimanualPrimitive, args.primitive)
+    primitive, _ = load_primitive(args.primitive)
     scene = load_scene(args.scene)
     robot = args.robot or scene.robot
     adapter = plugins.get("robot", robot)

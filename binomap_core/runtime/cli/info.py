@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 from typing import Any
 
 from binomap_core import files, plugins
+from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime import doctor
-from binomap_core.runtime.cli.common import CommandResult, add_output_options
+from binomap_core.runtime.cli.common import CommandResult, add_output_options, primitive_skill
 
 
 def _plugins(args: argparse.Namespace) -> CommandResult:
@@ -32,6 +34,8 @@ def _schema(args: argparse.Namespace) -> CommandResult:
 
 def _validate(args: argparse.Namespace) -> CommandResult:
     result = files.validate_path(args.path)
+    if isinstance(result.obj, BimanualPrimitive):
+        primitive_skill(result.obj, Path(result.path))
     return CommandResult(
         {"path": result.path, "kind": result.kind, "valid": True}, f"{result.path}: valid {result.kind}"
     )
@@ -67,7 +71,10 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     add_output_options(p)
     p.set_defaults(handler=_schema)
 
-    p = sub.add_parser("validate", help="validate any binomap file or demo folder")
+    p = sub.add_parser(
+        "validate",
+        help="validate any binomap file or demo folder (a primitive's hyperparameters against its skill)",
+    )
     p.add_argument("path")
     add_output_options(p)
     p.set_defaults(handler=_validate)

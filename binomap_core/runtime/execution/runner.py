@@ -20,7 +20,7 @@ import numpy as np
 import pybullet
 
 from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
-from binomap_core.errors import UnreachablePose, UnsafeTrajectory
+from binomap_core.errors import ConfigError, UnreachablePose, UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, other_arm
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category, link_pose
@@ -87,9 +87,9 @@ class RunnerSettings:
 
     def __post_init__(self) -> None:
         if self.initial_settle_s <= 0.0 or self.final_settle_s < REST_DURATION_S:
-            raise ValueError("settling times must be positive and the final one at least the rest duration")
+            raise ConfigError("settling times must be positive and the final one at least the rest duration")
         if any(not 0.0 < a <= 15.0 for a in self.gap_tilts_deg):
-            raise ValueError("gap_tilts_deg must each be in (0, 15] deg")
+            raise ConfigError("gap_tilts_deg must each be in (0, 15] deg")
 
 
 @dataclass(frozen=True)

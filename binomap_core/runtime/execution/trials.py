@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from binomap_core.errors import ConfigError
 from binomap_core.nominal.model import NominalMotion, TrialPlacement
 from binomap_core.objects import ResolvedSize
 from binomap_core.runtime.execution.results import TrialResult
@@ -22,7 +23,7 @@ from binomap_core.tasks.predicates import reason_key
 def trial_seeds(seed: int, trials: int) -> list[int]:
     """The per-trial seeds derived from the series ``seed`` (independent of how trials are run)."""
     if trials < 1:
-        raise ValueError("trials must be >= 1")
+        raise ConfigError("trials must be >= 1")
     out: list[int] = np.random.SeedSequence(seed).generate_state(trials).tolist()
     return out
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from binomap_adapters.sim.backend import SimBackend
+from binomap_core.errors import ConfigError
 from binomap_core.io import atomic_open
 
 ROBOT_EYES_TASK_M: dict[str, tuple[float, float, float]] = {"dual_xarm6": (0.55, -0.35, 0.40)}
@@ -27,7 +28,7 @@ class VideoSettings:
 
     def __post_init__(self) -> None:
         if min(self.width, self.height) < 16 or not self.frame_period_s > 0.0:
-            raise ValueError("video frames must be at least 16 px and the frame period positive")
+            raise ConfigError("video frames must be at least 16 px and the frame period positive")
 
     @classmethod
     def for_robot(cls, robot: str) -> VideoSettings:

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import ClassVar
-
 import numpy as np
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
-from binomap_core.models.primitive import HyperValue
+from binomap_core.skill import Hyperparameters
 from binomap_core.skill.base import Skill
 from binomap_core.stages.adapt import AdaptSettings, Resized, SizeMeasure, approach_direction
+
+
+class TiltingHyperparameters(Hyperparameters):
+    """Tilting's key: ``min_stroke_m``, how far the stroke must advance towards the box [m]."""
+
+    min_stroke_m: float = 0.02
 
 
 class TiltingSkill(Skill):
@@ -28,7 +31,7 @@ class TiltingSkill(Skill):
     primary_arm = "right"
     task_pairs = ("tilting-box",)
     size_rule = "stroke_scale"
-    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"min_stroke_m": 0.02}
+    hyperparameters = TiltingHyperparameters
 
     def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
         """The pushing arm's horizontal approach direction (3,) [-]."""
@@ -59,7 +62,7 @@ class TiltingSkill(Skill):
         arm = primitive.primary_arm or "right"
         pos = primitive.arm(arm).positions
         advance = float(((pos - pos[0]) @ self.measuring_direction(primitive)).max())
-        limit = float(self._values(primitive.hyperparameters)["min_stroke_m"])
+        limit = float(self.hyperparameter_values(primitive.hyperparameters)["min_stroke_m"])
         return (
             []
             if advance >= limit

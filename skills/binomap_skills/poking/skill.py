@@ -3,15 +3,26 @@ through the mouth. The other arm stays parked."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import ClassVar
-
 import numpy as np
 
 from binomap_core.models import Arm, BimanualPrimitive, SkillCategory
-from binomap_core.models.primitive import HyperValue
+from binomap_core.skill import Hyperparameters
 from binomap_core.skill.base import Skill, path_length
 from binomap_core.stages.adapt import SizeRule, approach_direction
+
+
+class PokingHyperparameters(Hyperparameters):
+    """Poking's own key, and its default of stage 3's ``tip_carry``.
+
+    Fields:
+        idle_travel_m: the farthest the idle arm may travel [m].
+        tip_carry: on: stage 3 carries the hand on with the object as it tips over its far bottom
+            edge; translated with the contact alone, the poke of a larger mug ends on its stood rim
+            (over-compression).
+    """
+
+    idle_travel_m: float = 0.02
+    tip_carry: bool = True
 
 
 class PokingSkill(Skill):
@@ -26,10 +37,7 @@ class PokingSkill(Skill):
     primary_arm = "right"
     task_pairs = ("poking-cup", "poking-mug")
     size_rule = SizeRule.APPROACH_SHIFT
-    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"idle_travel_m": 0.02, "tip_carry": True}
-    """``tip_carry``: translated with the contact alone, a poke of a larger mug ended on its stood
-    rim (the jumbo mug 0/10, over-compression); carried on, 60/60 over the mug's category and 57/60
-    over the cup's, as before (10 trials per instance, seed 0)."""
+    hyperparameters = PokingHyperparameters
 
     def yaw_matters(self, category: str | None) -> bool:
         """Always: a toppled cup or mug lies on its side, and which way its mouth faces on the table
@@ -42,7 +50,7 @@ class PokingSkill(Skill):
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The idle arm travels at most ``idle_travel_m`` [m]."""
-        limit = float(self._values(primitive.hyperparameters)["idle_travel_m"])
+        limit = float(self.hyperparameter_values(primitive.hyperparameters)["idle_travel_m"])
         idle: Arm = "left" if (primitive.primary_arm or self.primary_arm) == "right" else "right"
         travel = path_length(primitive.arm(idle).positions)
         return (

@@ -3,15 +3,20 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import ClassVar
 
 import numpy as np
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
-from binomap_core.models.primitive import HyperValue
+from binomap_core.skill import Hyperparameters
 from binomap_core.skill.base import Skill
 from binomap_core.stages.adapt import SizeRule
+
+
+class PushingHyperparameters(Hyperparameters):
+    """Pushing's key: ``max_heading_difference_rad``, the largest angle between the two hands' net
+    horizontal displacements [rad]."""
+
+    max_heading_difference_rad: float = math.radians(30.0)
 
 
 class PushingSkill(Skill):
@@ -23,12 +28,12 @@ class PushingSkill(Skill):
     category = SkillCategory.COOPERATIVE
     task_pairs = ("pushing-heavy_basket",)
     size_rule = SizeRule.SYMMETRIC
-    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"max_heading_difference_rad": math.radians(30.0)}
+    hyperparameters = PushingHyperparameters
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """Both hands move the same way: their net horizontal displacements differ in heading by at
         most ``max_heading_difference_rad`` [rad]."""
-        limit = float(self._values(primitive.hyperparameters)["max_heading_difference_rad"])
+        limit = float(self.hyperparameter_values(primitive.hyperparameters)["max_heading_difference_rad"])
         moves = [
             (primitive.arm(a).positions[-1] - primitive.arm(a).positions[0])[:2] for a in ("left", "right")
         ]
