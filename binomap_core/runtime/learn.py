@@ -151,6 +151,8 @@ def learn(
     resolved = get_category(category).resolve_size(size or meta.object_size or "base").size
     pair = find_task_pair(skill.name, category)
     hyper = skill.hyperparameter_values({**pair.hyperparameter_overrides(), **s.hyperparameters})
+    smoothing = skill.refine_settings(hyper)
+    rule, contact = skill.contact_rule(hyper), skill.contact_settings(hyper)
     tic = time.perf_counter()
     coarse = extract(demo, s.extract)
     timings["stage1_extract"] = time.perf_counter() - tic
@@ -158,7 +160,6 @@ def learn(
         raise InputError(
             "the demo has no object cloud (no masks)", path=demo.folder / DEMO_FILE, field="has_masks"
         )
-    smoothing = skill.refine_settings(hyper)
     tic = time.perf_counter()
     refined = refine(coarse, smoothing)
     timings["stage2_smooth"] = time.perf_counter() - tic
@@ -201,8 +202,6 @@ def learn(
         ),
     ).model_copy(update={"hyperparameters": hyper, "base_cloud": as_float_array(cloud)})
     tic = time.perf_counter()
-    rule = skill.contact_rule(hyper)
-    contact = skill.contact_settings(hyper)
     contact = replace(contact, surface_offset_m=surface_offset(base, rule, robot, cloud, contact))
     adjustment = adjust_contact(
         base,
