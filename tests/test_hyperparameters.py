@@ -5,15 +5,16 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import ClassVar
 
 import pytest
 
 from binomap_core import plugins
 from binomap_core.errors import ConfigError
 from binomap_core.io import save_model
-from binomap_core.models import BimanualPrimitive
+from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.runtime.cli.main import main
-from binomap_core.skill import Hyperparameters
+from binomap_core.skill import Hyperparameters, Skill
 from binomap_core.stages.adapt import AdaptSettings
 from binomap_core.stages.contact import ContactSettings
 from binomap_core.stages.refine import RefineSettings
@@ -55,6 +56,32 @@ def test_a_skill_s_own_keys_belong_to_it_alone() -> None:
     assert poking.adapt_settings().tip_carry is True and pivoting.adapt_settings().tip_carry is False
     with pytest.raises(ConfigError, match="unknown hyperparameter of skill 'pivoting'"):
         pivoting.hyperparameter_values({"idle_travel_m": 0.05})
+
+
+class _Pushy(Skill):
+    name = "pushy"
+    category = SkillCategory.COOPERATIVE
+    size_rule = "symmetric"
+
+    def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
+        return []
+
+
+def test_a_skill_declares_a_model_whose_defaults_are_checked() -> None:
+    class Stringy(Hyperparameters):
+        min_push_m: float = "0.02"  # type: ignore[assignment]
+
+    class Dicty(_Pushy):  # the defaults as a dict, before the typed model
+        hyperparameters: ClassVar[dict[str, float]] = {"min_push_m": 0.02}  # type: ignore[assignment]
+
+    class Typo(_Pushy):
+        hyperparameters = Stringy
+
+    with pytest.raises(ConfigError, match=r"hyperparameters must be binomap_core\.skill\.Hyperparameters"):
+        Dicty()
+    with pytest.raises(ConfigError, match=r"min_push_m.*valid number"):
+        Typo()
+    assert _Pushy().contact_rule() == "symmetric"
 
 
 def test_wrong_types_and_ranges_are_config_errors() -> None:

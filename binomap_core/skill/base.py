@@ -100,6 +100,13 @@ class Skill(ABC):
             )
         if self.primary_arm is not None and self.primary_arm not in ARMS:
             raise ConfigError(f"skill '{self.name}': primary_arm must be 'left' or 'right'")
+        if not (isinstance(self.hyperparameters, type) and issubclass(self.hyperparameters, Hyperparameters)):
+            raise ConfigError(
+                f"skill '{self.name}': hyperparameters must be binomap_core.skill.Hyperparameters or a "
+                "subclass declaring the skill's own keys as fields",
+                field="hyperparameters",
+            )
+        self.hyperparameter_values()  # the model checks its defaults' types
 
     # ------------------------------------------------------------------ hyperparameters
     def default_hyperparameters(self) -> dict[str, HyperValue]:

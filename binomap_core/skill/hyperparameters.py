@@ -10,9 +10,9 @@ keys of its own, or other defaults, subclasses it::
     class TiltingHyperparameters(Hyperparameters):
         min_stroke_m: float = 0.02
 
-The model forbids unknown keys and checks every value's type strictly (no "8" for 8), so that a
-misspelt key in a skill's defaults, a task pair's overrides, a primitive file or a command line is
-a :class:`~binomap_core.errors.ConfigError` that names it and the closest valid key, instead of a
+The model forbids unknown keys and checks every value's type strictly (no "8" for 8), its defaults
+too, so that a misspelt key in a task pair's overrides, a primitive file or a command line is a
+:class:`~binomap_core.errors.ConfigError` that names it and the closest valid key, instead of a
 silent default. Ranges are checked where the settings are built (the settings classes' own checks).
 """
 
@@ -49,7 +49,7 @@ class Hyperparameters(BaseModel):
     fills them in).
     """
 
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, validate_default=True)
 
     # stage 2, smoothing (RefineSettings)
     smooth_points: bool = _REFINE.smooth_points
