@@ -120,3 +120,8 @@ def test_a_cli_value_out_of_range_is_one_line(tmp_path: Path, capsys: pytest.Cap
     save_model(_coarse(make_trajectory(40)), coarse)
     err = _one_line_error(capsys, "refine", str(coarse), "--anchors", "-1", "--out", str(tmp_path / "r.json"))
     assert "n_anchors and anchor_half_window must be non-negative" in err
+
+
+def test_an_unknown_stage_3_rule_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match="unknown height_rule 'bogus'"):
+        plugins.get("skill", "wrapping").adapt_settings({"height_rule": "bogus"})

@@ -116,8 +116,15 @@ class Hyperparameters(BaseModel):
 
 
 def _settings(cls: type[S], hyper: Hyperparameters) -> S:
+    """``cls`` built from the hyperparameters it has fields for; a range its checks refuse is a
+    ConfigError (stage 3's :class:`AdaptSettings` still raise a bare ValueError)."""
     known = type(hyper).model_fields
-    return cls(**{f.name: getattr(hyper, f.name) for f in fields(cls) if f.name in known})  # type: ignore[arg-type]
+    try:
+        return cls(**{f.name: getattr(hyper, f.name) for f in fields(cls) if f.name in known})  # type: ignore[arg-type]
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def parse_hyperparameters(model: type[H], values: Mapping[str, HyperValue], owner: str) -> H:
