@@ -2,6 +2,8 @@
 settings its defaults are made of, and the named rules stage 3 applies for it.
 
 - :class:`Skill`: subclass it, register an instance through the hook ``binomap_skills``.
+- :class:`Hyperparameters`: the typed model of a skill's hyperparameters; subclass it for keys
+  of your own and set it as the skill's ``hyperparameters``.
 - :class:`SizeRule` and :class:`Resized`: a size rule of your own, registered through
   ``binomap_size_rules`` and named by your skill's ``size_rule``; :class:`SizeMeasure` and
   :class:`AdaptSettings` are what it is given.
@@ -14,6 +16,7 @@ Stage 3 run for a skill is :mod:`binomap_core.skill.adapt`.
 """
 
 from binomap_core.skill.base import Skill
+from binomap_core.skill.hyperparameters import Hyperparameters
 from binomap_core.stages.adapt.following import FollowingRule
 from binomap_core.stages.adapt.measure import SizeMeasure, approach_direction, inter_arm_direction
 from binomap_core.stages.adapt.settings import AdaptSettings
@@ -22,6 +25,7 @@ from binomap_core.stages.adapt.size_rules import Resized, SizeRule
 __all__ = [
     "AdaptSettings",
     "FollowingRule",
+    "Hyperparameters",
     "Resized",
     "SizeMeasure",
     "SizeRule",

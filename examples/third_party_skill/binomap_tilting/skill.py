@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import ClassVar
-
 import numpy as np
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
-from binomap_core.models.primitive import HyperValue
-from binomap_core.skill import Skill, approach_direction
+from binomap_core.skill import Hyperparameters, Skill, approach_direction
+
+
+class TiltingHyperparameters(Hyperparameters):
+    """Tilting's key: ``min_stroke_m``, how far the stroke must advance towards the box [m]."""
+
+    min_stroke_m: float = 0.02
 
 
 class TiltingSkill(Skill):
@@ -27,7 +29,7 @@ class TiltingSkill(Skill):
     primary_arm = "right"
     task_pairs = ("tilting-box",)
     size_rule = "stroke_scale"
-    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"min_stroke_m": 0.02}
+    hyperparameters = TiltingHyperparameters
 
     def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
         """The pushing arm's horizontal approach direction (3,) [-]."""

@@ -3,15 +3,25 @@ through the mouth. The other arm stays parked."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import ClassVar
-
 import numpy as np
 
 from binomap_core.models import Arm, BimanualPrimitive, SkillCategory
-from binomap_core.models.primitive import HyperValue
-from binomap_core.skill import Skill, approach_direction
+from binomap_core.skill import Hyperparameters, Skill, approach_direction
 from binomap_core.skill.base import path_length
+
+
+class PokingHyperparameters(Hyperparameters):
+    """Poking's own key, and its default of stage 3's ``tip_carry``.
+
+    Fields:
+        idle_travel_m: the farthest the idle arm may travel [m].
+        tip_carry: on: stage 3 carries the hand on with the object as it tips over its far bottom
+            edge; translated with the contact alone, the poke of a larger mug ends on its stood rim
+            (over-compression).
+    """
+
+    idle_travel_m: float = 0.02
+    tip_carry: bool = True
 
 
 class PokingSkill(Skill):
@@ -26,11 +36,7 @@ class PokingSkill(Skill):
     primary_arm = "right"
     task_pairs = ("poking-cup", "poking-mug")
     size_rule = "approach_shift"
-    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"idle_travel_m": 0.02, "tip_carry": True}
-    """``tip_carry``: the hand is carried on with the object as it tips over its far bottom edge. That
-    edge moves δ/2 away while the contact moves δ/2 nearer, and the stood object's centre lies its
-    radius beyond the edge, so a poke of a larger object translated with its contact alone would
-    end on the stood object's rim."""
+    hyperparameters = PokingHyperparameters
 
     def yaw_matters(self, category: str | None) -> bool:
         """Always: a toppled cup or mug lies on its side, and which way its mouth faces on the table

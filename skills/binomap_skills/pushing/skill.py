@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from typing import ClassVar
 
 import numpy as np
 
 from binomap_core.models import BimanualPrimitive, SkillCategory
-from binomap_core.models.primitive import HyperValue
+from binomap_core.skill import Hyperparameters
 from binomap_core.skill.base import Skill
+
+
+class PushingHyperparameters(Hyperparameters):
+    """Pushing's key: ``max_heading_difference_rad``, the largest angle between the two hands' net
+    horizontal displacements [rad]."""
+
+    max_heading_difference_rad: float = math.radians(30.0)
 
 
 class PushingSkill(Skill):
@@ -27,7 +32,7 @@ class PushingSkill(Skill):
     category = SkillCategory.COOPERATIVE
     task_pairs = ("pushing-heavy_basket",)
     size_rule = "proportional"
-    hyperparameters: ClassVar[Mapping[str, HyperValue]] = {"max_heading_difference_rad": math.radians(30.0)}
+    hyperparameters = PushingHyperparameters
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """Both hands move the same way: their net horizontal displacements differ in heading by at
