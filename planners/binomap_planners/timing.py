@@ -7,16 +7,15 @@ state-to-state segments: waypoint i -> i+1. Each waypoint's target velocity and 
 from a clamped cubic spline (scipy) through the waypoints, on a timeline that first stretches the
 input times locally wherever that spline would exceed a velocity, acceleration or jerk limit. The
 targets then agree with each other and with the segment durations, so ruckig keeps those
-durations; targets estimated waypoint by waypoint (zero acceleration) made a learned primitive's
-30 Hz waypoints run 3-17 times slower than demonstrated. Every ruckig result code is checked.
+durations and a primitive runs at its demonstrated pace (targets estimated waypoint by waypoint,
+with zero acceleration, run dense waypoints several times slower). Every ruckig result code is
+checked and kept on the :class:`TimingError`.
 
 The community ruckig does not keep a segment inside the position limits either, so each segment's
 extrema are checked: a joint that would pass a limit arrives at rest at the segment's end instead,
 and if it still passes it (it came in too fast), it comes to rest at the waypoint before and the
-segment into that one is timed again, back to the start if need be. Before that step back, joints
-driven fast at a waypoint just short of a limit failed the plan (``position limits exceeded``), and
-the planner's retry with the TCP turned half about its approach axis then reported the arm
-``unreachable``: 4 of the bottle's 6 unreachable category trials and the ball's 4 unreachable ones.
+segment into that one is timed again, back to the start if need be, so that a joint driven fast
+at a waypoint just short of a limit slows down in time instead of failing the plan.
 """
 
 from __future__ import annotations
