@@ -36,12 +36,14 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "binomap_adapters.plugin",
     "binomap_core.demo.plugin",
     "binomap_core.stages.adapt.plugin",
-    "binomap_skills.poking.plugin",
-    "binomap_skills.pivoting.plugin",
-    "binomap_skills.pushing.plugin",
-    "binomap_skills.wrapping.plugin",
+    "binomap_skills.poking.plugin:PLUGIN",
+    "binomap_skills.pivoting.plugin:PLUGIN",
+    "binomap_skills.pushing.plugin:PLUGIN",
+    "binomap_skills.wrapping.plugin:PLUGIN",
 )
-"""Modules of the built-in plugins, registered through the same manager as third-party ones."""
+"""The built-in plugins, registered through the same manager as third-party ones: a module of hook
+functions, or ``module:attribute`` for a plugin object (a skill's
+:class:`~binomap_core.skill.package.SkillPackage`)."""
 
 KINDS: dict[str, str] = {
     "skill": "binomap_skills",
@@ -135,8 +137,10 @@ def build_plugin_manager(
     """
     pm = pluggy.PluginManager(hookspecs.PROJECT)
     pm.add_hookspecs(hookspecs)
-    for modname in BUILTIN_PLUGINS:
-        pm.register(importlib.import_module(modname), name=modname)
+    for spec in BUILTIN_PLUGINS:
+        modname, _, attribute = spec.partition(":")
+        module = importlib.import_module(modname)
+        pm.register(getattr(module, attribute) if attribute else module, name=spec)
     if load_entry_points:
         allowed = _allowed_entry_points()
         for ep in entry_points(group=ENTRY_POINT_GROUP):

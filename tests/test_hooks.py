@@ -93,3 +93,27 @@ def test_every_hookspec_is_documented(hook: str) -> None:
     signature = f"{hook}{inspect.signature(getattr(hookspecs, hook))}".replace("'", "")
     assert f"### `{hook}`" in text, f"docs/hooks.md has no section for {hook}"
     assert signature in text, f"docs/hooks.md does not show the signature {signature}"
+
+
+def test_a_skill_package_registers_its_skill_pairs_motions_and_rules() -> None:
+    from dataclasses import replace
+
+    from binomap_core.skill.package import SkillPackage
+    from binomap_core.stages.adapt.size_rules import SizeRule
+    from binomap_skills.pushing.skill import PushingSkill
+
+    class Shoving(PushingSkill):
+        name = "shoving"
+        task_pairs = ("shoving-heavy_basket",)
+        size_rule = "shove"
+
+    base = plugins.get("task_pair", "pushing-heavy_basket")
+    pair = replace(base, name="shoving-heavy_basket", skill="shoving")
+    rule = SizeRule("shove", plugins.get("size_rule", "symmetric").resize, "as symmetric")
+    pm = plugins.build_plugin_manager(
+        (SkillPackage(Shoving, task_pairs=[pair], size_rules=[rule]),), load_entry_points=False
+    )
+    assert "shoving" in plugins.collect("skill", pm)
+    assert plugins.collect("task_pair", pm).get("shoving-heavy_basket") is pair
+    assert plugins.collect("size_rule", pm).get("shove") is rule
+    assert "shoving-heavy_basket" not in plugins.collect("nominal_motion", pm)

@@ -35,7 +35,7 @@ from binomap_core.nominal.common import (
     TOUCH_GAP_M,
     object_geometry,
 )
-from binomap_core.nominal.model import TrialPlacement
+from binomap_core.nominal.model import NominalMotion, TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.objects.containers import Bowl
 from binomap_core.robot.description import ArmSpec
@@ -339,3 +339,25 @@ def bottle(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrim
         primary_pitch_rad=BOTTLE_PITCH_RAD,
     )
     return _primitive(pivot, "bottle", s, placement)
+
+
+def nominal_motions() -> list[NominalMotion]:
+    """The nominal motion of each of the skill's task pairs (for the synthetic demonstrator only)."""
+    return [
+        NominalMotion(
+            "pivoting-bowl",
+            bowl,
+            "squeeze the dome low at +-y, lift, turn 75 deg about the grasp axis, set it down past tipping",
+            bowl_for_hand,
+        ),
+        NominalMotion(
+            "pivoting-box",
+            box,
+            "hold the top +y edge (support), push the -y side face round the +y bottom edge by 90 deg",
+        ),
+        NominalMotion(
+            "pivoting-bottle",
+            bottle,
+            "hold the base's top edge (support), push the cap end round the base's lower edge by 80 deg",
+        ),
+    ]

@@ -21,7 +21,7 @@ import numpy as np
 from binomap_core.geometry.keyframes import HandKey, KeyTimeline, tcp_rotation, turn_about
 from binomap_core.models import BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import FINGER_HALF_DEPTH_M, FINGERTIP_BEYOND_TCP_M, object_geometry
-from binomap_core.nominal.model import TrialPlacement
+from binomap_core.nominal.model import NominalMotion, TrialPlacement
 
 PARK = HandKey(
     np.array([0.0, 0.28, 0.30]), tcp_rotation(np.array([0.0, 0.0, -1.0]), np.array([-1.0, 0.0, 0.0]))
@@ -119,3 +119,15 @@ def cup(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimiti
 def mug(size: Mapping[str, float], placement: TrialPlacement) -> BimanualPrimitive:
     """As :func:`cup`; the handle (on +x) stays clear of the hand, which works in the y-z plane."""
     return _cup("mug", size, placement)
+
+
+def nominal_motions() -> list[NominalMotion]:
+    """The nominal motion of each of the skill's task pairs (for the synthetic demonstrator only)."""
+    return [
+        NominalMotion(
+            "poking-cup",
+            cup,
+            "fingertip into the mouth, hook the inner wall, turn about the bottom edge",
+        ),
+        NominalMotion("poking-mug", mug, "as the cup; the handle stays clear of the hand"),
+    ]

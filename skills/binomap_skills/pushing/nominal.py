@@ -9,7 +9,7 @@ import numpy as np
 from binomap_core.geometry.keyframes import HandKey, KeyTimeline, tcp_rotation
 from binomap_core.models import ARMS, BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import FINGERTIP_BEYOND_TCP_M, SIDE, object_geometry
-from binomap_core.nominal.model import TrialPlacement
+from binomap_core.nominal.model import NominalMotion, TrialPlacement
 from binomap_core.objects.containers import RIM_WIDTH_M
 from binomap_skills.pushing.pairs import PUSH_DISTANCE_M
 
@@ -53,3 +53,10 @@ def heavy_basket(size: Mapping[str, float], placement: TrialPlacement) -> Bimanu
     return line.transformed(placement.matrix()).primitive(
         "pushing", SkillCategory.COOPERATIVE, None, object_geometry("heavy_basket", s, placement)
     )
+
+
+def nominal_motions() -> list[NominalMotion]:
+    """The nominal motion of each of the skill's task pairs (for the synthetic demonstrator only)."""
+    return [
+        NominalMotion("pushing-heavy_basket", heavy_basket, "both hands on the -x wall, push +x"),
+    ]

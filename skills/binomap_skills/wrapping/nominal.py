@@ -11,7 +11,7 @@ import numpy as np
 from binomap_core.geometry.keyframes import HandKey, KeyTimeline, keys_moved, keys_turned
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, SkillCategory
 from binomap_core.nominal.common import PRESS_S, SIDE, TOUCH_GAP_M, object_geometry, side_face_key
-from binomap_core.nominal.model import TrialPlacement
+from binomap_core.nominal.model import NominalMotion, TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.objects.materials import get_material
 from binomap_core.objects.pieces import mass_properties
@@ -206,3 +206,20 @@ def _basket(
     return line.transformed(placement.matrix()).primitive(
         "wrapping", SkillCategory.COOPERATIVE, None, geometry
     )
+
+
+def nominal_motions() -> list[NominalMotion]:
+    """The nominal motion of each of the skill's task pairs (for the synthetic demonstrator only)."""
+    return [
+        NominalMotion(
+            "wrapping-basket",
+            basket,
+            "squeeze the side walls, turn 80 deg, let it fall onto its end; again",
+            basket_for_hand,
+        ),
+        NominalMotion(
+            "wrapping-ball",
+            ball,
+            "squeeze below the equator with the finger side faces, lift, carry, set down",
+        ),
+    ]
