@@ -17,9 +17,10 @@ from binomap_core.objects import get_category
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.execution import RolloutRunner, TrialSpec
 from binomap_core.runtime.execution.clearance import tilt_away
-from binomap_core.runtime.execution.runner import RunnerSettings, _spawn
+from binomap_core.runtime.execution.runner import OBJECT_LABEL, RunnerSettings
 from binomap_core.runtime.execution.trials import run_series, sample_placement, trial_seeds
 from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
+from binomap_core.runtime.world import PlacedObject, World, WorldLayout
 from binomap_core.tasks import get_task_pair
 from binomap_skills.wrapping.pairs import BALL_CARRY_XY_M
 from tests.conftest import TRIAL_KEYS
@@ -52,12 +53,13 @@ def test_a_resting_object_sleeps_and_a_finger_wakes_it(runner: RolloutRunner) ->
     size = get_category("ball").base
     placement = TrialPlacement(0.0, 0.0, 0.0)
     spec = TrialSpec(pair, size, placement, get_nominal_motion(pair.name).build(size, placement), 3)
-    backend = runner.backend(pair)
+    layout = WorldLayout.single(PlacedObject(OBJECT_LABEL, "ball", size, "upright", placement), pair.physics)
+    backend = runner.backend(pair.physics)
     for allow, expect_frozen in ((False, False), (True, True)):
-        backend.reset(0)
-        scene = _spawn(backend, spec, allow)
-        backend.step(round(3.0 / pair.timestep_s))  # longer than Bullet's 2 s sleep timeout
-        speed = np.abs(np.concatenate(backend.client.getBaseVelocity(scene.body))).max()
+        world = World(backend, layout, 0, allow)
+        backend.step(round(3.0 / pair.physics.timestep_s))  # longer than Bullet's 2 s sleep timeout
+        body = world.spawned(OBJECT_LABEL).body_id
+        speed = np.abs(np.concatenate(backend.client.getBaseVelocity(body))).max()
         assert (speed == 0.0) == expect_frozen, speed
     sleepy = RolloutRunner(runner.adapter, RunnerSettings(allow_sleeping=True))
     try:
@@ -173,7 +175,7 @@ def test_videos_of_the_xarm_look_from_its_open_side() -> None:
 
 
 def test_frame_recorder_writes_an_mp4(runner: RolloutRunner, tmp_path: Path) -> None:
-    backend = runner.backend(get_task_pair("wrapping-ball"))
+    backend = runner.backend(get_task_pair("wrapping-ball").physics)
     recorder = FrameRecorder(backend, VideoSettings(width=64, height=48))
     recorder.capture()
     recorder.capture()

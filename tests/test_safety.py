@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from binomap_adapters.backend import ExecutionBackend, ExecutionLog
+from binomap_adapters.backend import ExecutionBackend, ExecutionLog, GripperState
 from binomap_adapters.conformance.suite import bimanual_path, hand_frame, hand_pose
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins
 from binomap_core.errors import BinomapError, UnsafeTrajectory
-from binomap_core.models import ARMS, ArmJoints, JointTrajectory, Pose, PoseTrajectory
+from binomap_core.models import ARMS, Arm, ArmJoints, JointTrajectory, Pose, PoseTrajectory
 from binomap_core.robot.description import RobotAdapter
 from binomap_planners.collision import collision_world
 from binomap_planners.ik import BimanualIK
@@ -286,6 +286,14 @@ class _FakeRealArms(ExecutionBackend):
 
     def stop(self) -> None:
         self.sent = -1
+
+    def open_gripper(self, arm: Arm) -> GripperState:
+        return GripperState(0.08, 0.08)
+
+    def close_gripper(
+        self, arm: Arm, width_m: float | None = None, force_n: float | None = None
+    ) -> GripperState:
+        return GripperState(width_m or 0.0, width_m or 0.0)
 
 
 def test_every_backend_checks_before_executing_and_real_ones_cannot_override(

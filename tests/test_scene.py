@@ -13,7 +13,8 @@ from binomap_core import files
 from binomap_core.errors import BinomapError, InputError
 from binomap_core.objects import link_pose
 from binomap_core.scenes import load_scene
-from binomap_core.scenes.predicates import body_orientation, on_table, plane_motion, settle, stacked_on
+from binomap_core.scenes.predicates import body_orientation, plane_motion, settle
+from binomap_core.scenes.state import WorldState, read_body
 from binomap_core.scenes.world import build_scene, footprint_radius, sample_placements
 
 DEFAULT = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "default.yaml"
@@ -66,14 +67,14 @@ def test_built_scene_settles_into_its_initial_state():
         result = settle(cid, [bowl], scene.physics.timestep_s)
         assert result.at_rest
         assert body_orientation(cid, bowl) == "inverted"
-        assert on_table(cid, bowl, bodies.table_id)
+        assert read_body(cid, bowl, {bodies.table_id: "table"}).supported_by == {"table"}
         motion = plane_motion(before, link_pose(cid, bowl))
         assert motion.distance < 0.002 and abs(motion.yaw) < math.radians(1.0)
     finally:
         p.disconnect(cid)
 
 
-def test_stacked_predicate():
+def test_an_object_resting_on_another_rests_on_it_not_on_the_table():
     scene = load_scene(DEFAULT)
     box = scene.objects[0].model_copy(update={"name": "lower", "category": "box", "state": "face_down"})
     cid = p.connect(p.DIRECT)
@@ -89,8 +90,11 @@ def test_stacked_predicate():
             cid, cat.base, Pose(position=[0.55, 0.0, top], quaternion=[0, 0, 0, 1]), state="face_down"
         )
         settle(cid, [lower, upper], scene.physics.timestep_s)
-        assert stacked_on(cid, upper, lower) and not stacked_on(cid, lower, upper)
-        assert on_table(cid, lower, bodies.table_id) and not on_table(cid, upper, bodies.table_id)
+        labels = {bodies.table_id: "table", lower: "lower", upper: "upper"}
+        bodies_now = {n: read_body(cid, b, labels) for n, b in (("lower", lower), ("upper", upper))}
+        state = WorldState(bodies_now, scene.table.top_height_m, {})
+        assert state.status("upper").resting_on("lower") and not state.status("lower").resting_on("upper")
+        assert state.status("lower").on_table and not state.status("upper").on_table
         assert np.isfinite(link_pose(cid, upper)).all()
     finally:
         p.disconnect(cid)

@@ -64,10 +64,30 @@ class ExecutionLog:
         )
 
 
+GRIP_TOLERANCE_M = 0.002
+"""Jaws that stop further than this from their target width have closed on something [m]."""
+
+
+@dataclass(frozen=True)
+class GripperState:
+    """Where a gripper command left the jaws: the gap they reached and the gap they were sent to [m]."""
+
+    width_m: float
+    target_width_m: float
+
+    @property
+    def blocked(self) -> bool:
+        """The jaws stopped more than :data:`GRIP_TOLERANCE_M` short of their target (closing on an
+        object, or opening against one)."""
+        return abs(self.width_m - self.target_width_m) > GRIP_TOLERANCE_M
+
+
 class ExecutionBackend(ABC):
     """Something that executes a :class:`JointTrajectory`: the simulation or a real robot.
 
-    A subclass declares ``kind`` (``"real"`` unless it says ``"simulation"``) and ``adapter``.
+    A subclass declares ``kind`` (``"real"`` unless it says ``"simulation"``) and ``adapter``, and
+    implements :meth:`reset`, :meth:`execute`, :meth:`stop` and the gripper commands
+    (:meth:`open_gripper`, :meth:`close_gripper`).
     Every subclass's :meth:`execute` is wrapped so that :meth:`check` runs first: a trajectory
     that fails a safety check raises :class:`~binomap_core.errors.UnsafeTrajectory` before
     anything moves, and there is no way around it on a real backend (``safety.allow_override``
@@ -106,6 +126,21 @@ class ExecutionBackend(ABC):
     @abstractmethod
     def stop(self) -> None:
         """Stop motion as soon as possible (the current ``execute`` returns ``stopped=True``)."""
+
+    @abstractmethod
+    def open_gripper(self, arm: Arm) -> GripperState:
+        """Open ``arm``'s jaws fully (the gripper's widest ``widths_m``) and return once they stop."""
+
+    @abstractmethod
+    def close_gripper(
+        self, arm: Arm, width_m: float | None = None, force_n: float | None = None
+    ) -> GripperState:
+        """Close ``arm``'s jaws to ``width_m`` [m] (None: fully), squeezing what they meet with at most
+        ``force_n`` per jaw [N] (None: the backend's default), and return once they stop.
+
+        Raises:
+            InputError: ``width_m`` outside the jaws' range or ``force_n`` not positive.
+        """
 
 
 def _checked(run: Callable[..., ExecutionLog]) -> Callable[..., ExecutionLog]:

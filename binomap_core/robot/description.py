@@ -11,6 +11,7 @@ from functools import cached_property
 
 import numpy as np
 
+from binomap_core.errors import InputError
 from binomap_core.models import ARMS, Arm, Pose
 from binomap_core.robot.frames import TaskFrameMapping
 
@@ -32,19 +33,33 @@ def frozen_array(value: object, shape: tuple[int, ...], what: str) -> np.ndarray
 
 @dataclass(frozen=True, eq=False)
 class GripperSpec:
-    """Gripper opening control: joint targets for closed and fully open jaws.
+    """The gripper: its joints, their targets for closed and fully open jaws, and how a jaw gap and
+    a jaw force map onto them.
 
     Fields:
         joint_names: the gripper joints (mimic joints included: PyBullet does not enforce mimics).
         closed: (k,) joint positions with the jaws closed [rad or m].
         opened: (k,) joint positions with the jaws fully open [rad or m].
         max_opening_m: distance between the jaws when fully open [m].
+        widths_m: (m,) the jaw gap at m opening fractions evenly spaced from 0 (closed) to 1 (open),
+            m >= 2, increasing [m]; the gap between the jaw links' collision shapes, which may be
+            negative where closed jaws' shapes overlap. Empty (the default): linear from 0 to
+            ``max_opening_m``.
+        jaw_links: the two URDF links that close on an object, where the gap is measured.
+        effort_per_newton: joint effort per newton of jaw force [N/N for prismatic jaws; for
+            revolute jaws the moment arm from the driving joint's axis to the grasp point, m].
+        mimic: (follower, leader) joint pairs: the follower is held at the opening fraction its
+            leader has reached (a linkage's passive joints); every other joint is driven.
     """
 
     joint_names: tuple[str, ...]
     closed: np.ndarray
     opened: np.ndarray
     max_opening_m: float
+    widths_m: np.ndarray = field(default_factory=lambda: np.empty(0))
+    jaw_links: tuple[str, str] | None = None
+    effort_per_newton: float = 1.0
+    mimic: tuple[tuple[str, str], ...] = ()
 
     def __post_init__(self) -> None:
         k = len(self.joint_names)
@@ -52,6 +67,26 @@ class GripperSpec:
         object.__setattr__(self, "opened", frozen_array(self.opened, (k,), "gripper opened"))
         if not self.max_opening_m > 0.0:
             raise ValueError("max_opening_m must be positive")
+        raw = np.asarray(self.widths_m, dtype=np.float64).ravel()
+        widths = frozen_array(
+            (0.0, self.max_opening_m) if raw.size == 0 else raw, (max(raw.size, 2),), "widths_m"
+        )
+        if len(widths) < 2 or np.any(np.diff(widths) <= 0.0) or widths[-1] <= 0.0:
+            raise ValueError("gripper widths_m must hold at least 2 increasing widths, the last positive")
+        object.__setattr__(self, "widths_m", widths)
+        if not (np.isfinite(self.effort_per_newton) and self.effort_per_newton > 0.0):
+            raise ValueError("gripper effort_per_newton must be positive")
+        followers = [f for f, _ in self.mimic]
+        names = set(self.joint_names)
+        if len(set(followers)) != len(followers) or any(
+            f not in names or lead not in names or lead in followers for f, lead in self.mimic
+        ):
+            raise ValueError(
+                "gripper mimic pairs must name gripper joints, each follower once, no leader following"
+            )
+        span = dict(zip(self.joint_names, self.opened - self.closed, strict=True))
+        if any(span[lead] == 0.0 for _, lead in self.mimic):
+            raise ValueError("a gripper mimic leader must move between closed and opened")
 
     def targets(self, opening: float) -> np.ndarray:
         """Joint targets (k,) [rad or m] for an opening fraction in [0, 1] [-] (0 closed, 1 open).
@@ -65,6 +100,34 @@ class GripperSpec:
             raise ValueError(f"gripper opening must be in [0, 1], got {opening}")
         out: np.ndarray = self.closed + opening * (self.opened - self.closed)
         return out
+
+    def _fractions(self) -> np.ndarray:
+        return np.linspace(0.0, 1.0, len(self.widths_m))
+
+    def width_at(self, opening: float) -> float:
+        """The jaw gap at an opening fraction [-] (clipped to [0, 1]) [m]."""
+        return float(np.interp(opening, self._fractions(), self.widths_m))
+
+    def opening_for(self, width_m: float) -> float:
+        """The opening fraction [-] whose jaw gap is ``width_m`` [m].
+
+        Raises:
+            InputError: ``width_m`` is negative or wider than the fully open jaws.
+        """
+        widest = float(self.widths_m[-1])
+        if not 0.0 <= width_m <= widest:
+            raise InputError(f"gripper width {width_m:.4f} m is outside [0, {widest:.4f}] m", field="width_m")
+        return float(np.interp(width_m, self.widths_m, self._fractions()))
+
+    def opening_of(self, positions: np.ndarray) -> float:
+        """The opening fraction [-] of gripper joint positions (k,) [rad or m]: the mean over the
+        driven joints (those that follow no other), clipped to [0, 1]."""
+        followers = {f for f, _ in self.mimic}
+        driven = [i for i, n in enumerate(self.joint_names) if n not in followers]
+        span = self.opened[driven] - self.closed[driven]
+        moving = np.abs(span) > 0.0
+        fractions = (np.asarray(positions)[driven][moving] - self.closed[driven][moving]) / span[moving]
+        return float(np.clip(np.mean(fractions), 0.0, 1.0)) if fractions.size else 0.0
 
 
 @dataclass(frozen=True)

@@ -40,8 +40,10 @@ class TableSpec(FrozenModel):
 
 
 class PhysicsSettings(FrozenModel):
-    """Simulation settings: timestep [s], solver iterations [-] and gravity along z [m/s^2]. Pivoting
-    needs 240 Hz with 50 iterations or better (DESIGN.md)."""
+    """A world's physics: timestep [s], constraint-solver iterations [-] and gravity along z
+    [m/s^2] (negative: down). The one model of these settings: scene files, task pairs and the
+    execution backend all hold one. Pivoting needs 240 Hz with 50 iterations or better
+    (DESIGN.md)."""
 
     timestep_s: float = Field(default=1.0 / 240.0, gt=0.0, le=0.05)
     solver_iterations: int = Field(default=50, ge=1, le=1000)
@@ -117,6 +119,14 @@ class SceneFile(VersionedFile):
         if len(set(cams)) != len(cams):
             raise ValueError("camera names must be unique")
         return self
+
+    def task_frame(self) -> np.ndarray:
+        """The scene's task frame (4x4, in the scene's world) [m]: the placement region's centre on
+        the table top, world axes (the frame of the task pairs' poses)."""
+        T = np.eye(4)
+        T[:2, 3] = self.placement_region.centre_xy
+        T[2, 3] = self.table.top_height_m
+        return T
 
     def resolved_cameras(self) -> list[CameraSpec]:
         """The scene's cameras, or the default pair aimed at the region centre, 5 cm above the table."""

@@ -1,4 +1,5 @@
-"""Predicates on the settled physics state: orientation class, in-plane displacement, rest, support."""
+"""Predicates on a body's pose and motion: orientation class, in-plane displacement, rest; and
+settling (what a body rests on: :mod:`binomap_core.scenes.state`)."""
 
 from __future__ import annotations
 
@@ -66,7 +67,18 @@ def plane_motion(before: np.ndarray, after: np.ndarray) -> PlaneMotion:
     return PlaneMotion(float(d[0]), float(d[1]), math.atan2(math.sin(yaw), math.cos(yaw)))
 
 
-def is_moving(client_id: int, body_id: int, linear_m_s: float = 0.005, angular_rad_s: float = 0.05) -> bool:
+REST_LINEAR_M_S = 0.005
+"""Speed of a body's centre of mass above which it is moving [m/s]."""
+REST_ANGULAR_RAD_S = 0.05
+"""Rotation rate of a body above which it is moving [rad/s]."""
+
+
+def is_moving(
+    client_id: int,
+    body_id: int,
+    linear_m_s: float = REST_LINEAR_M_S,
+    angular_rad_s: float = REST_ANGULAR_RAD_S,
+) -> bool:
     """Whether the body's speed exceeds ``linear_m_s`` [m/s] or its rotation rate ``angular_rad_s`` [rad/s]."""
     lin, ang = p.getBaseVelocity(body_id, physicsClientId=client_id)
     return bool(np.linalg.norm(lin) > linear_m_s or np.linalg.norm(ang) > angular_rad_s)
@@ -97,23 +109,3 @@ def settle(
         if still >= rest_duration_s:
             return SettleResult(True, t)
     return SettleResult(False, t)
-
-
-def _supporters(client_id: int, body_id: int) -> set[int]:
-    """Bodies touching ``body_id`` from below (contact normal on it pointing up)."""
-    out = set()
-    for c in p.getContactPoints(bodyA=body_id, physicsClientId=client_id):
-        normal_on_b = np.asarray(c[7])  # points from B to A
-        if normal_on_b[2] > 0.5:
-            out.add(int(c[2]))
-    return out
-
-
-def on_table(client_id: int, body_id: int, table_id: int) -> bool:
-    """Whether the body rests on the table and on nothing else."""
-    return _supporters(client_id, body_id) == {table_id}
-
-
-def stacked_on(client_id: int, body_id: int, other_id: int) -> bool:
-    """Whether ``other_id`` supports ``body_id`` from below."""
-    return other_id in _supporters(client_id, body_id)

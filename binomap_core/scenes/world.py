@@ -1,4 +1,6 @@
-"""Building a scene in a PyBullet client (table and objects, no robot) and sampling placements."""
+"""The physics settings of a PyBullet client, a scene's robot-less view (its table and objects, as
+its cameras see them before a robot arrives) and placement sampling. The robot's world is the
+runtime's ``World``."""
 
 from __future__ import annotations
 
@@ -16,12 +18,20 @@ from binomap_core.objects import SpawnedObject, get_category
 from binomap_core.scenes.model import PhysicsSettings, PlacementRegion, SceneFile, SceneObject, TableSpec
 
 
-def apply_physics(client_id: int, physics: PhysicsSettings) -> None:
-    """Set gravity [m/s^2], timestep [s] and solver iterations on client ``client_id``."""
+def apply_physics(client_id: int, physics: PhysicsSettings, deterministic_pairs: bool = False) -> None:
+    """Set gravity [m/s^2], timestep [s] and solver iterations on client ``client_id``; with
+    ``deterministic_pairs``, Bullet's ``deterministicOverlappingPairs`` too.
+
+    That flag sorts the broad phase's body pairs, so that contacts are solved in an order that does
+    not depend on how the bodies were created. The robot's world (the execution backend) sets it;
+    the robot-less scene views (:func:`build_scene`, perception, measurement) do not, and setting it
+    there changes the settled pose of a basket with its load, and so the cloud perceived of it.
+    """
     p.setGravity(0.0, 0.0, physics.gravity_m_s2, physicsClientId=client_id)
     p.setPhysicsEngineParameter(
         fixedTimeStep=physics.timestep_s,
         numSolverIterations=physics.solver_iterations,
+        deterministicOverlappingPairs=int(deterministic_pairs),
         physicsClientId=client_id,
     )
 

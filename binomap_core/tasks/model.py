@@ -16,6 +16,7 @@ from binomap_core.errors import UnknownPluginError
 from binomap_core.models import Arm, SkillCategory
 from binomap_core.models.primitive import HyperValue
 from binomap_core.objects.category import OBJECT_STATES
+from binomap_core.scenes.model import PhysicsSettings
 from binomap_core.tasks.predicates import Goal, judge_common
 from binomap_core.verifiers import Verdict
 
@@ -24,6 +25,9 @@ DEFAULT_FORCE_BOUND_N = 250.0
 motions peak at 5-60 N; a jammed hand showed 290 N (DESIGN.md)."""
 REST_DURATION_S = 1.0
 """How long the object (and its companions) must stay still after the motion [s]."""
+PAIR_PHYSICS = PhysicsSettings(timestep_s=1.0 / 240.0, solver_iterations=150)
+"""The physics of a task pair that declares none: 240 Hz and 150 solver iterations (pivoting needs
+more than 50 to flip the bowl reliably; DESIGN.md)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,8 +99,7 @@ class TaskPair:
         placements: the randomised placement range of trials.
         description: one line for people.
         max_force_n: over-compression bound on the object-arm contact force [N].
-        timestep_s: physics step of the scene [s].
-        solver_iterations: constraint-solver iterations of the scene [-].
+        physics: the physics its trials run with (the scenes a benchmark makes for it carry them).
         hyperparameters: skill hyperparameters this pair overrides for its demonstrations, e.g.
             stage 2's ``n_anchors`` or Eq. 4's ``press_m`` (the skill's defaults otherwise).
     """
@@ -111,8 +114,7 @@ class TaskPair:
     placements: PlacementRange = field(default_factory=PlacementRange)
     description: str = ""
     max_force_n: float = DEFAULT_FORCE_BOUND_N
-    timestep_s: float = 1.0 / 240.0
-    solver_iterations: int = 150
+    physics: PhysicsSettings = PAIR_PHYSICS
     hyperparameters: Mapping[str, HyperValue] = field(default_factory=dict, hash=False)
 
     def __post_init__(self) -> None:
@@ -124,8 +126,8 @@ class TaskPair:
             )
         if (self.skill_category is SkillCategory.COOPERATIVE) != (self.primary_arm is None):
             raise ValueError("cooperative pairs have no primary arm; the others need one")
-        if self.max_force_n <= 0.0 or self.timestep_s <= 0.0 or self.solver_iterations < 1:
-            raise ValueError("max_force_n and timestep_s must be positive, solver_iterations >= 1")
+        if self.max_force_n <= 0.0:
+            raise ValueError("max_force_n must be positive")
 
     def hyperparameter_overrides(self) -> dict[str, HyperValue]:
         """The skill hyperparameters this pair overrides (a copy of :attr:`hyperparameters`)."""

@@ -6,7 +6,9 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import pybullet
 import pytest
+from scipy.spatial.transform import Rotation
 
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins
@@ -25,6 +27,14 @@ VERTICAL_HEIGHTS_M = (0.03, 0.15)
 HORIZONTAL_HEIGHTS_M = (0.06, 0.15)
 HOME_ARM_GAP_M = 0.05
 """Smallest distance between the two arms at home: the hands must be well apart [m]."""
+JAW_GAP_TOLERANCE_M = 1e-3
+"""How close the jaws' measured gap must come to the width a gripper command asked for [m]."""
+GRIP_FORCES_N = (10.0, 40.0)
+"""Jaw forces the force-limited close is checked at [N]."""
+GRIP_FORCE_TOLERANCE = 0.15
+"""Largest relative error of the force each jaw presses a held block with [-]."""
+GRIP_HOLD_S = 0.1
+"""How long the jaws hold the block before its contact forces are read [s]."""
 
 
 def hand_frame(v_x: np.ndarray, v_y: np.ndarray) -> np.ndarray:
@@ -273,3 +283,79 @@ def test_unreachable_target_names_arm_and_waypoint(robot: RobotAdapter, ik: Bima
         plan_joint_trajectory(robot, bad, ik=ik)
     assert info.value.arm == "right" and info.value.index == 3
     assert "\n" not in str(info.value) and "right arm" in str(info.value) and "waypoint 3" in str(info.value)
+
+
+def jaw_gap(sim: SimBackend, arm: Arm) -> float:
+    """The gap between ``arm``'s two jaw links' collision shapes, measured in PyBullet [m]."""
+    jaws = sim.jaw_links(arm)
+    assert jaws is not None, f"the {arm} gripper declares no jaw_links (GripperSpec.jaw_links)"
+    body = sim.robots[arm]
+    points = sim.client.getClosestPoints(body, body, 0.5, linkIndexA=jaws[0], linkIndexB=jaws[1])
+    return float(min(p[8] for p in points))
+
+
+def test_gripper_opens_to_its_opened_width(robot: RobotAdapter, sim: SimBackend) -> None:
+    sim.reset(0)
+    for arm in ARMS:
+        opened = robot.embodiment.arms[arm].gripper.width_at(1.0)
+        state = sim.open_gripper(arm)
+        gap = jaw_gap(sim, arm)
+        assert abs(gap - opened) <= JAW_GAP_TOLERANCE_M, (
+            f"{arm} jaws open {gap * 1e3:.1f} mm apart, not {opened * 1e3:.1f}"
+        )
+        assert abs(state.width_m - gap) <= JAW_GAP_TOLERANCE_M and not state.blocked
+
+
+def test_gripper_closes_to_a_commanded_width(robot: RobotAdapter, sim: SimBackend) -> None:
+    sim.reset(0)
+    for arm in ARMS:
+        opened = robot.embodiment.arms[arm].gripper.width_at(1.0)
+        sim.open_gripper(arm)
+        for fraction in (0.6, 0.25):
+            state = sim.close_gripper(arm, fraction * opened)
+            gap = jaw_gap(sim, arm)
+            assert abs(gap - fraction * opened) <= JAW_GAP_TOLERANCE_M, (
+                f"{arm} jaws closed to {gap * 1e3:.1f} mm, not {fraction * opened * 1e3:.1f}"
+            )
+            assert not state.blocked
+
+
+def block_between_jaws(sim: SimBackend, arm: Arm, width_m: float) -> int:
+    """A static block ``width_m`` [m] wide along the jaws' closing axis, 2 cm deep, centred 5 mm
+    above ``arm``'s TCP along the approach axis; returns its body id."""
+    c, body = sim.client, sim.robots[arm]
+    jaws = sim.jaw_links(arm)
+    assert jaws is not None
+    a, b = (np.array(c.getLinkState(body, j)[4]) for j in jaws)
+    T = sim.tcp_pose(arm).matrix()
+    x = (b - a) / np.linalg.norm(b - a)
+    z = T[:3, 2] - x * float(T[:3, 2] @ x)
+    z /= np.linalg.norm(z)
+    quat = Rotation.from_matrix(np.column_stack([x, np.cross(z, x), z])).as_quat()
+    shape = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[width_m / 2.0, 0.01, 0.01])
+    block: int = c.createMultiBody(0.0, shape, -1, (T[:3, 3] - 0.005 * z).tolist(), quat.tolist())
+    return block
+
+
+def test_gripper_squeezes_with_a_commanded_force(robot: RobotAdapter, sim: SimBackend) -> None:
+    sim.reset(0)
+    try:
+        for arm in ARMS:
+            sim.open_gripper(arm)
+            block = block_between_jaws(sim, arm, 0.5 * robot.embodiment.arms[arm].gripper.width_at(1.0))
+            jaws = sim.jaw_links(arm)
+            assert jaws is not None
+            for force in GRIP_FORCES_N:
+                state = sim.close_gripper(arm, force_n=force)
+                assert state.blocked, f"the {arm} jaws did not stop on the block"
+                sim.step(round(GRIP_HOLD_S / sim.physics.timestep_s))
+                for link in jaws:
+                    points = sim.client.getContactPoints(bodyA=sim.robots[arm], bodyB=block, linkIndexA=link)
+                    held = sum(p[9] for p in points)
+                    assert abs(held - force) <= GRIP_FORCE_TOLERANCE * force, (
+                        f"the {arm} jaw presses the block with {held:.1f} N, not {force:.0f} N"
+                    )
+                sim.open_gripper(arm)
+            sim.client.removeBody(block)
+    finally:
+        sim.reset(0)

@@ -40,6 +40,11 @@ PALM_ABOVE_TCP_M = 0.05
 more than the fingers' 10 mm half depth: it sticks out 4 mm at 35 mm, 8 mm at 40 mm, 10 mm at 50 mm,
 21 mm at 100 mm and 34 mm at panda_link7 (ray casts in PyBullet) [m]."""
 
+JAW_WIDTHS_M = (-0.0022, 0.0778)
+"""Gap between the two finger links' collision meshes closed and fully open (0.04 m per finger),
+measured in PyBullet; it is linear in the finger joints. Closed, the meshes overlap by 2.2 mm;
+open, they stand 77.8 mm apart (Franka's datasheet: 80 mm between the pads) [m]."""
+
 JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 HOME = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
 """Franka's "ready" pose: hand pointing down about 0.31 m in front of the base and 0.5 m above the
@@ -64,6 +69,8 @@ def panda_arm() -> ArmSpec:
             closed=np.zeros(2),
             opened=np.array([0.04, 0.04]),
             max_opening_m=0.08,
+            widths_m=np.array(JAW_WIDTHS_M),
+            jaw_links=("panda_leftfinger", "panda_rightfinger"),
         ),
         finger_half_extents_m=np.array(FINGER_HALF_EXTENTS_M),
         palm_above_tcp_m=PALM_ABOVE_TCP_M,

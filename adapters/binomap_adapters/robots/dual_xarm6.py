@@ -62,6 +62,28 @@ gripper joints. Commanded to the limit itself, the joints rest on it and Bullet'
 constraints stay active on all twelve of them at every step: the idle dual-arm world stepped at
 4960 steps/s instead of 6510 (``bench_adapters.py``). The finger links move 0.055 mm."""
 
+JAW_WIDTHS_M = (
+    -0.00023, 0.00905, 0.01838, 0.02769, 0.03693, 0.04601, 0.05487, 0.06346, 0.07170, 0.07955, 0.08693
+)  # fmt: skip
+"""Gap between the finger links' collision meshes at opening fractions 0, 0.1, ..., 1 (the gripper
+joints from 0.849 rad to 0), measured in PyBullet; the knuckles turn the fingers on an arc, so the
+gap grows by 9.3 mm per tenth near closed and by 7.4 mm near open [m]."""
+JAW_EFFORT_PER_NEWTON_M = 0.104
+"""Moment arm from a knuckle's driving joint to the grasp point, 45 mm along the approach axis
+and 59 mm above the gripper base: the torque that squeezes with 1 N [N m/N]. PyBullet's tree of
+links has no inner knuckle closing the parallelogram, so the arm is the distance to where the
+object touches; a block held between the fingertips measured 1.00-1.05 N per newton."""
+GRIPPER_MIMIC = (
+    ("left_finger_joint", "drive_joint"),
+    ("left_inner_knuckle_joint", "drive_joint"),
+    ("right_finger_joint", "right_outer_knuckle_joint"),
+    ("right_inner_knuckle_joint", "right_outer_knuckle_joint"),
+)
+"""The passive joints of each jaw's linkage and the knuckle joint they follow. The URDF's mimic
+tags make every joint follow ``drive_joint``; in PyBullet the two jaws are separate branches of the
+tree, so each jaw's outer knuckle is driven with the same force (one motor drives both on the real
+gripper)."""
+
 
 def xarm6_arm() -> ArmSpec:
     """One xArm6 with its gripper; limits from the URDF and UFactory's datasheet."""
@@ -81,6 +103,10 @@ def xarm6_arm() -> ArmSpec:
             closed=np.full(6, GRIPPER_CLOSED_RAD),
             opened=np.zeros(6),
             max_opening_m=0.085,
+            widths_m=np.array(JAW_WIDTHS_M),
+            jaw_links=("left_finger", "right_finger"),
+            effort_per_newton=JAW_EFFORT_PER_NEWTON_M,
+            mimic=GRIPPER_MIMIC,
         ),
         finger_half_extents_m=np.array(FINGER_HALF_EXTENTS_M),
         finger_pads=FINGER_PADS,

@@ -17,41 +17,43 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
-from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog
-from binomap_core.errors import SimulationError
+from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog, GripperState
+from binomap_core.errors import InputError, SimulationError
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
 from binomap_core.robot.description import BoxSpec, RobotAdapter
+from binomap_core.scenes.model import PhysicsSettings
+from binomap_core.scenes.state import arm_label
+from binomap_core.scenes.world import apply_physics
 
 
 @dataclass(frozen=True)
-class PhysicsSettings:
-    """Scene physics settings.
+class ControlSettings:
+    """How the simulated motors drive the robot.
 
     Fields:
-        timestep_s: physics step [s].
-        solver_iterations: constraint-solver iterations per step [-].
-        gravity_mps2: gravity along -z [m/s^2].
-        joint_force_n: force/torque cap of the position controllers [N or N m]; each joint is
+        joint_force_n: force/torque cap of the arms' position controllers [N or N m]; each joint is
             also held to its URDF effort limit (Panda: 87 N m on joints 1-4, 12 N m on 5-7), so
             a hand pressing on an object cannot push harder than the real arm.
         position_gain: position gain of the position controllers [-].
-        gripper_force_n: force limit of the gripper joints [N].
+        gripper_force_n: the jaw force of a gripper command that sets no force limit [N]; a reset
+            holds every gripper joint closed with this effort [N or N m].
     """
 
-    timestep_s: float = 1.0 / 240.0
-    solver_iterations: int = 50
-    gravity_mps2: float = 9.81
     joint_force_n: float = 500.0
     position_gain: float = 0.3
     gripper_force_n: float = 100.0
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.timestep_s <= 0.05:
-            raise ValueError("timestep_s must be in (0, 0.05]")
-        if self.solver_iterations < 1:
-            raise ValueError("solver_iterations must be >= 1")
         if self.joint_force_n <= 0.0 or self.gripper_force_n <= 0.0 or not 0.0 < self.position_gain <= 1.0:
             raise ValueError("forces must be positive and position_gain in (0, 1]")
+
+
+GRIPPER_STILL_SPEED = 1e-3
+"""Joint speed below which the jaws count as still [rad/s or m/s]."""
+GRIPPER_STILL_S = 0.05
+"""How long the jaws must stay still for a gripper command to end [s]."""
+GRIPPER_TIMEOUT_S = 2.0
+"""Longest a gripper command runs [s] (opening fully takes the Panda 0.4 s, the xArm 0.3 s)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,17 +69,23 @@ class SimBackend(ExecutionBackend):
 
     Args:
         adapter: the robot.
-        physics: scene physics settings.
+        physics: the world's physics settings.
+        control: how the motors drive the robot.
         gui: open a GUI window instead of running headless.
     """
 
     kind = "simulation"
 
     def __init__(
-        self, adapter: RobotAdapter, physics: PhysicsSettings | None = None, gui: bool = False
+        self,
+        adapter: RobotAdapter,
+        physics: PhysicsSettings | None = None,
+        control: ControlSettings | None = None,
+        gui: bool = False,
     ) -> None:
         self.adapter = adapter
         self.physics = physics or PhysicsSettings()
+        self.control = control or ControlSettings()
         self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self._stop = False
         self.rng = np.random.default_rng(0)
@@ -88,7 +96,8 @@ class SimBackend(ExecutionBackend):
         self._effort: dict[Arm, list[float]] = {}
         self._grip: dict[Arm, list[int]] = {}
         self._ee: dict[Arm, int] = {}
-        self._grip_targets: dict[Arm, np.ndarray] = {}
+        self._jaws: dict[Arm, tuple[int, int] | None] = {}
+        self._followers: dict[Arm, list[tuple[int, int]]] = {}
         self.reset(0)
 
     # ------------------------------------------------------------------ scene
@@ -97,10 +106,7 @@ class SimBackend(ExecutionBackend):
         :attr:`rng`. Objects added before are removed: add them again after a reset."""
         c = self.client
         c.resetSimulation()
-        p = self.physics
-        c.setTimeStep(p.timestep_s)
-        c.setPhysicsEngineParameter(numSolverIterations=p.solver_iterations, deterministicOverlappingPairs=1)
-        c.setGravity(0.0, 0.0, -p.gravity_mps2)
+        apply_physics(c._client, self.physics, deterministic_pairs=True)
         self.rng = np.random.default_rng(seed)
         self.time_s = 0.0
         self._stop = False
@@ -118,7 +124,7 @@ class SimBackend(ExecutionBackend):
                 flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
             )
             self.robots[arm] = body
-            self.labels[body] = f"{arm}_arm"
+            self.labels[body] = arm_label(arm)
             index = {c.getJointInfo(body, j)[12].decode(): j for j in range(c.getNumJoints(body))}
             names = {c.getJointInfo(body, j)[1].decode(): j for j in range(c.getNumJoints(body))}
             spec = emb.arms[arm]
@@ -130,6 +136,11 @@ class SimBackend(ExecutionBackend):
                     self._effort_limit(c.getJointInfo(body, j)[10]) for j in self._joints[arm]
                 ]
                 pads = [index[n] for n in spec.finger_pads.links] if spec.finger_pads else []
+                grip = spec.gripper
+                jaws = grip.jaw_links
+                self._jaws[arm] = (index[jaws[0]], index[jaws[1]]) if jaws is not None else None
+                order = {n: i for i, n in enumerate(grip.joint_names)}
+                self._followers[arm] = [(order[f], order[lead]) for f, lead in grip.mimic]
             except KeyError as exc:
                 raise SimulationError(f"{emb.urdfs[arm]}: no joint or link {exc} for the {arm} arm") from None
             if spec.finger_pads is not None:
@@ -186,19 +197,92 @@ class SimBackend(ExecutionBackend):
     def set_gripper(self, arm: Arm, opening: float) -> None:
         """Command the jaws of ``arm`` to an opening fraction [-] (0 closed, 1 fully open)."""
         targets = self.adapter.embodiment.arms[arm].gripper.targets(opening)
-        self._grip_targets[arm] = targets
         self.client.setJointMotorControlArray(
             self.robots[arm],
             self._grip[arm],
             pybullet.POSITION_CONTROL,
             targetPositions=targets.tolist(),
-            forces=[self.physics.gripper_force_n] * len(targets),
+            forces=[self.control.gripper_force_n] * len(targets),
         )
+
+    def open_gripper(self, arm: Arm) -> GripperState:
+        """Open ``arm``'s jaws fully with the default jaw force and step until they stop."""
+        grip = self.adapter.embodiment.arms[arm].gripper
+        return self._move_jaws(arm, 1.0, grip.width_at(1.0), self.control.gripper_force_n)
+
+    def close_gripper(
+        self, arm: Arm, width_m: float | None = None, force_n: float | None = None
+    ) -> GripperState:
+        """Close ``arm``'s jaws to ``width_m`` [m] (None: fully) pressing with at most ``force_n`` per
+        jaw [N] (None: :attr:`ControlSettings.gripper_force_n`), and step until they stop.
+
+        The driven gripper joints get the jaw force times the gripper's ``effort_per_newton`` as
+        their force cap, so jaws that close on an object squeeze it with that force; the mimic
+        joints follow their leaders while the command runs and hold where it leaves them.
+
+        Raises:
+            InputError: a width outside the jaws' range or a force that is not positive.
+        """
+        grip = self.adapter.embodiment.arms[arm].gripper
+        force = self.control.gripper_force_n if force_n is None else force_n
+        if not (np.isfinite(force) and force > 0.0):
+            raise InputError(f"gripper force must be positive, got {force} N", field="force_n")
+        opening = 0.0 if width_m is None else grip.opening_for(width_m)
+        return self._move_jaws(arm, opening, grip.width_at(opening), force)
+
+    def gripper_width(self, arm: Arm) -> float:
+        """The jaw gap of ``arm`` from its gripper joints' positions [m]."""
+        grip = self.adapter.embodiment.arms[arm].gripper
+        q = np.array([s[0] for s in self.client.getJointStates(self.robots[arm], self._grip[arm])])
+        return grip.width_at(grip.opening_of(q))
+
+    def jaw_links(self, arm: Arm) -> tuple[int, int] | None:
+        """Link indices of ``arm``'s two jaws in its body (``None`` if the gripper declares none)."""
+        return self._jaws[arm]
+
+    def _move_jaws(self, arm: Arm, opening: float, target_width_m: float, force_n: float) -> GripperState:
+        """Drive the jaws to ``opening`` [-] with jaw force ``force_n`` [N]; step until every gripper
+        joint has been still for :data:`GRIPPER_STILL_S` (at most :data:`GRIPPER_TIMEOUT_S`)."""
+        c, body, joints = self.client, self.robots[arm], self._grip[arm]
+        grip = self.adapter.embodiment.arms[arm].gripper
+        targets = grip.targets(opening)
+        followers = self._followers[arm]
+        driven = sorted(set(range(len(joints))) - {f for f, _ in followers})
+        c.setJointMotorControlArray(
+            body,
+            [joints[i] for i in driven],
+            pybullet.POSITION_CONTROL,
+            targetPositions=[float(targets[i]) for i in driven],
+            forces=[force_n * grip.effort_per_newton] * len(driven),
+        )
+        span = grip.opened - grip.closed
+        still_steps = max(1, round(GRIPPER_STILL_S / self.physics.timestep_s))
+        still = 0
+        for _ in range(max(1, round(GRIPPER_TIMEOUT_S / self.physics.timestep_s))):
+            states = c.getJointStates(body, joints)
+            if followers:
+                c.setJointMotorControlArray(
+                    body,
+                    [joints[f] for f, _ in followers],
+                    pybullet.POSITION_CONTROL,
+                    targetPositions=[
+                        float(grip.closed[f] + (states[lead][0] - grip.closed[lead]) / span[lead] * span[f])
+                        for f, lead in followers
+                    ],
+                    forces=[self.control.gripper_force_n] * len(followers),
+                    positionGains=[self.control.position_gain] * len(followers),
+                )
+            self.step()
+            speeds = [abs(s[1]) for s in c.getJointStates(body, joints)]
+            still = still + 1 if max(speeds) < GRIPPER_STILL_SPEED else 0
+            if still >= still_steps:
+                break
+        return GripperState(self.gripper_width(arm), target_width_m)
 
     def _effort_limit(self, urdf_effort: float) -> float:
         """Motor force cap [N or N m]: the URDF's effort limit (0 when it declares none), at most
-        :attr:`PhysicsSettings.joint_force_n`."""
-        cap = self.physics.joint_force_n
+        :attr:`ControlSettings.joint_force_n`."""
+        cap = self.control.joint_force_n
         return min(cap, urdf_effort) if urdf_effort > 0.0 else cap
 
     def _command(self, arm: Arm, q: list[float]) -> None:
@@ -208,7 +292,7 @@ class SimBackend(ExecutionBackend):
         """A function commanding an arm's joint positions [rad], its client call bound once (a
         BulletClient builds a new partial on every attribute access)."""
         control = self.client.setJointMotorControlArray
-        gains = {a: [self.physics.position_gain] * len(self._joints[a]) for a in self.robots}
+        gains = {a: [self.control.position_gain] * len(self._joints[a]) for a in self.robots}
 
         def command(arm: Arm, q: list[float]) -> None:
             control(

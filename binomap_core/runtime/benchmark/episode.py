@@ -1,9 +1,11 @@
 """One episode: perceive a scene's object, adapt a primitive to it (stage 3), run approach /
-primitive / retreat in physics and judge the settled state with the task pair's predicate.
+primitive / retreat in the scene's World and judge the settled state with the task pair's predicate.
 
-Scenes are in their own world; everything crosses over in the task frame (the placement region's
-centre on the table top, world axes): the perceived cloud, the adapted primitive and the object's
-placement, which the robot adapter maps into its own world.
+The object is perceived in the scene's robot-less view (its table and objects settled, as its
+cameras see them before the robot arrives); the trial runs in the World built from the same scene
+on the robot's table. Everything crosses over in the task frame (the placement region's centre on
+the table top, world axes): the perceived cloud, the adapted primitive and the objects'
+placements, which the robot adapter maps into its own world.
 """
 
 from __future__ import annotations
@@ -21,9 +23,10 @@ from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import ResolvedSize, get_category
 from binomap_core.perception.scene import perceive_scene_object
 from binomap_core.runtime.execution.results import ObjectPose, TrialResult
-from binomap_core.runtime.execution.runner import RolloutRunner, TrialSpec
+from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.sim_verifier import with_lead
-from binomap_core.scenes.model import PhysicsSettings, PlacementRegion, SceneFile, SceneObject, TableSpec
+from binomap_core.runtime.world import WorldLayout
+from binomap_core.scenes.model import PlacementRegion, SceneFile, SceneObject, TableSpec
 from binomap_core.stages.adapt import ADAPT_KEY, Level, adapt
 from binomap_core.stages.embodiment import fit_to_fingers
 from binomap_core.tasks.model import PlacementRange, TaskPair, find_task_pair
@@ -67,9 +70,9 @@ def scene_trial(scene: SceneFile, skill: str, object_name: str | None = None) ->
 
 
 def trial_scene(pair: TaskPair, size: ResolvedSize, placement: TrialPlacement, robot: str) -> SceneFile:
-    """A scene holding the pair's object of ``size`` at ``placement`` on the default table, the
-    placement region being the pair's range about the table's centre (so that the task frames
-    agree)."""
+    """A scene holding the pair's object of ``size`` at ``placement`` on the default table, with
+    the pair's physics, the placement region being the pair's range about the table's centre (so
+    that the task frames agree)."""
     table = TableSpec()
     cx, cy = (float(v) for v in table.centre_xy_m)
     r: PlacementRange = pair.placements
@@ -89,9 +92,8 @@ def trial_scene(pair: TaskPair, size: ResolvedSize, placement: TrialPlacement, r
         position_xy_m=np.array([cx + placement.x, cy + placement.y]),
         yaw_rad=placement.yaw,
     )
-    physics = PhysicsSettings(timestep_s=pair.timestep_s, solver_iterations=pair.solver_iterations)
     return SceneFile(
-        name=pair.name, robot=robot, table=table, objects=[obj], placement_region=region, physics=physics
+        name=pair.name, robot=robot, table=table, objects=[obj], placement_region=region, physics=pair.physics
     )
 
 
@@ -135,7 +137,7 @@ def run_episode(
 ) -> Episode:
     """Perceive, adapt (stage 3 at ``level``, after fitting the primitive to the runner's fingers:
     :func:`~binomap_core.stages.embodiment.fit_to_fingers`), run and judge one episode of
-    ``primitive`` in ``scene``.
+    ``primitive`` in the World of ``scene`` (all its objects, its physics).
 
     The runner adds the approach and the retreat around :func:`executed_motion`.
 
@@ -166,7 +168,7 @@ def run_episode(
         )
         return Episode(failed, {}, failed.wall_s)
     adapted_s = time.perf_counter() - tic
-    spec = TrialSpec(trial.pair, trial.size.size, trial.placement, executed_motion(adapted), seed)
-    result = runner.run(spec, video)
+    world = runner.world(WorldLayout.from_scene(scene), seed)
+    result = runner.run_in(world, trial.pair, trial.name, executed_motion(adapted), seed, video)
     record = dict(adapted.provenance.stage_settings[ADAPT_KEY])
     return Episode(replace(result, wall_s=time.perf_counter() - tic), record, adapted_s)

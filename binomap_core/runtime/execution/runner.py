@@ -1,11 +1,12 @@
 """The rollout runner: one trial of a task pair with a task-space bimanual motion, judged by physics.
 
-A trial builds the scene (robot, table, the object in its initial state, settled), plans the
-approach, the primitive and the retreat on one timeline through :func:`plan_joint_trajectory`,
-executes it by position control (the object is moved by contact only; with
-:attr:`RunnerSettings.allow_sleeping`, Bullet may deactivate it while it rests untouched, until a
-finger touches it), settles,
-and judges the pair's predicate on the settled state.
+A trial runs in a :class:`~binomap_core.runtime.world.World` (robot, table, the object in its
+initial state, settled): it plans the approach, the primitive and the retreat on one timeline
+through :func:`plan_joint_trajectory`, executes it by position control (the object is moved by
+contact only; with :attr:`RunnerSettings.allow_sleeping`, Bullet may deactivate it while it rests
+untouched, until a finger touches it), settles, and judges the pair's predicate on the settled
+state. :meth:`RolloutRunner.run` builds the World of one trial's object; :meth:`RolloutRunner.run_in`
+runs in a World built from a scene.
 """
 
 from __future__ import annotations
@@ -17,19 +18,17 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import pybullet
 
-from binomap_adapters.sim.backend import PhysicsSettings, SimBackend
+from binomap_adapters.sim.backend import SimBackend
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
-from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, other_arm
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, other_arm
 from binomap_core.nominal.model import TrialPlacement
-from binomap_core.objects import get_category, link_pose
 from binomap_core.robot.description import RobotAdapter
 from binomap_core.runtime.execution.clearance import tilt_away
 from binomap_core.runtime.execution.results import ObjectPose, TrialResult
-from binomap_core.runtime.execution.stepping import execute_recorded
 from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
-from binomap_core.scenes.predicates import on_table, settle, stacked_on
+from binomap_core.runtime.world import PlacedObject, World, WorldLayout
+from binomap_core.scenes.model import PhysicsSettings
 from binomap_core.tasks.model import REST_DURATION_S, SettledState, TaskPair
 from binomap_planners.approach import ApproachSettings, Entry, assemble, plan_entry
 from binomap_planners.collision import CollisionSettings
@@ -45,11 +44,9 @@ ARM_GAP_M = 0.005
 ARM_ARM_CHECKS = ("arm_arm_collision", "inter_arm_gap")
 """Collision checks that moving the arms to their via poses one at a time can cure."""
 OBJECT_LABEL = "object"
-"""Contact label of the task's object in the backend's logs."""
-SLEEP_THRESHOLD = 1e-8
-"""Bullet lets a body sleep once the sum of its squared base velocities [m^2/s^2 + rad^2/s^2]
-stays below this for 2 s. Bullet's default, 0.05 (0.2 m/s or rad/s), froze a slowly rocking
-bowl at 42 deg; 1e-8 (1e-4 m/s or rad/s) freezes only a body at rest (a resting bowl: 3e-7)."""
+"""Name (and contact label) of the object of a trial that :meth:`RolloutRunner.run` builds."""
+INITIAL_REST_S = 0.2
+"""How long the object must stay still in the settling before the motion [s]."""
 
 
 @dataclass(frozen=True)
@@ -104,7 +101,8 @@ class TrialSpec:
 
 
 class RolloutRunner:
-    """Runs trials on one robot adapter; backends (one per physics setting) and IK are reused.
+    """Runs trials on one robot adapter; backends (one per physics setting, each holding the World
+    built on it last) and IK are reused.
 
     Args:
         adapter: the robot.
@@ -123,15 +121,21 @@ class RolloutRunner:
         self.settings = settings or RunnerSettings()
         self.video = video or VideoSettings.for_robot(adapter.name)
         self.ik = BimanualIK(adapter, IK_SETTINGS)
-        self._backends: dict[tuple[float, int], SimBackend] = {}
+        self._backends: dict[PhysicsSettings, SimBackend] = {}
 
-    def backend(self, pair: TaskPair) -> SimBackend:
-        """The backend with the pair's physics settings (built once)."""
-        key = (pair.timestep_s, pair.solver_iterations)
-        if key not in self._backends:
-            physics = PhysicsSettings(timestep_s=pair.timestep_s, solver_iterations=pair.solver_iterations)
-            self._backends[key] = SimBackend(self.adapter, physics)
-        return self._backends[key]
+    def backend(self, physics: PhysicsSettings) -> SimBackend:
+        """The backend with these physics settings (built once)."""
+        if physics not in self._backends:
+            self._backends[physics] = self._new_backend(physics)
+        return self._backends[physics]
+
+    def _new_backend(self, physics: PhysicsSettings) -> SimBackend:
+        return SimBackend(self.adapter, physics)
+
+    def world(self, layout: WorldLayout, seed: int = 0) -> World:
+        """A World of ``layout`` on the backend of its physics (the World built there before is
+        gone: a backend holds one World at a time)."""
+        return World(self.backend(layout.physics), layout, seed, self.settings.allow_sleeping)
 
     def close(self) -> None:
         """Disconnect every backend."""
@@ -140,44 +144,61 @@ class RolloutRunner:
         self._backends.clear()
 
     def run(self, spec: TrialSpec, video_path: Path | None = None) -> TrialResult:
-        """Run one trial; planning failures are failed trials with their reason, never exceptions."""
+        """Run one trial in a World of its object alone; planning failures are failed trials with
+        their reason, never exceptions."""
         tic = time.perf_counter()
-        backend = self.backend(spec.pair)
-        backend.reset(spec.seed)
-        scene = _spawn(backend, spec, self.settings.allow_sleeping)
-        cid = backend.client._client
-        bodies = [scene.body, *scene.companions]
-        settle(cid, bodies, backend.physics.timestep_s, 0.2, self.settings.initial_settle_s)
+        obj = PlacedObject(
+            OBJECT_LABEL, spec.pair.category, spec.size, spec.pair.initial_state, spec.placement
+        )
+        world = self.world(WorldLayout.single(obj, spec.pair.physics), spec.seed)
+        result = self.run_in(world, spec.pair, OBJECT_LABEL, spec.motion, spec.seed, video_path)
+        return replace(result, wall_s=time.perf_counter() - tic)
+
+    def run_in(
+        self,
+        world: World,
+        pair: TaskPair,
+        name: str,
+        motion: BimanualPrimitive,
+        seed: int,
+        video_path: Path | None = None,
+    ) -> TrialResult:
+        """Run ``motion`` on object ``name`` of a freshly built ``world`` and judge it with ``pair``'s
+        predicate: settle, plan and execute, settle, judge. Planning failures are failed trials
+        with their reason, never exceptions."""
+        tic = time.perf_counter()
+        world.settle(INITIAL_REST_S, self.settings.initial_settle_s)
         T_task_world = np.linalg.inv(self.adapter.task_to_world())
-        initial = link_pose(cid, scene.body)
-        recorder = FrameRecorder(backend, self.video) if video_path is not None else None
-        reason, peak = self._execute(backend, spec, recorder)
+        initial = world.pose(name)
+        recorder = FrameRecorder(world.backend, self.video) if video_path is not None else None
+        reason, peak = self._execute(world, name, motion, recorder)
         if reason:
-            final = link_pose(cid, scene.body)
+            final = world.pose(name)
         else:
-            done = settle(
-                cid, bodies, backend.physics.timestep_s, REST_DURATION_S, self.settings.final_settle_s
-            )
-            final = link_pose(cid, scene.body)
+            done = world.settle(REST_DURATION_S, self.settings.final_settle_s)
+            final = world.pose(name)
+            status = world.status(name)
+            companions = world.companions(name)
             state = SettledState(
                 initial_pose=T_task_world @ initial,
                 final_pose=T_task_world @ final,
                 at_rest=done.at_rest,
-                on_table=on_table(cid, scene.body, scene.table),
-                touching_grippers=_touching(backend, scene.body),
+                on_table=status.on_table,
+                touching_grippers=status.touching_arms,
                 peak_force_n=peak,
-                companions_final=tuple(T_task_world @ link_pose(cid, c) for c in scene.companions),
-                companions_supported=tuple(stacked_on(cid, c, scene.body) for c in scene.companions),
+                companions_final=tuple(T_task_world @ world.pose(c) for c in companions),
+                companions_supported=tuple(name in world.status(c).supported_by for c in companions),
             )
-            verdict = spec.pair.judge(state)
+            verdict = pair.judge(state)
             reason = "" if verdict.success else verdict.reason
         if recorder is not None and video_path is not None:
             recorder.capture()
             recorder.write(video_path)
+        placement = world.layout.object(name).placement
         return TrialResult(
-            seed=spec.seed,
-            placement={"x": spec.placement.x, "y": spec.placement.y, "yaw": spec.placement.yaw},
-            size=dict(spec.size),
+            seed=seed,
+            placement={"x": placement.x, "y": placement.y, "yaw": placement.yaw},
+            size=dict(world.layout.object(name).size),
             success=not reason,
             failure_reason=reason,
             wall_s=time.perf_counter() - tic,
@@ -187,11 +208,11 @@ class RolloutRunner:
         )
 
     def _execute(
-        self, backend: SimBackend, spec: TrialSpec, recorder: FrameRecorder | None
+        self, world: World, name: str, motion: BimanualPrimitive, recorder: FrameRecorder | None
     ) -> tuple[str, float]:
-        start = {a: backend.joint_positions(a) for a in ARMS}
+        start = world.joint_positions()
         try:
-            planned = self.plan(start, spec.motion, backend.safety)
+            planned = self.plan(start, motion, world.backend.safety)
         except UnreachablePose as exc:
             return f"unreachable ({exc.arm} arm)", 0.0
         except UnsafeTrajectory as exc:
@@ -200,18 +221,10 @@ class RolloutRunner:
             return "timing failed", 0.0
         frame_period = self.video.frame_period_s if recorder is not None else None
         try:
-            log = execute_recorded(backend, planned.trajectory, frame_period, recorder)
+            step = world.execute(planned.trajectory, frame_period, recorder)
         except UnsafeTrajectory as exc:
             return f"unsafe plan ({exc.check})", 0.0
-        peak = max(
-            (
-                c.peak_normal_force_n
-                for c in log
-                if OBJECT_LABEL in (c.body_a, c.body_b) and _is_arm(c.body_a, c.body_b)
-            ),
-            default=0.0,
-        )
-        return "", peak
+        return "", step.peak_arm_force_n(name)
 
     def plan(
         self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, safety: SafetySettings | None = None
@@ -270,41 +283,3 @@ class RolloutRunner:
             collisions=self.settings.collision,
             check=self.settings.check_collisions,
         )
-
-
-@dataclass(frozen=True)
-class _Scene:
-    body: int
-    companions: tuple[int, ...]
-    table: int
-
-
-def _spawn(backend: SimBackend, spec: TrialSpec, allow_sleeping: bool) -> _Scene:
-    category = get_category(spec.pair.category)
-    T = backend.adapter.task_to_world(spec.placement.matrix())
-    pose = Pose.from_matrix(T)
-    spawned = category.spawn_object(
-        backend.client._client, dict(spec.size), pose, state=spec.pair.initial_state
-    )
-    backend.labels[spawned.body_id] = OBJECT_LABEL
-    for i, c in enumerate(spawned.companion_ids):
-        backend.labels[c] = f"load{i}"
-    if allow_sleeping:
-        for body in (spawned.body_id, *spawned.companion_ids):
-            backend.client.changeDynamics(
-                body,
-                -1,
-                activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING,
-                sleepThreshold=SLEEP_THRESHOLD,
-            )
-    table = next(b for b, label in backend.labels.items() if label == "table")
-    return _Scene(spawned.body_id, spawned.companion_ids, table)
-
-
-def _is_arm(a: str, b: str) -> bool:
-    return any(label.endswith("_arm") for label in (a, b))
-
-
-def _touching(backend: SimBackend, body: int) -> tuple[Arm, ...]:
-    c = backend.client
-    return tuple(arm for arm in ARMS if c.getContactPoints(bodyA=body, bodyB=backend.robots[arm]))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from binomap_core.models import SkillCategory
+from binomap_core.scenes.model import PhysicsSettings
 from binomap_core.tasks.model import YAWED, TaskPair
 from binomap_core.tasks.predicates import PushGoal
 
@@ -31,7 +32,7 @@ def task_pairs() -> list[TaskPair]:
             PushGoal((PUSH_DISTANCE_M, 0.0)),
             YAWED,
             "push a heavy basket with a loose load a set distance without tipping the load",
-            solver_iterations=50,
+            physics=PhysicsSettings(solver_iterations=50),
             hyperparameters={"size_rule": PUSH_SIZE_RULE},
         ),
     ]

@@ -2,25 +2,33 @@
 
 from __future__ import annotations
 
-from binomap_adapters.backend import ContactRecord
+from typing import Protocol
+
+from binomap_adapters.backend import ExecutionLog
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core.models import JointTrajectory
-from binomap_core.runtime.execution.video import FrameRecorder
+
+
+class Recorder(Protocol):
+    """Something that renders a frame of the world when asked (a video's frame recorder)."""
+
+    def capture(self) -> None:
+        """Render one frame now."""
 
 
 def execute_recorded(
-    backend: SimBackend, traj: JointTrajectory, frame_period_s: float | None, recorder: FrameRecorder | None
-) -> tuple[ContactRecord, ...]:
+    backend: SimBackend, traj: JointTrajectory, frame_period_s: float | None, recorder: Recorder | None
+) -> ExecutionLog:
     """Execute ``traj`` in one run of the backend; with a recorder, a frame first and then one after
     the first physics step at or past every ``frame_period_s`` [s].
 
     The frames are rendered between physics steps, so the rollout is the one that runs without a
     video (splitting the execution into chunks would repeat each chunk's first step).
 
-    Returns the contacts of the whole execution (peak force per body pair [N]).
+    Returns the log of the whole execution.
     """
     if recorder is None or frame_period_s is None:
-        return backend.execute(traj).contacts
+        return backend.execute(traj)
     period = frame_period_s
     due = period
 
@@ -32,4 +40,4 @@ def execute_recorded(
                 due += period
 
     recorder.capture()
-    return backend.execute(traj, after_step=after_step).contacts
+    return backend.execute(traj, after_step=after_step)
