@@ -4,8 +4,9 @@ The candidate is a primitive over the contact window ``[t_s, t_e]``: it starts i
 verifier leads each working arm in from a pre-contact pose ``clearance_m`` outwards (horizontally,
 away from the base object's centroid) and, at the end, out the same way and then up (a hand that
 held the object from the side lets go before it rises), then runs
-the trial through :class:`~binomap_core.runtime.execution.runner.RolloutRunner` with the task pair's
-object in its initial state and the pair's success predicate. The object's size comes from
+the trial through :class:`~binomap_core.runtime.execution.runner.RolloutRunner`, in a
+:class:`~binomap_core.runtime.world.World` holding the task pair's object in its initial state (with
+the pair's physics), judged by the pair's success predicate. The object's size comes from
 ``base_object.size`` (the category's base instance when empty) and its placement from the
 primitive's provenance (``stage_settings["base_placement"]``: x, y [m], yaw [rad]) or, without
 it, from the base object's centroid at yaw 0.

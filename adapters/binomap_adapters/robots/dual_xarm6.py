@@ -69,10 +69,11 @@ JAW_WIDTHS_M = (
 joints from 0.849 rad to 0), measured in PyBullet; the knuckles turn the fingers on an arc, so the
 gap grows by 9.3 mm per tenth near closed and by 7.4 mm near open [m]."""
 JAW_EFFORT_PER_NEWTON_M = 0.104
-"""Moment arm from a knuckle's driving joint to the grasp point, 45 mm along the approach axis
-and 59 mm above the gripper base: the torque that squeezes with 1 N [N m/N]. PyBullet's tree of
-links has no inner knuckle closing the parallelogram, so the arm is the distance to where the
-object touches; a block held between the fingertips measured 1.00-1.05 N per newton."""
+"""Moment arm from a knuckle's driving joint to the middle of the finger pads [m] (N m per N of jaw
+force): the joint's axis sits 59 mm above the gripper base, the pads' middle about 9 mm short of
+the TCP (172 mm). PyBullet's tree of links has no inner knuckle closing the parallelogram, so an
+object feels the knuckle's torque over the distance to where it touches: a block 5 mm short of
+the TCP is squeezed with 1.00-1.13 N per newton (the conformance suite's check allows 15 %)."""
 GRIPPER_MIMIC = (
     ("left_finger_joint", "drive_joint"),
     ("left_inner_knuckle_joint", "drive_joint"),

@@ -18,6 +18,7 @@ from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from binomap_adapters.backend import ContactRecord, ExecutionBackend, ExecutionLog, GripperState
+from binomap_adapters.sim.jaws import JawCommand, move_jaws
 from binomap_core.errors import InputError, SimulationError
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
 from binomap_core.robot.description import BoxSpec, RobotAdapter
@@ -46,14 +47,6 @@ class ControlSettings:
     def __post_init__(self) -> None:
         if self.joint_force_n <= 0.0 or self.gripper_force_n <= 0.0 or not 0.0 < self.position_gain <= 1.0:
             raise ValueError("forces must be positive and position_gain in (0, 1]")
-
-
-GRIPPER_STILL_SPEED = 1e-3
-"""Joint speed below which the jaws count as still [rad/s or m/s]."""
-GRIPPER_STILL_S = 0.05
-"""How long the jaws must stay still for a gripper command to end [s]."""
-GRIPPER_TIMEOUT_S = 2.0
-"""Longest a gripper command runs [s] (opening fully takes the Panda 0.4 s, the xArm 0.3 s)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,7 +90,6 @@ class SimBackend(ExecutionBackend):
         self._grip: dict[Arm, list[int]] = {}
         self._ee: dict[Arm, int] = {}
         self._jaws: dict[Arm, tuple[int, int] | None] = {}
-        self._followers: dict[Arm, list[tuple[int, int]]] = {}
         self.reset(0)
 
     # ------------------------------------------------------------------ scene
@@ -136,11 +128,8 @@ class SimBackend(ExecutionBackend):
                     self._effort_limit(c.getJointInfo(body, j)[10]) for j in self._joints[arm]
                 ]
                 pads = [index[n] for n in spec.finger_pads.links] if spec.finger_pads else []
-                grip = spec.gripper
-                jaws = grip.jaw_links
+                jaws = spec.gripper.jaw_links
                 self._jaws[arm] = (index[jaws[0]], index[jaws[1]]) if jaws is not None else None
-                order = {n: i for i, n in enumerate(grip.joint_names)}
-                self._followers[arm] = [(order[f], order[lead]) for f, lead in grip.mimic]
             except KeyError as exc:
                 raise SimulationError(f"{emb.urdfs[arm]}: no joint or link {exc} for the {arm} arm") from None
             if spec.finger_pads is not None:
@@ -241,42 +230,15 @@ class SimBackend(ExecutionBackend):
         return self._jaws[arm]
 
     def _move_jaws(self, arm: Arm, opening: float, target_width_m: float, force_n: float) -> GripperState:
-        """Drive the jaws to ``opening`` [-] with jaw force ``force_n`` [N]; step until every gripper
-        joint has been still for :data:`GRIPPER_STILL_S` (at most :data:`GRIPPER_TIMEOUT_S`)."""
-        c, body, joints = self.client, self.robots[arm], self._grip[arm]
-        grip = self.adapter.embodiment.arms[arm].gripper
-        targets = grip.targets(opening)
-        followers = self._followers[arm]
-        driven = sorted(set(range(len(joints))) - {f for f, _ in followers})
-        c.setJointMotorControlArray(
-            body,
-            [joints[i] for i in driven],
-            pybullet.POSITION_CONTROL,
-            targetPositions=[float(targets[i]) for i in driven],
-            forces=[force_n * grip.effort_per_newton] * len(driven),
+        move_jaws(
+            self.client,
+            self.robots[arm],
+            self._grip[arm],
+            self.adapter.embodiment.arms[arm].gripper,
+            JawCommand(opening, force_n, self.control.gripper_force_n, self.control.position_gain),
+            self.physics.timestep_s,
+            self.step,
         )
-        span = grip.opened - grip.closed
-        still_steps = max(1, round(GRIPPER_STILL_S / self.physics.timestep_s))
-        still = 0
-        for _ in range(max(1, round(GRIPPER_TIMEOUT_S / self.physics.timestep_s))):
-            states = c.getJointStates(body, joints)
-            if followers:
-                c.setJointMotorControlArray(
-                    body,
-                    [joints[f] for f, _ in followers],
-                    pybullet.POSITION_CONTROL,
-                    targetPositions=[
-                        float(grip.closed[f] + (states[lead][0] - grip.closed[lead]) / span[lead] * span[f])
-                        for f, lead in followers
-                    ],
-                    forces=[self.control.gripper_force_n] * len(followers),
-                    positionGains=[self.control.position_gain] * len(followers),
-                )
-            self.step()
-            speeds = [abs(s[1]) for s in c.getJointStates(body, joints)]
-            still = still + 1 if max(speeds) < GRIPPER_STILL_SPEED else 0
-            if still >= still_steps:
-                break
         return GripperState(self.gripper_width(arm), target_width_m)
 
     def _effort_limit(self, urdf_effort: float) -> float:

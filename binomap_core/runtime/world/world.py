@@ -109,7 +109,7 @@ class World:
             backend.labels[spawned.body_id] = obj.name
             self._bodies[obj.name] = spawned.body_id
             for i, c in enumerate(spawned.companion_ids):
-                backend.labels[c] = self._bodies_label(obj.name, i)
+                backend.labels[c] = self._companion_label(obj.name, i)
                 self._bodies[backend.labels[c]] = c
             if self.allow_sleeping:
                 for body in (spawned.body_id, *spawned.companion_ids):
@@ -144,7 +144,7 @@ class World:
 
     def companions(self, name: str) -> tuple[str, ...]:
         """Labels of the companion bodies of object ``name`` (a basket's load), in order."""
-        return tuple(self._bodies_label(name, i) for i in range(len(self.spawned(name).companion_ids)))
+        return tuple(self._companion_label(name, i) for i in range(len(self.spawned(name).companion_ids)))
 
     def pose(self, label: str) -> np.ndarray:
         """4x4 link pose of the object or companion ``label`` in the robot's world [m].
@@ -155,7 +155,7 @@ class World:
         return link_pose(self.backend.client._client, self._body_id(label))
 
     @staticmethod
-    def _bodies_label(name: str, index: int) -> str:
+    def _companion_label(name: str, index: int) -> str:
         return f"{name}_load{index}"
 
     def _body_id(self, label: str) -> int:
