@@ -25,7 +25,8 @@ SUPPORT_NORMAL_Z = 0.5
 """A contact supports a body from below when its unit normal on the body has at least this upward
 component (within 60 deg of vertical) [-]."""
 LIFT_CLEARANCE_M = 0.005
-"""Height of an object's lowest point above the table top from which it counts as lifted [m]."""
+"""Height of an object's bounding-box bottom above the table top from which it counts as lifted
+[m] (the box reads about 2 mm low, so the object itself is about 7 mm up)."""
 
 
 def arm_label(arm: Arm) -> str:
@@ -57,7 +58,9 @@ class BodyState:
         pose: 4x4 link-frame pose in the world [m] (not PyBullet's centre-of-mass frame).
         linear_velocity_m_s: (3,) velocity of the centre of mass [m/s].
         angular_velocity_rad_s: (3,) angular velocity [rad/s].
-        bottom_z_m: height of its lowest point (Bullet's bounding box of its shapes) [m].
+        bottom_z_m: height of the bottom of Bullet's bounding box of its shapes [m]; the box
+            includes the collision margin, so a body resting on a surface reads up to about 2 mm
+            below it.
         contacts: one record per body it touches, ordered by label.
     """
 
@@ -122,7 +125,8 @@ class ObjectStatus:
         name: the object.
         touching_arms: the arms touching it, left first.
         supported_by: labels of the bodies it rests on (the table, another object, an arm).
-        height_m: its lowest point above the table top [m].
+        height_m: the bottom of its bounding box above the table top [m] (about -2 mm when it rests
+            on the table: the box includes Bullet's collision margin).
         moving: faster than the rest thresholds.
     """
 
@@ -139,7 +143,7 @@ class ObjectStatus:
 
     @property
     def lifted(self) -> bool:
-        """Held, and its lowest point at least :data:`LIFT_CLEARANCE_M` above the table top."""
+        """Held, and :attr:`height_m` at least :data:`LIFT_CLEARANCE_M` above the table top."""
         return self.held and self.height_m >= LIFT_CLEARANCE_M
 
     @property
