@@ -12,7 +12,9 @@ from binomap_tilting.skill import TiltingSkill
 PLUGIN = SkillPackage(
     TiltingSkill,
     task_pairs=[TILTING_BOX],
-    nominal_motions=[NominalMotion("tilting-box", build, "push the top edge along +x past the tipping point")],
+    nominal_motions=[
+        NominalMotion("tilting-box", build, "push the top edge along +x past the tipping point")
+    ],
     size_rules=[STROKE_SCALE],
 )
 """The tilting skill's hooks."""
