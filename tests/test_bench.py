@@ -239,7 +239,7 @@ def test_only_learned_primitives_get_the_verifiers_lead(bench_primitive: Bimanua
     learned = bench_primitive.model_copy(
         update={"provenance": bench_primitive.provenance.model_copy(update={"contact_adjustment": [step]})}
     )
-    from binomap_core.runtime.sim_verifier import LeadSettings
+    from binomap_planners.leads import LeadSettings
 
     led = executed_motion(learned)
     n = LeadSettings().samples

@@ -19,9 +19,10 @@ from binomap_core.objects import get_category
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.demo_synth import SynthResult, synthesize
 from binomap_core.runtime.learn import skill_settings
-from binomap_core.runtime.sim_verifier import SimVerifier, base_placement, with_lead
+from binomap_core.runtime.sim_verifier import SimVerifier, base_placement
 from binomap_core.stages.extract import extract
 from binomap_core.stages.refine import refine
+from binomap_planners.leads import with_lead
 
 PAIRS = ("wrapping-ball", "pivoting-box", "wrapping-basket")
 

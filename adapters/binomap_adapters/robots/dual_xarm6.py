@@ -43,8 +43,8 @@ Panda's is puts the end of the basket's second turn out of the xArm's reach."""
 FINGER_PADS = FingerPads(("left_finger", "right_finger"), lateral_friction=1.0, spinning_friction=0.1)
 """The fingers' pads: pybullet_data's xArm URDF declares no contact material for them, so PyBullet
 would use a friction of 0.5. They get the values the Panda URDF declares for its fingers, so that the
-two robots differ in kinematics and finger geometry, not in an undeclared default. At 0.5 the
-Panda-learned bowl slipped out of the xArm's squeeze during the turn (6/30 upright)."""
+two robots differ in kinematics and finger geometry, not in an undeclared default (at 0.5 a
+Panda-learned squeeze slips out of the xArm's fingers)."""
 
 JOINTS = tuple(f"joint{i}" for i in range(1, 7))
 GRIPPER = (
@@ -59,8 +59,9 @@ HOME = (0.0, -0.2, -1.2, 0.0, 1.4, 0.0)
 GRIPPER_CLOSED_RAD = 0.849
 """The closed gripper's joint targets [rad]: 1 mrad inside the URDF's upper limit (0.85) of all six
 gripper joints. Commanded to the limit itself, the joints rest on it and Bullet's joint-limit
-constraints stay active on all twelve of them at every step: the idle dual-arm world stepped at
-4960 steps/s instead of 6510 (``bench_adapters.py``). The finger links move 0.055 mm."""
+constraints stay active on all twelve of them at every step, which slows the idle dual-arm world
+by about a quarter (``bench_adapters.py``'s ``sim_steps_per_s_idle``). The finger links move
+0.055 mm."""
 
 JAW_WIDTHS_M = (
     -0.00023, 0.00905, 0.01838, 0.02769, 0.03693, 0.04601, 0.05487, 0.06346, 0.07170, 0.07955, 0.08693

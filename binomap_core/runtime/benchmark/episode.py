@@ -25,13 +25,13 @@ from binomap_core.objects import ResolvedSize, get_category
 from binomap_core.perception.scene import perceive_scene_object
 from binomap_core.runtime.execution.results import ObjectPose, TrialResult
 from binomap_core.runtime.execution.runner import RolloutRunner
-from binomap_core.runtime.sim_verifier import with_lead
 from binomap_core.runtime.world import WorldLayout
 from binomap_core.scenes.model import PlacementRegion, SceneFile, SceneObject, TableSpec
 from binomap_core.skill.adapt import ADAPT_KEY, Level, adapt
 from binomap_core.stages.embodiment import fit_to_fingers
 from binomap_core.tasks.model import PlacementRange, TaskPair, find_task_pair
 from binomap_core.verifiers import Verdict
+from binomap_planners.leads import with_lead
 
 
 @dataclass(frozen=True)

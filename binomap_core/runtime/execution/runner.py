@@ -63,17 +63,15 @@ class RunnerSettings:
         approach: approach and retreat.
         gap_tilts_deg: turns of the support hand about its contact point, away from the primary, tried
             in order when a motion with a primary arm plans within the inter-arm gap [deg] (none:
-            such a motion is refused). On the narrow boxes the learned support hand leaned 4-6 deg
-            towards the primary and the wrists came 4.5-4.9 mm apart; with these turns the box's
-            category row went from 19/70 to 36/70 (tea 0 -> 8, small 0 -> 9 of 10; 34/70 without
-            the 9 deg turn).
+            such a motion is refused). A support hand learned leaning a few degrees towards the
+            primary brings the wrists within the gap on a narrow object; turned away, it keeps its
+            contact point and clears the gap.
         allow_sleeping: let Bullet deactivate the trial's objects once they have been still for
             its sleep timeout (2 s); any contact with a moving body (a finger) wakes them. A
             deactivated object's contacts with the fixed table are not computed: the inverted
-            bowl's 120 rim contacts cost 1.0 ms of a 1.1 ms step while the arms approach, and one
-            bowl learn took 143 s instead of 200 s. Off by default: a woken object's contacts
-            start afresh, which changes the outcome of chaotic trials (nominal bowl flip on
-            dual_xarm6 16/20 instead of 19/20, face-down basket 17/20 instead of 18/20).
+            bowl's rim contacts cost most of a step while the arms approach. Off by default: a
+            woken object's contacts start afresh, which changes the outcome of chaotic trials
+            (the bowl flip, the face-down basket) against the committed figures.
     """
 
     initial_settle_s: float = 2.0
