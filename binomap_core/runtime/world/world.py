@@ -17,7 +17,7 @@ import pybullet
 
 from binomap_adapters.backend import ExecutionLog, GripperState
 from binomap_adapters.sim.backend import SimBackend
-from binomap_core.errors import InputError
+from binomap_core.errors import ConfigError, InputError
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
 from binomap_core.objects import SpawnedObject, get_category, link_pose
 from binomap_core.perception.scene import SceneCloud, segment_object
@@ -78,7 +78,7 @@ class World:
         self, backend: SimBackend, layout: WorldLayout, seed: int = 0, allow_sleeping: bool = False
     ) -> None:
         if backend.physics != layout.physics:
-            raise ValueError("the backend's physics settings differ from the layout's")
+            raise ConfigError("the backend's physics settings differ from the layout's", field="physics")
         emb = backend.adapter.embodiment
         taken = {emb.table.name, *(m.name for m in emb.mounts), *(arm_label(a) for a in ARMS)}
         for obj in layout.objects:
