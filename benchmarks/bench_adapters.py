@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_adapters.conformance.suite import PATH_WAYPOINTS, bimanual_path
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core import plugins

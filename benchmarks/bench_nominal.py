@@ -20,6 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_core import plugins
 from binomap_core.io import write_json
 from binomap_core.nominal import TrialPlacement, get_nominal_motion

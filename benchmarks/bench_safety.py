@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 
+import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_adapters.conformance.suite import bimanual_path
 from binomap_core import plugins
 from binomap_core.models import PoseTrajectory

@@ -17,6 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_core.demo.loader import load_demo
 from binomap_core.runtime.demo_builder import build_demo
 from binomap_core.runtime.learn import skill_settings
