@@ -58,10 +58,9 @@ from binomap_core.sensing.noise import DepthNoise
 from binomap_core.sensing.render import render
 from binomap_core.stages.hand_pose import canonical_hand_joints, contact_point
 from binomap_core.tasks.model import TaskPair, get_task_pair
+from binomap_planners.leads import IDLE_TRAVEL_M
 
 GROUND_TRUTH_FILE = "ground_truth.json"
-IDLE_TRAVEL_M = 0.01
-"""A nominal arm that travels less than this is idle (the parked arm of a single-arm skill) [m]."""
 JOINT_RADIUS_M = 0.009
 """Radius of the disc drawn at each hand joint [m]."""
 SKIN_RGB = (224, 172, 140)
