@@ -92,13 +92,19 @@ class SimBackend(ExecutionBackend):
         self._jaws: dict[Arm, tuple[int, int] | None] = {}
         self.reset(0)
 
+    @property
+    def client_id(self) -> int:
+        """The PyBullet physics client's id, for the module-level ``pybullet`` calls of the scene
+        and perception code (``BulletClient`` keeps it private)."""
+        return int(self.client._client)
+
     # ------------------------------------------------------------------ scene
     def reset(self, seed: int = 0) -> None:
         """Rebuild the scene (embodiment with its finger pads, table, mounts) at home with closed grippers; reseed
         :attr:`rng`. Objects added before are removed: add them again after a reset."""
         c = self.client
         c.resetSimulation()
-        apply_physics(c._client, self.physics, deterministic_pairs=True)
+        apply_physics(self.client_id, self.physics, deterministic_pairs=True)
         self.rng = np.random.default_rng(seed)
         self.time_s = 0.0
         self._stop = False

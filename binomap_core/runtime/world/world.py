@@ -99,7 +99,7 @@ class World:
         ``seed`` and create the objects in the layout's order."""
         backend = self.backend
         backend.reset(seed)
-        cid = backend.client._client
+        cid = backend.client_id
         self._objects, self._bodies = {}, {}
         for obj in self.layout.objects:
             T = self.adapter.task_to_world(obj.placement.matrix())
@@ -152,7 +152,7 @@ class World:
         Raises:
             InputError: no such body.
         """
-        return link_pose(self.backend.client._client, self._body_id(label))
+        return link_pose(self.backend.client_id, self._body_id(label))
 
     @staticmethod
     def _companion_label(name: str, index: int) -> str:
@@ -169,7 +169,7 @@ class World:
     def state(self) -> WorldState:
         """Every object's and companion's pose, velocity and contacts now, and the jaw gaps."""
         b = self.backend
-        cid = b.client._client
+        cid = b.client_id
         bodies = {label: read_body(cid, body, b.labels) for label, body in self._bodies.items()}
         widths = {a: b.gripper_width(a) for a in ARMS}
         return WorldState(bodies, self.adapter.embodiment.table.top_height_m, widths)
@@ -194,7 +194,7 @@ class World:
         ``max_time_s`` [s] has passed."""
         bodies = [i for s in self._objects.values() for i in (s.body_id, *s.companion_ids)]
         return settle(
-            self.backend.client._client, bodies, self.backend.physics.timestep_s, rest_duration_s, max_time_s
+            self.backend.client_id, bodies, self.backend.physics.timestep_s, rest_duration_s, max_time_s
         )
 
     def execute(
@@ -240,7 +240,7 @@ class World:
         obj = self.layout.object(name)
         T = self.adapter.task_to_world()
         cameras = [moved_camera(c, T[:3, :3], T[:3, 3]) for c in self.layout.cameras]
-        frames = render_all(self.backend.client._client, cameras, None, seed)
+        frames = render_all(self.backend.client_id, cameras, None, seed)
         labels = {n: s.body_id for n, s in self._objects.items()}
         table_top = self.adapter.embodiment.table.top_height_m
         cloud = segment_object(frames, labels, name, backend, table_top)
