@@ -11,10 +11,12 @@ executed as it is; learning runs with :class:`UnverifiedContact` so that no phys
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
 from binomap_core.errors import InputError
 from binomap_core.models import BimanualPrimitive
+from binomap_core.models.primitive import HyperValue
 from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
 ABLATIONS: tuple[str, ...] = ("adjust_contact", "map_points", "smooth_points", "smooth_pose")
@@ -33,7 +35,13 @@ class UnverifiedContact(ContactVerifier):
 
 
 def learn_for_bench(
-    skill: str, category: str, robot: str, seed: int, ablate: str | None = None, workers: int = 1
+    skill: str,
+    category: str,
+    robot: str,
+    seed: int,
+    ablate: str | None = None,
+    workers: int = 1,
+    hyperparameters: Mapping[str, HyperValue] | None = None,
 ) -> BimanualPrimitive:
     """Synthesise a demonstration of ``skill`` on ``category``'s base instance (seeded) and learn its
     primitive, the contact adjustment verified in simulation on ``robot``.
@@ -48,6 +56,8 @@ def learn_for_bench(
         seed: seed of the synthetic demonstration and of the verification.
         ablate: one of :data:`ABLATIONS` to switch off, or None.
         workers: processes the verifier runs a candidate's rollouts in (the result is the same).
+        hyperparameters: overrides of the skill's and the pair's hyperparameters (applied after
+            the ablation's own).
 
     Raises:
         InputError: an unknown ablation.
@@ -67,7 +77,11 @@ def learn_for_bench(
     pair = find_task_pair(skill, category)
     settings = LearnSettings(
         extract=ExtractSettings(map_points=ablate != "map_points"),
-        hyperparameters={"smooth_points": ablate != "smooth_points", "smooth_pose": ablate != "smooth_pose"},
+        hyperparameters={
+            "smooth_points": ablate != "smooth_points",
+            "smooth_pose": ablate != "smooth_pose",
+            **(hyperparameters or {}),
+        },
         seed=seed,
     )
     verifier: ContactVerifier = (

@@ -47,7 +47,8 @@ _RUNNERS: dict[str, RolloutRunner] = {}
 """The runner of each robot in this process (built on first use; one set per worker process)."""
 
 
-def _runner(robot: str) -> RolloutRunner:
+def runner_for(robot: str) -> RolloutRunner:
+    """This process's runner of ``robot`` (built on first use, then reused: its backends and IK)."""
     from binomap_core import plugins
 
     if robot not in _RUNNERS:
@@ -61,7 +62,7 @@ def run_trial(job: SeriesJob, trial: PlannedTrial) -> TrialResult:
     scene = trial_scene(pair, trial.size, trial.placement, job.robot)
     level: Level = "instance" if job.level == "instance" else "both"
     episode = run_episode(
-        _runner(job.robot),
+        runner_for(job.robot),
         job.primitive,
         scene,
         None,

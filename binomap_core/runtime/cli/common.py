@@ -66,13 +66,21 @@ def emit(result: CommandResult, args: argparse.Namespace) -> int:
     return result.exit_code
 
 
-def progress(items: Iterable[T], total: int | None = None, desc: str = "") -> Iterator[T]:
-    """Iterate with a progress bar on stderr (hidden when stderr is not a terminal)."""
+def progress(
+    items: Iterable[T],
+    total: int | None = None,
+    desc: str = "",
+    postfix: Callable[[T], str] | None = None,
+) -> Iterator[T]:
+    """Iterate with a progress bar on stderr (hidden when stderr is not a terminal): the count, the
+    rate and the ETA, and after each item the text ``postfix(item)`` gives (a running figure)."""
     from tqdm import tqdm
 
-    yield from tqdm(
-        items, total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False
-    )
+    bar = tqdm(items, total=total, desc=desc, file=sys.stderr, disable=not sys.stderr.isatty(), leave=False)
+    for item in bar:
+        if postfix is not None:
+            bar.set_postfix_str(postfix(item), refresh=False)
+        yield item
 
 
 def primitive_skill(primitive: BimanualPrimitive, path: Path, skill: str | None = None) -> Skill:

@@ -1,0 +1,92 @@
+"""One evaluation trial, as a worker runs it: the method's motion in a fresh World of the trial's
+object, judged by physics. Everything a trial needs travels in its :class:`TrialTask`, so that a
+process pool or a Ray worker runs it alike and its result depends on nothing else."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from binomap_core.models import BimanualPrimitive
+from binomap_core.runtime.benchmark.episode import run_episode, scene_trial, trial_scene
+from binomap_core.runtime.benchmark.series import runner_for
+from binomap_core.runtime.evaluate.plan import EvalTrial
+from binomap_core.runtime.evaluate.suites import Method, Row
+from binomap_core.runtime.execution.results import TrialResult
+from binomap_core.runtime.world import WorldLayout
+from binomap_core.skill.adapt import Level
+from binomap_core.stages.embodiment import fit_to_fingers
+from binomap_core.tasks.model import get_task_pair
+from binomap_planners.leads import with_lead
+
+
+@dataclass(frozen=True)
+class TrialTask:
+    """A row, one of its trials, the primitive it runs (and that file's SHA-256) and the perception
+    backend of stage 3."""
+
+    row: Row
+    trial: EvalTrial
+    primitive: BimanualPrimitive
+    primitive_sha256: str
+    perception: str = "sim"
+
+    @property
+    def key(self) -> str:
+        """The trial's unique key in its suite: the row's key and the trial's index."""
+        return trial_key(self.row, self.trial.index)
+
+
+def trial_key(row: Row, index: int) -> str:
+    """``<row key>#<index>``, the key of a trial in the store."""
+    return f"{row.key}#{index:03d}"
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    """What a worker returns: the trial's ``key``, its JSON ``record`` (no wall time, so that the
+    record depends on nothing but the trial) and its wall time [s]."""
+
+    key: str
+    record: dict[str, Any]
+    wall_s: float
+
+
+def _replay(task: TrialTask) -> TrialResult:
+    """Replay the primitive where the demonstration happened: no stage 3, the same lead-in and
+    lead-out as a learned primitive gets, fitted to the robot's fingers."""
+    pair = get_task_pair(task.row.pair)
+    scene = trial_scene(pair, task.trial.size, task.trial.placement, task.row.robot)
+    runner = runner_for(task.row.robot)
+    world = runner.world(WorldLayout.from_scene(scene), task.trial.seed)
+    motion = with_lead(fit_to_fingers(task.primitive, task.row.robot))
+    return runner.run_in(world, pair, scene_trial(scene, pair.skill).name, motion, task.trial.seed)
+
+
+def run_trial_task(task: TrialTask) -> TrialOutcome:
+    """Run one trial (a top-level function, so that process pools and Ray can ship it)."""
+    tic = time.perf_counter()
+    if task.row.method is Method.BINOMAP:
+        pair = get_task_pair(task.row.pair)
+        scene = trial_scene(pair, task.trial.size, task.trial.placement, task.row.robot)
+        level: Level = "instance" if task.row.level == "instance" else "both"
+        result = run_episode(
+            runner_for(task.row.robot), task.primitive, scene, None, task.perception, task.trial.seed, level
+        ).result
+    else:
+        result = _replay(task)
+    record = {k: v for k, v in result.to_dict().items() if k != "wall_s"}
+    record.update(
+        key=task.key,
+        row=task.row.key,
+        index=task.trial.index,
+        pair=task.row.pair,
+        robot=task.row.robot,
+        level=task.row.level,
+        method=task.row.method.value,
+        variant=task.row.variant.name,
+        size_name=task.trial.size.name,
+        primitive_sha256=task.primitive_sha256,
+    )
+    return TrialOutcome(task.key, record, time.perf_counter() - tic)
