@@ -1,0 +1,81 @@
+"""How ``binomap evaluate`` scales: trials per second with ``--workers 1`` and ``--workers 2`` on the
+local process pool, and Ray's overhead per trial against the local pool at the same worker count.
+
+The same trials (table-a's poking-cup row at instance level, ``--trials N``) run in a fresh run
+directory per configuration, all from one primitive learned first, so that only the executor
+differs; each configuration's trial records must be identical (checked). Wall time covers the
+trials only: spawning the workers, their first imports and their trials, as a user waits for them.
+
+Run: ``.venv/bin/python benchmarks/bench_evaluate.py [--trials 12] [--out benchmarks/results/evaluate/scaling.json]``
+with nothing else on the machine (2 cores for the issue's targets: at least 1.7x with 2 workers,
+Ray's overhead under 10 % of a trial).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
+from binomap_core.io import write_json
+from binomap_core.runtime.benchmark import environment
+from binomap_core.runtime.evaluate.engine import EvalSettings, ExecutionSettings, evaluate
+from binomap_core.runtime.evaluate.store import TRIALS_FILE
+
+CONFIGS = (("local", 1), ("local", 2), ("ray", 1), ("ray", 2))
+DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "evaluate" / "scaling.json"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--trials", type=int, default=12)
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    args = parser.parse_args()
+    settings = EvalSettings("table-a", trials=args.trials, baselines=False, only=("poking-cup",))
+    with tempfile.TemporaryDirectory(prefix="binomap-bench-evaluate-") as tmp:
+        learned = Path(tmp) / "learn"
+        evaluate(EvalSettings("table-a", trials=1, baselines=False, only=("poking-cup",)), learned)
+        rows: dict[str, dict[str, float]] = {}
+        records: dict[str, list[str]] = {}
+        for executor, workers in CONFIGS:
+            run = Path(tmp) / f"{executor}-{workers}"
+            shutil.copytree(learned / "primitives", run / "primitives")
+            tic = time.perf_counter()
+            summary = evaluate(settings, run, ExecutionSettings(executor, workers))
+            wall = time.perf_counter() - tic
+            name = f"{executor} x{workers}"
+            records[name] = sorted((run / TRIALS_FILE).read_text().splitlines())
+            rows[name] = {"wall_s": wall, "trials": summary.ran, "trials_per_s": summary.ran / wall}
+            print(
+                f"{name}: {summary.ran} trials in {wall:.1f} s ({summary.ran / wall:.3f} trials/s)",
+                file=sys.stderr,
+            )
+    same = all(r == records["local x1"] for r in records.values())
+    trial_s = rows["local x1"]["wall_s"] / args.trials
+    result = {
+        "trials": args.trials,
+        "configs": rows,
+        "speedup_local_2_vs_1": rows["local x2"]["trials_per_s"] / rows["local x1"]["trials_per_s"],
+        "ray_overhead_per_trial_fraction": {
+            f"x{w}": (rows[f"ray x{w}"]["wall_s"] - rows[f"local x{w}"]["wall_s"]) / args.trials / trial_s
+            for w in (1, 2)
+        },
+        "identical_records": same,
+        "environment": environment.describe(),
+    }
+    write_json(args.out, result, force=True)
+    print(
+        f"| workers 2 vs 1 (local) | {result['speedup_local_2_vs_1']:.2f}x |\n"
+        f"| Ray overhead per trial, 1 / 2 workers | {100 * result['ray_overhead_per_trial_fraction']['x1']:.1f} % / "
+        f"{100 * result['ray_overhead_per_trial_fraction']['x2']:.1f} % of a trial |\n"
+        f"| records identical across executors | {same} |"
+    )
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
