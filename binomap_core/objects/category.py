@@ -16,6 +16,7 @@ from binomap_core.errors import ConfigError, InputError, SimulationError
 from binomap_core.models import Pose
 from binomap_core.objects.materials import Material, get_material
 from binomap_core.objects.pieces import Piece, aabb, mass_properties, support
+from binomap_core.objects.ranges import SizeRange, check_size_ranges
 from binomap_core.objects.urdf import cached_urdf, urdf_text
 
 ObjectState = Literal["upright", "inverted", "lying", "toppled", "face_down"]
@@ -61,8 +62,11 @@ class ObjectCategory(ABC):
     """A procedurally generated object category.
 
     Subclasses set ``name``, ``material``, ``parameters`` (the size parameter names), ``instances``
-    (name -> size [m], including ``base``), ``rgba``, ``yaw_defined``, ``yaw_symmetry`` and
+    (name -> size [m], including ``base``), ``size_ranges`` (parameter -> the range it takes on real
+    objects of the category), ``rgba``, ``yaw_defined``, ``yaw_symmetry`` and
     ``contact_height_fraction``, and implement :meth:`pieces` and :meth:`characteristic_dimension`.
+    Defining a subclass checks that every parameter has a range and that every named instance lies
+    inside the ranges (:func:`~binomap_core.objects.ranges.check_size_ranges`).
     Body frame: the canonical up axis is +z, the origin is the centre of the footprint on the support
     surface when upright.
     """
@@ -72,6 +76,9 @@ class ObjectCategory(ABC):
     material: str = "plastic"
     parameters: tuple[str, ...] = ()
     instances: ClassVar[Mapping[str, Size]] = {}
+    size_ranges: ClassVar[Mapping[str, SizeRange]] = {}
+    """Parameter -> the values it takes on real objects of the category [m]: held-out sizes
+    (:func:`~binomap_core.objects.held_out.held_out_sizes`) are drawn from these."""
     rgba: tuple[float, float, float, float] = (0.8, 0.8, 0.8, 1.0)
     yaw_defined: bool = False
     yaw_symmetry: int = 1
@@ -79,6 +86,10 @@ class ObjectCategory(ABC):
     2 pi / ``yaw_symmetry`` (2: a cuboid box or a rectangular basket; 1: a bottle's cap or a mug's
     handle sets one direction) [-]."""
     contact_height_fraction: float = 0.5
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        check_size_ranges(cls.name or cls.__name__, cls.parameters, cls.size_ranges, cls.instances)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -143,6 +154,13 @@ class ObjectCategory(ABC):
     def height(self, size: Size) -> float:
         """Height of the upright instance [m]."""
         return float(aabb(self.pieces(size))[1][2])
+
+    def centre(self, size: Size) -> np.ndarray:
+        """The body's centre in its body frame, (3,) [m]: on the up axis at half the height (a ball's
+        centre, a box's, the middle of a cup's axis; a mug's handle does not move it). Unlike the
+        body origin, which lies on the support surface, it stays at the body's middle however the
+        body rolls or turns, so the distance an object was moved is measured there."""
+        return np.array([0.0, 0.0, 0.5 * self.height(size)])
 
     def default_contact_height(self, size: Size) -> float:
         """Height above the table of the default contact slice, upright [m]."""

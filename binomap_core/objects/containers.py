@@ -12,6 +12,7 @@ from binomap_core.errors import ConfigError
 from binomap_core.objects.category import ObjectCategory, Size
 from binomap_core.objects.materials import Material, get_material
 from binomap_core.objects.pieces import Piece, box_walls, ring_wall, spherical_shell
+from binomap_core.objects.ranges import SizeRange
 
 WALL_SEGMENTS = 32
 """Boxes around a cylindrical wall: the polygon circumscribes the circle within 0.5 % [-]."""
@@ -23,7 +24,11 @@ def _cup_pieces(radius: float, height: float, wall: float) -> list[Piece]:
 
 
 class Cup(ObjectCategory):
-    """A handleless plastic (polypropylene) cup: a cylindrical wall of boxes on a floor disc."""
+    """A handleless plastic (polypropylene) cup: a cylindrical wall of boxes on a floor disc.
+
+    Size ranges: espresso cups (5.6 cm across, 5.5 cm tall) to tumblers, large takeaway cups and
+    pint glasses (10 cm across, 15 cm tall), with 1.5-4 mm walls.
+    """
 
     name = "cup"
     description = "handleless plastic cup (cylindrical shell)"
@@ -37,6 +42,11 @@ class Cup(ObjectCategory):
         "wide": {"radius": 0.046, "height": 0.090, "wall": 0.003},
         "large": {"radius": 0.045, "height": 0.115, "wall": 0.003},
         "pint": {"radius": 0.042, "height": 0.140, "wall": 0.003},
+    }
+    size_ranges: ClassVar[Mapping[str, SizeRange]] = {
+        "radius": SizeRange(0.028, 0.050),
+        "height": SizeRange(0.055, 0.150),
+        "wall": SizeRange(0.0015, 0.004),
     }
     rgba = (0.2, 0.55, 0.9, 1.0)
     contact_height_fraction = 0.7
@@ -56,7 +66,11 @@ class Cup(ObjectCategory):
 
 class Mug(Cup):
     """A ceramic (stoneware) mug: a cup with a C-shaped handle on +x, which shifts the centre of mass
-    to +x."""
+    to +x.
+
+    Size ranges: small coffee mugs (6.6 cm across, 7.5 cm tall) to jumbo and soup mugs (10.4 cm
+    across, 12.5 cm tall), 4-7 mm stoneware walls, handles reaching 2-4 cm out.
+    """
 
     name = "mug"
     description = "ceramic mug with a handle on +x (off-centre mass)"
@@ -70,6 +84,12 @@ class Mug(Cup):
         "large": {"radius": 0.046, "height": 0.110, "wall": 0.006, "handle_reach": 0.035},
         "slim": {"radius": 0.036, "height": 0.105, "wall": 0.005, "handle_reach": 0.028},
         "jumbo": {"radius": 0.050, "height": 0.120, "wall": 0.006, "handle_reach": 0.038},
+    }
+    size_ranges: ClassVar[Mapping[str, SizeRange]] = {
+        "radius": SizeRange(0.033, 0.052),
+        "height": SizeRange(0.075, 0.125),
+        "wall": SizeRange(0.004, 0.007),
+        "handle_reach": SizeRange(0.020, 0.040),
     }
     rgba = (0.92, 0.9, 0.84, 1.0)
     yaw_defined = True
@@ -105,6 +125,10 @@ class Bowl(ObjectCategory):
     """A polypropylene bowl: a spherical cap shell (a hemisphere when height = radius) on a foot ring.
 
     ``radius`` is the rim's outer radius and ``height`` the total height, foot included [m].
+
+    Size ranges: dessert and rice bowls (11 cm across) to cereal, soup and salad bowls (24 cm
+    across), 4 to 9.5 cm tall (at most a hemisphere: the height check cuts the deep small ones),
+    with 2.5-4.5 mm walls.
     """
 
     name = "bowl"
@@ -120,6 +144,11 @@ class Bowl(ObjectCategory):
         "large": {"radius": 0.095, "height": 0.080, "wall": 0.0035},
         "salad": {"radius": 0.110, "height": 0.090, "wall": 0.004},
         "soup": {"radius": 0.090, "height": 0.065, "wall": 0.0035},
+    }
+    size_ranges: ClassVar[Mapping[str, SizeRange]] = {
+        "radius": SizeRange(0.055, 0.120),
+        "height": SizeRange(0.040, 0.095),
+        "wall": SizeRange(0.0025, 0.0045),
     }
     rgba = (0.95, 0.55, 0.15, 1.0)
     contact_height_fraction = 0.6
@@ -190,6 +219,9 @@ class Basket(ObjectCategory):
 
     ``length`` runs along x, ``width`` along y (the inter-arm direction); the walls' outer size
     excludes the rim [m].
+
+    Size ranges: small shelf and bread baskets (22 x 15 cm, 8 cm deep) to shopping and storage
+    baskets (40 x 28 cm, 18 cm deep), with 3-6 mm walls.
     """
 
     name = "basket"
@@ -203,6 +235,12 @@ class Basket(ObjectCategory):
         "wide": {"length": 0.34, "width": 0.26, "height": 0.12, "wall": 0.005},
         "long": {"length": 0.38, "width": 0.22, "height": 0.11, "wall": 0.005},
         "square": {"length": 0.25, "width": 0.25, "height": 0.13, "wall": 0.004},
+    }
+    size_ranges: ClassVar[Mapping[str, SizeRange]] = {
+        "length": SizeRange(0.22, 0.40),
+        "width": SizeRange(0.15, 0.28),
+        "height": SizeRange(0.08, 0.18),
+        "wall": SizeRange(0.003, 0.006),
     }
     rgba = (0.3, 0.7, 0.35, 1.0)
     yaw_defined = True

@@ -8,6 +8,7 @@ from typing import ClassVar
 from binomap_core.errors import ConfigError
 from binomap_core.objects.category import ObjectCategory, Size
 from binomap_core.objects.pieces import Piece
+from binomap_core.objects.ranges import SizeRange
 
 BOX_WALL_M = 0.0015
 """Paperboard thickness of a box [m]."""
@@ -18,6 +19,10 @@ class Box(ObjectCategory):
 
     Body axes: x the thin ``thickness``, y the ``width``, z the ``height``; upright it stands on its
     thickness x width face, ``face_down`` lies on its large +x face [m].
+
+    Size ranges: tea, medicine and phone boxes (2 cm thick, 7 cm wide, 10 cm tall) to books,
+    cereal and shoe boxes (10 cm thick, 22 cm wide, 32 cm tall). The thickness is the smallest side:
+    a box thicker than it is wide is a box of other sizes turned.
     """
 
     name = "box"
@@ -34,6 +39,11 @@ class Box(ObjectCategory):
         "small": {"thickness": 0.035, "width": 0.090, "height": 0.120},
         "shoe": {"thickness": 0.100, "width": 0.180, "height": 0.300},
     }
+    size_ranges: ClassVar[Mapping[str, SizeRange]] = {
+        "thickness": SizeRange(0.020, 0.100),
+        "width": SizeRange(0.070, 0.220),
+        "height": SizeRange(0.100, 0.320),
+    }
     rgba = (0.78, 0.62, 0.42, 1.0)
     yaw_defined = True
     yaw_symmetry = 2
@@ -42,6 +52,8 @@ class Box(ObjectCategory):
     def _check_relations(self, size: Size) -> None:
         if min(size.values()) < 6 * BOX_WALL_M:
             raise ConfigError(f"{self.name}: every side must be at least {6 * BOX_WALL_M} m", field="size")
+        if size["thickness"] > min(size["width"], size["height"]):
+            raise ConfigError(f"{self.name}: the thickness must be the smallest side", field="size")
 
     def pieces(self, size: Size) -> list[Piece]:
         """The six plates [m]."""
@@ -73,6 +85,10 @@ class Bottle(ObjectCategory):
     """An empty plastic bottle: a body cylinder, a shoulder step and a neck with its cap.
 
     ``height`` is the total height; the neck (cap included) is ``neck_height`` tall [m].
+
+    Size ranges: small juice and water bottles (4.4 cm across, 11 cm tall) to 1.5 litre bottles
+    (9 cm across, 32 cm tall), with necks of 1.8 to 3.6 cm across (a sports cap) and 2 to 5.5 cm
+    tall.
     """
 
     name = "bottle"
@@ -88,6 +104,12 @@ class Bottle(ObjectCategory):
         "squat": {"radius": 0.042, "height": 0.170, "neck_radius": 0.015, "neck_height": 0.035},
         "tall": {"radius": 0.034, "height": 0.300, "neck_radius": 0.013, "neck_height": 0.050},
         "mini": {"radius": 0.024, "height": 0.120, "neck_radius": 0.010, "neck_height": 0.025},
+    }
+    size_ranges: ClassVar[Mapping[str, SizeRange]] = {
+        "radius": SizeRange(0.022, 0.045),
+        "height": SizeRange(0.110, 0.320),
+        "neck_radius": SizeRange(0.009, 0.018),
+        "neck_height": SizeRange(0.020, 0.055),
     }
     rgba = (0.55, 0.8, 0.95, 1.0)
     yaw_defined = True
@@ -128,7 +150,11 @@ BALL_WALL_M = 0.003
 
 
 class Ball(ObjectCategory):
-    """A smooth hollow rubber ball (a sphere with the mass of a thin shell)."""
+    """A smooth hollow rubber ball (a sphere with the mass of a thin shell).
+
+    Size range: toy balls 11 cm across to playground balls, footballs, volleyballs and size-7
+    basketballs (25 cm across).
+    """
 
     name = "ball"
     description = "smooth rubber ball"
@@ -138,6 +164,9 @@ class Ball(ObjectCategory):
         "base": {"radius": 0.090},
         "small": {"radius": 0.075},
         "large": {"radius": 0.105},
+    }
+    size_ranges: ClassVar[Mapping[str, SizeRange]] = {
+        "radius": SizeRange(0.055, 0.125),
     }
     rgba = (0.85, 0.2, 0.25, 1.0)
     contact_height_fraction = 0.5
