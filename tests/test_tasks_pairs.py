@@ -37,7 +37,13 @@ def pose(x: float = 0.0, y: float = 0.0, rotvec: tuple[float, float, float] = (0
 
 
 def state(final: np.ndarray, **kw: object) -> SettledState:
-    args: dict[str, object] = {"initial_pose": pose(), "final_pose": final, "at_rest": True, "on_table": True}
+    args: dict[str, object] = {
+        "initial_pose": pose(),
+        "final_pose": final,
+        "at_rest": True,
+        "on_table": True,
+        "body_centre": np.zeros(3),
+    }
     args.update(kw)
     return SettledState(**args)  # type: ignore[arg-type]
 
@@ -107,6 +113,22 @@ def test_target_goal_within_2_cm() -> None:
     assert off.evidence.distance_m == pytest.approx(0.03)
 
 
+def test_target_goal_measures_the_centre_of_a_rolling_ball() -> None:
+    ball = get_category("ball")
+    r = ball.base["radius"]
+    centre = ball.centre(ball.base)
+    assert centre == pytest.approx([0.0, 0.0, r])
+    # carried 10 cm along +y while rolling a quarter turn about x: the centre moved (0, 0.10), the
+    # link origin on the ball's surface (0, 0.10 + r, r)
+    rolled = pose(0.0, 0.10 + r, (math.pi / 2, 0.0, 0.0))
+    rolled[2, 3] = r
+    carried = state(rolled, body_centre=centre)
+    assert carried.final_centre == pytest.approx([0.0, 0.10, r])
+    assert TargetGoal((0.0, 0.10)).judge(carried).success
+    by_origin = TargetGoal((0.0, 0.10)).judge(state(rolled))
+    assert by_origin.outcome is Outcome.OFF_TARGET and by_origin.evidence.distance_m == pytest.approx(r)
+
+
 def test_push_goal_distance_yaw_and_load() -> None:
     goal = PushGoal((0.10, 0.0))
     load_ok = pose(0.10, 0.0)
@@ -159,7 +181,11 @@ def test_common_conditions_fail_an_otherwise_successful_state(
 
 def test_settled_state_validates_poses_and_companions() -> None:
     with pytest.raises(ValueError, match="4x4"):
-        SettledState(initial_pose=np.eye(3), final_pose=np.eye(4), at_rest=True, on_table=True)
+        SettledState(
+            initial_pose=np.eye(3), final_pose=np.eye(4), at_rest=True, on_table=True, body_centre=np.zeros(3)
+        )
+    with pytest.raises(ValueError, match="body_centre"):
+        state(pose(), body_centre=np.zeros(2))
     with pytest.raises(ValueError, match="same length"):
         state(pose(), companions_final=(pose(),), companions_supported=())
 
@@ -174,6 +200,7 @@ def test_push_distance_is_along_the_objects_own_axis() -> None:
         final_pose=end,
         at_rest=True,
         on_table=True,
+        body_centre=np.zeros(3),
         companions_final=(end,),
         companions_supported=(True,),
     )
@@ -183,6 +210,7 @@ def test_push_distance_is_along_the_objects_own_axis() -> None:
         final_pose=pose(0.10, 0.0, (0.0, 0.0, yaw)),
         at_rest=True,
         on_table=True,
+        body_centre=np.zeros(3),
         companions_final=(end,),
         companions_supported=(True,),
     )

@@ -43,6 +43,10 @@ class SettledState:
         final_pose: 4x4 link pose after settling, task frame [m].
         at_rest: the object (and companions) stayed still for :data:`REST_DURATION_S`.
         on_table: the object rests on the table and on nothing else.
+        body_centre: (3,) the object's centre in its link frame
+            (:meth:`~binomap_core.objects.category.ObjectCategory.centre`) [m]. The link origin lies
+            on the support surface, and a ball that rolls carries it around its centre, so how far
+            an object moved is measured at :attr:`initial_centre` and :attr:`final_centre`.
         touching_grippers: arms still touching the object at the end.
         peak_force_n: largest summed contact force between the object and an arm [N].
         companions_final: 4x4 link poses of companion bodies (a basket's load), task frame [m].
@@ -53,6 +57,7 @@ class SettledState:
     final_pose: np.ndarray
     at_rest: bool
     on_table: bool
+    body_centre: np.ndarray
     touching_grippers: tuple[Arm, ...] = ()
     peak_force_n: float = 0.0
     companions_final: tuple[np.ndarray, ...] = ()
@@ -64,10 +69,24 @@ class SettledState:
             if T.shape != (4, 4) or not np.all(np.isfinite(T)):
                 raise ValueError(f"{name} must be a finite 4x4 transform")
             object.__setattr__(self, name, T)
+        centre = np.asarray(self.body_centre, dtype=np.float64)
+        if centre.shape != (3,) or not np.all(np.isfinite(centre)):
+            raise ValueError("body_centre must be a finite 3-vector")
+        object.__setattr__(self, "body_centre", centre)
         if len(self.companions_final) != len(self.companions_supported):
             raise ValueError("companions_final and companions_supported must have the same length")
         if not (math.isfinite(self.peak_force_n) and self.peak_force_n >= 0.0):
             raise ValueError("peak_force_n must be finite and non-negative")
+
+    @property
+    def initial_centre(self) -> np.ndarray:
+        """(3,) the object's centre before the motion, task frame [m]."""
+        return np.asarray(self.initial_pose[:3, :3] @ self.body_centre + self.initial_pose[:3, 3])
+
+    @property
+    def final_centre(self) -> np.ndarray:
+        """(3,) the object's centre after settling, task frame [m]."""
+        return np.asarray(self.final_pose[:3, :3] @ self.body_centre + self.final_pose[:3, 3])
 
 
 @dataclass(frozen=True)

@@ -110,23 +110,24 @@ class FaceGoal(Goal):
 
 @dataclass(frozen=True)
 class TargetGoal(Goal):
-    """Moved by ``displacement_m`` (dx, dy) within ``tolerance_m`` [m]; the displacement is in the task
-    frame, or with ``in_object_frame`` along the object's own initial x and y axes (projected on the
-    table)."""
+    """The object's centre moved by ``displacement_m`` (dx, dy) within ``tolerance_m`` [m]; the
+    displacement is in the task frame, or with ``in_object_frame`` along the object's own initial x
+    and y axes (projected on the table). The centre, not the link origin on the support surface:
+    a ball that rolls as it is carried moves that origin around its centre."""
 
     displacement_m: tuple[float, float]
     tolerance_m: float = POSITION_TOLERANCE_M
     in_object_frame: bool = False
 
     def judge(self, state: SettledState) -> Verdict:
-        """The link origin's in-plane displacement within the tolerance of the target."""
-        motion = plane_motion(state.initial_pose, state.final_pose)
+        """The centre's in-plane displacement within the tolerance of the target."""
+        moved = state.final_centre - state.initial_centre
         dx, dy = self.displacement_m
         if self.in_object_frame:
             x_axis = state.initial_pose[:3, 0]
             yaw = math.atan2(x_axis[1], x_axis[0])
             dx, dy = dx * math.cos(yaw) - dy * math.sin(yaw), dx * math.sin(yaw) + dy * math.cos(yaw)
-        error = math.hypot(motion.dx - dx, motion.dy - dy)
+        error = math.hypot(float(moved[0]) - dx, float(moved[1]) - dy)
         if error > self.tolerance_m:
             return Verdict.failed(
                 Outcome.OFF_TARGET, f"off target ({100 * error:.1f} cm)", Evidence(distance_m=error)
@@ -142,7 +143,7 @@ class TargetGoal(Goal):
 @dataclass(frozen=True)
 class PushGoal(Goal):
     """Pushed by ``displacement_m`` (dx, dy) [m] along the object's own initial axes within
-    ``tolerance_m`` [m], yaw changed by at most
+    ``tolerance_m`` [m] (measured at its centre, as :class:`TargetGoal`), yaw changed by at most
     ``max_yaw_deg`` [deg], and every companion (the load) still inside: supported by the object
     from below (a load that fell out rests on the table) and upright within ``load_tilt_deg`` [deg]."""
 

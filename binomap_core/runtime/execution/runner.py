@@ -23,6 +23,7 @@ from binomap_adapters.sim.backend import SimBackend
 from binomap_core.errors import ConfigError, UnreachablePose, UnsafeTrajectory
 from binomap_core.models import ARMS, Arm, BimanualPrimitive, other_arm
 from binomap_core.nominal.model import TrialPlacement
+from binomap_core.objects import get_category
 from binomap_core.robot.description import RobotAdapter
 from binomap_core.runtime.execution.clearance import tilt_away
 from binomap_core.runtime.execution.refusals import refusal_verdict
@@ -185,6 +186,7 @@ class RolloutRunner:
                 final_pose=T_task_world @ final,
                 at_rest=done.at_rest,
                 on_table=status.on_table,
+                body_centre=_body_centre(world, name),
                 touching_grippers=status.touching_arms,
                 peak_force_n=peak,
                 companions_final=tuple(T_task_world @ world.pose(c) for c in companions),
@@ -280,3 +282,9 @@ class RolloutRunner:
             collisions=self.settings.collision,
             check=self.settings.check_collisions,
         )
+
+
+def _body_centre(world: World, name: str) -> np.ndarray:
+    """(3,) the centre of object ``name`` of ``world`` in its link frame [m]."""
+    obj = world.layout.object(name)
+    return get_category(obj.category).centre(dict(obj.size))
