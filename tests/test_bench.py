@@ -12,15 +12,16 @@ import pytest
 
 from binomap_core import plugins
 from binomap_core.errors import InputError
-from binomap_core.io import save_model
+from binomap_core.io import load_model, save_model
 from binomap_core.models import BimanualPrimitive
 from binomap_core.models.outcome import Outcome
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.benchmark.episode import scene_trial, trial_scene
-from binomap_core.runtime.benchmark.learning import learn_for_bench
+from binomap_core.runtime.benchmark.learning import ablations_of, learn_for_bench
 from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
+from binomap_core.runtime.benchmark.record import PrimitiveRecord, learned_primitive_path, primitive_sha256
 from binomap_core.runtime.benchmark.series import SeriesJob, run_bench
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.doctor import dist_version
@@ -150,6 +151,14 @@ def test_bench_cli_runs_a_given_primitive_and_writes_the_result(primitive_file: 
     assert code == 0
     data = json.loads(out.read_text())
     assert set(data) >= RESULT_KEYS and data["trials"] == 1 and data["robot"] == "dual_panda"
+    # the designed fixture motion records no learning: no ablation list, and no learning time
+    assert data["primitive"] == {
+        "sha256": primitive_sha256(load_model(BimanualPrimitive, primitive_file)),
+        "path": str(primitive_file),
+        "learned": False,
+    }
+    assert data["load_s"] >= 0.0 and "learn_s" not in data and "ablate" not in data
+    assert not learned_primitive_path(out).exists()
     assert data["per_trial"][0]["seed"] == trial_seeds(5, 1)[0]
     assert data["success_rate"] == data["successes"] / data["trials"]
     packages = data["environment"]["packages"]
@@ -157,7 +166,9 @@ def test_bench_cli_runs_a_given_primitive_and_writes_the_result(primitive_file: 
     assert packages["numpy"] == np.__version__ and data["environment"]["cpu"]
 
 
-def test_bench_cli_learns_from_a_synthetic_demo_then_runs(tmp_path: Path) -> None:
+def test_bench_cli_learns_from_a_synthetic_demo_then_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     # The adjust_contact ablation keeps learning fast (no Eq. 4 at all: the smoothed primitive runs as
     # it is, so it carries no adjustment history and is not verified); the rest of the path
     # (synthetic demo, stages 1-2, stage 3, execution, judging) is the benchmark's own.
@@ -166,9 +177,53 @@ def test_bench_cli_learns_from_a_synthetic_demo_then_runs(tmp_path: Path) -> Non
                  "--out", str(out)])  # fmt: skip
     assert code == 0
     data = json.loads(out.read_text())
-    assert data["primitive"] == "learned" and data["ablate"] == "adjust_contact"
+    kept = tmp_path / "bench.primitive.json"
+    assert data["primitive"] == {
+        "sha256": primitive_sha256(load_model(BimanualPrimitive, kept)),
+        "path": str(kept),
+        "learned": True,
+        "ablated": ["adjust_contact"],
+    }
+    assert data["learn_s"] > 0.0 and "load_s" not in data
     assert data["contact_adjustment"] == [] and not data["learn_verified"]
     assert set(data["per_trial"][0]) >= TRIAL_KEYS
+    # a row that runs the kept primitive (--primitive) records the same hash and its ablation
+    reread = PrimitiveRecord.of(load_model(BimanualPrimitive, kept), kept, learned=False)
+    assert reread.to_dict() == {**data["primitive"], "learned": False}
+    # the kept primitive is never overwritten without --force, and that is known before learning
+    assert main(["bench", "--skill", "wrapping", "--object", "ball", "--trials", "1", "--out",
+                 str(tmp_path / "bench.txt")]) == 2  # fmt: skip
+    assert f"{kept}: exists already" in capsys.readouterr().err
+
+
+def test_the_ablations_are_read_from_the_primitive(bench_primitive: BimanualPrimitive) -> None:
+    assert ablations_of(bench_primitive) is None
+    refine = {"smooth_points": True, "smooth_pose": True}
+
+    def learned(**settings: dict[str, object]) -> BimanualPrimitive:
+        provenance = bench_primitive.provenance.model_copy(update={"stage_settings": settings})
+        return bench_primitive.model_copy(update={"provenance": provenance})
+
+    full = learned(extract={"map_points": True}, refine=refine, contact={"d1_m": 0.005})
+    assert ablations_of(full) == ()
+    assert ablations_of(learned(extract={"map_points": True}, refine=refine)) == ("adjust_contact",)
+    assert ablations_of(
+        learned(extract={"map_points": False}, refine={**refine, "smooth_pose": False}, contact={})
+    ) == ("map_points", "smooth_pose")
+
+
+def test_the_primitive_hash_is_its_contents_whatever_the_file(
+    bench_primitive: BimanualPrimitive, tmp_path: Path
+) -> None:
+    digest = primitive_sha256(bench_primitive)
+    for sidecar in (False, True):
+        path = tmp_path / f"p{sidecar}.json"
+        save_model(bench_primitive, path, sidecar=sidecar)
+        assert primitive_sha256(load_model(BimanualPrimitive, path)) == digest
+    moved = bench_primitive.model_copy(
+        update={"hyperparameters": {**bench_primitive.hyperparameters, "d1_m": 0.004}}
+    )
+    assert primitive_sha256(moved) != digest
 
 
 @pytest.mark.parametrize(

@@ -21,6 +21,24 @@ ABLATIONS: tuple[str, ...] = ("adjust_contact", "map_points", "smooth_points", "
 """Pipeline components ``--ablate`` can switch off."""
 
 
+def ablations_of(primitive: BimanualPrimitive) -> tuple[str, ...] | None:
+    """The components of :data:`ABLATIONS` that were off when ``primitive`` was learned, read from
+    its provenance: stage 1's ``map_points`` and stage 2's ``smooth_points`` and ``smooth_pose``
+    settings, and ``adjust_contact`` when it went through stage 2 but never through Eq. 4 (no
+    ``contact`` stage settings). ``None`` when it records no stage 2 at all (a designed motion, not
+    learned from a demonstration)."""
+    settings = primitive.provenance.stage_settings
+    if "refine" not in settings:
+        return None
+    off = {
+        "adjust_contact": "contact" not in settings,
+        "map_points": settings.get("extract", {}).get("map_points") is False,
+        "smooth_points": settings["refine"].get("smooth_points") is False,
+        "smooth_pose": settings["refine"].get("smooth_pose") is False,
+    }
+    return tuple(name for name in ABLATIONS if off[name])
+
+
 class UnverifiedContact(ContactVerifier):
     """Accepts every candidate without running it (the ``adjust_contact`` ablation): Eq. 4 stops
     at k = 1 with the geometric d_1, and no physics feedback refines the contact."""

@@ -1,4 +1,19 @@
-"""``binomap bench``: learn a primitive from a synthetic demonstration, then run seeded trials."""
+"""``binomap bench``: learn a primitive from a synthetic demonstration, then run seeded trials.
+
+The result (``--json``, ``--out``) holds the series (``skill``, ``object``, ``robot``, ``level``,
+``trials``, ``successes``, ``success_rate``, ``wall_s``, ``per_trial``) and:
+
+- ``seed``, ``perception``, ``sizes`` (name -> parameters [m]), ``environment``;
+- ``primitive``: the primitive the trials ran (:class:`~binomap_core.runtime.benchmark.record.PrimitiveRecord`):
+  ``sha256`` of its content, ``path`` (the ``--primitive`` file, or the learned primitive written
+  beside ``--out`` as ``<out>.primitive.json``; null when it was learned and no ``--out`` was
+  given), ``learned``, and ``ablated``: the learning components that were off when it was learned,
+  read from the primitive itself, so a row that runs a primitive learned with ``--ablate`` elsewhere
+  records it too (``[]``: the full method; left out for a primitive that records no learning);
+- ``learn_s`` when the run learned its primitive (synthesis, stages 1-2, Eq. 4), or ``load_s``
+  when it read ``--primitive`` [s];
+- ``learn_verified`` and ``contact_adjustment``: the primitive's Eq. 4 history.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +23,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from binomap_core.io import save_model, write_json
 from binomap_core.runtime.cli.common import CommandResult, add_output_options, load_primitive, progress
 
 if TYPE_CHECKING:
@@ -15,10 +31,11 @@ if TYPE_CHECKING:
 
 
 def _bench(args: argparse.Namespace) -> CommandResult:
-    from binomap_core.errors import InputError
+    from binomap_core.errors import InputError, OutputExistsError
     from binomap_core.runtime.benchmark import environment
     from binomap_core.runtime.benchmark.learning import learn_for_bench
     from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
+    from binomap_core.runtime.benchmark.record import PrimitiveRecord, learned_primitive_path
     from binomap_core.runtime.benchmark.series import SeriesJob, run_bench
     from binomap_core.runtime.cli.objects_cmd import parse_size
     from binomap_core.tasks.model import find_task_pair
@@ -28,6 +45,12 @@ def _bench(args: argparse.Namespace) -> CommandResult:
     pair = find_task_pair(args.skill, args.object)
     sizes = bench_sizes(pair, args.level, [parse_size(s) for s in args.size or []])
     trials = plan_trials(pair, sizes, args.trials, args.seed)
+    learned = args.primitive is None
+    kept: Path | None = args.primitive
+    if learned and args.out is not None:
+        kept = learned_primitive_path(args.out)
+        if kept.exists() and not args.force:
+            raise OutputExistsError(kept)
     tic = time.perf_counter()
     if args.primitive is not None:
         if args.ablate is not None:
@@ -41,7 +64,9 @@ def _bench(args: argparse.Namespace) -> CommandResult:
         primitive = learn_for_bench(
             pair.skill, pair.category, args.robot, args.seed, args.ablate, args.workers
         )
-    learn_s = time.perf_counter() - tic
+    elapsed_s = time.perf_counter() - tic
+    timing = "learn_s" if learned else "load_s"
+    record = PrimitiveRecord.of(primitive, kept, learned)
     job = SeriesJob(primitive, pair.name, args.robot, args.level, args.perception, args.video)
 
     def bar(items: Iterable[TrialResult], total: int) -> Iterable[TrialResult]:
@@ -51,21 +76,30 @@ def _bench(args: argparse.Namespace) -> CommandResult:
     data = {
         **series.to_dict(),
         "seed": args.seed,
-        "ablate": args.ablate,
         "perception": args.perception,
         "sizes": {s.name: s.size for s in sizes},
-        "learn_s": learn_s,
+        "primitive": record.to_dict(),
+        timing: elapsed_s,
         "learn_verified": any(step.success for step in primitive.provenance.contact_adjustment),
         "contact_adjustment": [step.model_dump() for step in primitive.provenance.contact_adjustment],
-        "primitive": str(args.primitive) if args.primitive is not None else "learned",
         "environment": environment.describe(),
     }
     n = len(series.results)
     text = (
         f"{pair.name} ({args.level}) on {args.robot}: {series.successes}/{n} ({100 * series.success_rate:.1f} %), "
-        f"{sum(r.wall_s for r in series.results) / n:.2f} s per trial, learning {learn_s:.1f} s; failures: {series.failure_text()}"
+        f"{sum(r.wall_s for r in series.results) / n:.2f} s per trial, "
+        f"{'learning' if learned else 'loading'} {elapsed_s:.1f} s; failures: {series.failure_text()}"
     )
-    return CommandResult(data, text)
+
+    def write_out(out: Path, force: bool) -> None:
+        """The learned primitive first, so that a result never names a primitive file not written."""
+        if out.exists() and not force:
+            raise OutputExistsError(out)
+        if learned and kept is not None:
+            save_model(primitive, kept, force=force)
+        write_json(out, data, force=force)
+
+    return CommandResult(data, text, write_out=write_out)
 
 
 def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -102,5 +136,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         help="worker processes, for learning's verification rollouts and for the trials (default 1)",
     )
     p.add_argument("--video", type=Path, help="write one MP4 per trial into this directory")
-    add_output_options(p)
+    add_output_options(
+        p, out_help="write the result to this file (a primitive it learns beside it, as <out>.primitive.json)"
+    )
     p.set_defaults(handler=_bench)
