@@ -16,7 +16,7 @@ from binomap_core.errors import ConfigError, InputError, SimulationError
 from binomap_core.models import Pose
 from binomap_core.objects.materials import Material, get_material
 from binomap_core.objects.pieces import Piece, aabb, mass_properties, support
-from binomap_core.objects.ranges import SizeRange, check_size_ranges
+from binomap_core.objects.ranges import SizeRange, check_parameter_keys, check_size_ranges
 from binomap_core.objects.urdf import cached_urdf, urdf_text
 
 ObjectState = Literal["upright", "inverted", "lying", "toppled", "face_down"]
@@ -103,15 +103,9 @@ class ObjectCategory(ABC):
         Raises:
             ConfigError: a parameter is missing, unknown, non-positive or inconsistent.
         """
-        missing = [k for k in self.parameters if k not in size]
-        unknown = [k for k in size if k not in self.parameters]
-        if missing or unknown:
-            raise ConfigError(
-                f"{self.name}: size parameters are {', '.join(self.parameters)}"
-                + (f"; missing {', '.join(missing)}" if missing else "")
-                + (f"; unknown {', '.join(unknown)}" if unknown else ""),
-                field="size",
-            )
+        check_parameter_keys(
+            f"{self.name}: size parameters are {', '.join(self.parameters)}", self.parameters, size, "size"
+        )
         out = {k: float(size[k]) for k in self.parameters}
         bad = [k for k, v in out.items() if not (math.isfinite(v) and v > 0.0)]
         if bad:

@@ -4,7 +4,7 @@ cover its parameters and its named instances."""
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from binomap_core.errors import ConfigError
@@ -39,6 +39,24 @@ class SizeRange:
         return (value - self.lo) / self.width
 
 
+def check_parameter_keys(message: str, parameters: Sequence[str], keys: Iterable[str], field: str) -> None:
+    """Check that ``keys`` are exactly ``parameters``.
+
+    Raises:
+        ConfigError: ``message``, then the missing and the unknown keys (field ``field``).
+    """
+    given = list(keys)
+    missing = [k for k in parameters if k not in given]
+    unknown = [k for k in given if k not in parameters]
+    if missing or unknown:
+        raise ConfigError(
+            message
+            + (f"; missing {', '.join(missing)}" if missing else "")
+            + (f"; unknown {', '.join(unknown)}" if unknown else ""),
+            field=field,
+        )
+
+
 def check_size_ranges(
     category: str,
     parameters: tuple[str, ...],
@@ -52,15 +70,12 @@ def check_size_ranges(
         ConfigError: a parameter without a range, a range of no parameter, or an instance outside
             a range (the message names the category, the instance and the parameter).
     """
-    missing = [k for k in parameters if k not in ranges]
-    unknown = [k for k in ranges if k not in parameters]
-    if missing or unknown:
-        raise ConfigError(
-            f"{category}: size_ranges must hold one range per size parameter ({', '.join(parameters)})"
-            + (f"; missing {', '.join(missing)}" if missing else "")
-            + (f"; unknown {', '.join(unknown)}" if unknown else ""),
-            field="size_ranges",
-        )
+    check_parameter_keys(
+        f"{category}: size_ranges must hold one range per size parameter ({', '.join(parameters)})",
+        parameters,
+        ranges,
+        "size_ranges",
+    )
     for instance, size in instances.items():
         for key, value in size.items():
             r = ranges.get(key)
