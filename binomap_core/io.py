@@ -4,7 +4,6 @@ with line numbers, and conversion of validation failures into :class:`InputError
 
 from __future__ import annotations
 
-import hashlib
 import io
 import json
 import os
@@ -147,13 +146,6 @@ def _jsonable(node: Any) -> Any:
     if hasattr(node, "value") and not isinstance(node, int | float | str | bool):
         return node.value  # enums
     return node
-
-
-def model_sha256(model: BaseModel) -> str:
-    """The SHA-256 of ``model``'s canonical JSON (sorted keys, arrays as lists): equal models give
-    equal digests whatever file they were saved in."""
-    text = json.dumps(_jsonable(model.model_dump(mode="python")), sort_keys=True, allow_nan=False)
-    return hashlib.sha256(text.encode()).hexdigest()
 
 
 # --------------------------------------------------------------------------------------- reading

@@ -15,9 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from binomap_core.io import load_model, model_sha256, save_model, write_json
+from binomap_core.io import load_model, save_model, write_json
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.benchmark import environment
+from binomap_core.runtime.benchmark.record import primitive_sha256
 from binomap_core.runtime.evaluate.executors import make_executor
 from binomap_core.runtime.evaluate.plan import EvalTrial, Protocol, Sampler, evaluation_region, plan_row
 from binomap_core.runtime.evaluate.store import RunStore
@@ -152,7 +153,7 @@ class PrimitiveCache:
             save_model(primitive, path, force=True)
             self.echo(f"  learned in {time.perf_counter() - tic:.0f} s -> {path}")
         verified = any(step.success for step in primitive.provenance.contact_adjustment)
-        learned = LearnedPrimitive(path, primitive, model_sha256(primitive), verified)
+        learned = LearnedPrimitive(path, primitive, primitive_sha256(primitive), verified)
         self._loaded[key] = learned
         return learned
 
@@ -181,22 +182,22 @@ def evaluate(
     ex = execution or ExecutionSettings()
     suite = get_suite(settings.suite, settings.baselines, settings.only)
     store = RunStore(out, settings.arguments(), environment.describe(), ex.force)
-    cache = PrimitiveCache(out / "primitives", settings.seed, ex.workers, echo)
-    tasks: list[TrialTask] = []
-    notes: dict[str, str] = {}
-    samplers: dict[str, Sampler] = {}
-    for row in suite.rows:
-        learned = cache.get(row.variant, row.pair)
-        if row.group not in samplers:
-            samplers[row.group], notes[row.group] = _sampler(settings, row, cache, out)
-        trials: list[EvalTrial] = plan_row(
-            suite, row, settings.seed, settings.protocol, samplers[row.group], settings.trials
-        )
-        for t in trials:
-            if trial_key(row, t.index) not in store.records:
-                tasks.append(TrialTask(row, t, learned.primitive, learned.sha256, settings.perception))
-    resumed = len(store.records)
-    with make_executor(ex.executor, ex.workers, ex.address) as executor:
+    with make_executor(ex.executor, ex.workers, ex.address) as executor:  # bad arguments fail before learning
+        cache = PrimitiveCache(out / "primitives", settings.seed, ex.workers, echo)
+        tasks: list[TrialTask] = []
+        notes: dict[str, str] = {}
+        samplers: dict[str, Sampler] = {}
+        for row in suite.rows:
+            learned = cache.get(row.variant, row.pair)
+            if row.group not in samplers:
+                samplers[row.group], notes[row.group] = _sampler(settings, row, cache, out)
+            trials: list[EvalTrial] = plan_row(
+                suite, row, settings.seed, settings.protocol, samplers[row.group], settings.trials
+            )
+            for t in trials:
+                if trial_key(row, t.index) not in store.records:
+                    tasks.append(TrialTask(row, t, learned.primitive, learned.sha256, settings.perception))
+        resumed = len(store.records)
         stream: Iterable[TrialOutcome] = executor.map_unordered(run_trial_task, tasks)
         if progress is not None:
             stream = progress(stream, len(tasks))
