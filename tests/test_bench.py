@@ -66,10 +66,7 @@ def test_plans_are_seeded_size_major_and_within_the_placement_range() -> None:
     assert plan != plan_trials(pair, sizes, 3, seed=8)
     assert [t.seed for t in plan] == trial_seeds(7, 6)
     assert [t.size.name for t in plan] == ["small"] * 3 + ["deep"] * 3
-    r = pair.placements
-    for t in plan:
-        assert abs(t.placement.x) <= r.half_x_m and abs(t.placement.y) <= r.half_y_m
-        assert abs(t.placement.yaw) <= r.half_yaw_rad
+    assert all(pair.placements.contains(t.placement) for t in plan)
     assert len({(t.placement.x, t.placement.y) for t in plan}) == 6
     with pytest.raises(InputError):
         plan_trials(pair, sizes, 0, seed=7)

@@ -19,7 +19,7 @@ from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.execution import RolloutRunner, TrialSpec
 from binomap_core.runtime.execution.clearance import tilt_away
 from binomap_core.runtime.execution.runner import OBJECT_LABEL, RunnerSettings
-from binomap_core.runtime.execution.trials import run_series, sample_placement, trial_seeds
+from binomap_core.runtime.execution.trials import run_series, trial_seeds
 from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
 from binomap_core.runtime.world import PlacedObject, World, WorldLayout
 from binomap_core.tasks import get_task_pair
@@ -144,9 +144,8 @@ def test_trial_seeds_and_placements_are_deterministic_and_in_range() -> None:
     assert len(set(trial_seeds(0, 20))) == 20
     pair = get_task_pair("pivoting-box")
     for seed in trial_seeds(1, 10):
-        pl = sample_placement(pair.placements, seed)
-        assert abs(pl.x) <= pair.placements.half_x_m and abs(pl.yaw) <= pair.placements.half_yaw_rad
-        assert pl == sample_placement(pair.placements, seed)
+        pl = pair.placements.sample(seed)
+        assert pair.placements.contains(pl) and pl == pair.placements.sample(seed)
     with pytest.raises(ValueError, match="trials"):
         trial_seeds(0, 0)
 

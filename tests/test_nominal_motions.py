@@ -38,7 +38,7 @@ def test_motion_matches_its_pair_and_follows_the_placement(name: str) -> None:
     for arm in ARMS:
         r_here = np.linalg.norm(here.arm(arm).positions[:, :2], axis=1)
         r_turned = np.linalg.norm(turned.arm(arm).positions[:, :2], axis=1)
-        assert np.allclose(r_here, r_turned, atol=1e-9) or pair.placements.half_yaw_rad == 0.0
+        assert np.allclose(r_here, r_turned, atol=1e-9) or pair.placements.yaw_max_rad == 0.0
 
 
 @pytest.mark.parametrize(

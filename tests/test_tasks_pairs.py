@@ -14,8 +14,9 @@ from binomap_core.models import SkillCategory
 from binomap_core.models.outcome import Outcome
 from binomap_core.objects import get_category
 from binomap_core.objects.category import OBJECT_STATES
+from binomap_core.scenes.region import PlacementRegion
 from binomap_core.tasks import FaceGoal, PushGoal, SettledState, TargetGoal, UprightGoal, find_task_pair
-from binomap_core.tasks.model import DEFAULT_FORCE_BOUND_N, PlacementRange, TaskPair
+from binomap_core.tasks.model import DEFAULT_FORCE_BOUND_N, TaskPair
 
 EXPECTED = {
     "poking-cup",
@@ -77,8 +78,17 @@ def test_task_pair_validates_its_fields() -> None:
         TaskPair(
             "wrapping-ball", "wrapping", SkillCategory.COOPERATIVE, "left", "ball", "upright", UprightGoal()
         )
-    with pytest.raises(ValueError, match="non-negative"):
-        PlacementRange(half_x_m=-0.01)
+    with pytest.raises(ValueError, match="centred on the task-frame origin"):
+        TaskPair(
+            "pivoting-bowl",
+            "pivoting",
+            SkillCategory.PRIMARY_SUPPORT,
+            "right",
+            "bowl",
+            "inverted",
+            UprightGoal(),
+            PlacementRegion.centred(0.03, 0.03).shifted(0.01, 0.0),
+        )
 
 
 def test_upright_goal_within_20_degrees_and_fails_beyond() -> None:

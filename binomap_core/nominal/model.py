@@ -1,37 +1,16 @@
-"""The nominal-motion registry entry and the trial placement it is built for."""
+"""The nominal-motion registry entry; the trial placement it is built for is
+:class:`~binomap_core.scenes.region.TrialPlacement`."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-import numpy as np
-from scipy.spatial.transform import Rotation
-
 from binomap_core.models import BimanualPrimitive
 from binomap_core.robot.description import ArmSpec, RobotAdapter
+from binomap_core.scenes.region import TrialPlacement
 
-
-@dataclass(frozen=True)
-class TrialPlacement:
-    """Where a trial puts the object: (x, y) [m] and yaw [rad] relative to the task-frame origin."""
-
-    x: float
-    y: float
-    yaw: float
-
-    def __post_init__(self) -> None:
-        if not all(math.isfinite(v) for v in (self.x, self.y, self.yaw)):
-            raise ValueError("a placement must be finite")
-
-    def matrix(self) -> np.ndarray:
-        """The 4x4 pose of the object's footprint centre on the table, task frame [m]."""
-        T = np.eye(4)
-        T[:3, :3] = Rotation.from_euler("z", self.yaw).as_matrix()
-        T[:3, 3] = (self.x, self.y, 0.0)
-        return T
-
+__all__ = ["HandBuilder", "MotionBuilder", "NominalMotion", "TrialPlacement", "get_nominal_motion"]
 
 MotionBuilder = Callable[[Mapping[str, float], TrialPlacement], BimanualPrimitive]
 HandBuilder = Callable[[Mapping[str, float], TrialPlacement, ArmSpec], BimanualPrimitive]

@@ -1,9 +1,8 @@
-"""The scene file: robot, table, objects with their initial state and pose, placement region,
-physics settings and cameras. Loaded from YAML with errors that name the file, field and line."""
+"""The scene file: robot, table, objects with their initial state and pose, placement region
+(:class:`~binomap_core.scenes.region.PlacementRegion`), physics settings and cameras. Loaded from YAML with errors that name the file, field and line."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +12,7 @@ from binomap_core.io import load_model
 from binomap_core.models.arrays import FloatArray, require_shape
 from binomap_core.models.base import FrozenModel, VersionedFile
 from binomap_core.objects.category import ObjectState
+from binomap_core.scenes.region import PlacementRegion
 from binomap_core.sensing.camera import CameraSpec, default_cameras
 
 
@@ -48,30 +48,6 @@ class PhysicsSettings(FrozenModel):
     timestep_s: float = Field(default=1.0 / 240.0, gt=0.0, le=0.05)
     solver_iterations: int = Field(default=50, ge=1, le=1000)
     gravity_m_s2: float = Field(default=-9.81, allow_inf_nan=False)
-
-
-class PlacementRegion(FrozenModel):
-    """Where randomised trials put objects: an x/y rectangle on the table [m], a yaw range [rad]
-    and the clearance kept between objects' footprints [m]."""
-
-    x_min_m: float
-    x_max_m: float
-    y_min_m: float
-    y_max_m: float
-    yaw_min_rad: float = -math.pi
-    yaw_max_rad: float = math.pi
-    clearance_m: float = Field(default=0.02, ge=0.0)
-
-    @model_validator(mode="after")
-    def _ordered(self) -> PlacementRegion:
-        if self.x_max_m < self.x_min_m or self.y_max_m < self.y_min_m or self.yaw_max_rad < self.yaw_min_rad:
-            raise ValueError("placement region bounds must be ordered (min <= max)")
-        return self
-
-    @property
-    def centre_xy(self) -> np.ndarray:
-        """Middle of the rectangle (2,) [m]."""
-        return np.array([0.5 * (self.x_min_m + self.x_max_m), 0.5 * (self.y_min_m + self.y_max_m)])
 
 
 class SceneObject(FrozenModel):

@@ -1,7 +1,9 @@
 """Registered object-task pairs: skill, object category, initial state and success predicate."""
 
+from binomap_core.scenes.region import PlacementRegion
 from binomap_core.tasks.model import (
-    PlacementRange,
+    NARROW,
+    NARROW_YAWED,
     SettledState,
     TaskPair,
     check_task_pair,
@@ -18,9 +20,11 @@ from binomap_core.tasks.predicates import (
 )
 
 __all__ = [
+    "NARROW",
+    "NARROW_YAWED",
     "FaceGoal",
     "Goal",
-    "PlacementRange",
+    "PlacementRegion",
     "PushGoal",
     "SettledState",
     "TargetGoal",

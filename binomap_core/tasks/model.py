@@ -18,6 +18,7 @@ from binomap_core.models import Arm, SkillCategory
 from binomap_core.models.primitive import HyperValue
 from binomap_core.objects.category import OBJECT_STATES
 from binomap_core.scenes.model import PhysicsSettings
+from binomap_core.scenes.region import PlacementRegion
 from binomap_core.tasks.predicates import Goal, judge_common
 from binomap_core.verifiers import Verdict
 
@@ -70,22 +71,11 @@ class SettledState:
             raise ValueError("peak_force_n must be finite and non-negative")
 
 
-@dataclass(frozen=True)
-class PlacementRange:
-    """Seeded placements of the object: uniform x, y offsets within +-``half_x_m``, +-``half_y_m`` of
-    the task-frame origin [m] and yaw within +-``half_yaw_rad`` [rad]."""
-
-    half_x_m: float = 0.03
-    half_y_m: float = 0.03
-    half_yaw_rad: float = 0.0
-
-    def __post_init__(self) -> None:
-        if min(self.half_x_m, self.half_y_m, self.half_yaw_rad) < 0.0:
-            raise ConfigError("placement half ranges must be non-negative")
-
-
-YAWED = PlacementRange(half_yaw_rad=math.radians(15.0))
-"""Placements of objects whose yaw matters: +-3 cm and +-15 deg."""
+NARROW = PlacementRegion.centred(0.03, 0.03)
+"""The placements of ``binomap bench``'s trials: within +-3 cm of the task-frame origin, yaw 0 (the
+default of a pair)."""
+NARROW_YAWED = PlacementRegion.centred(0.03, 0.03, math.radians(15.0))
+"""``binomap bench``'s placements of an object whose yaw matters: +-3 cm and +-15 deg."""
 
 
 @dataclass(frozen=True)
@@ -100,7 +90,8 @@ class TaskPair:
         category: the object category name.
         initial_state: the object's initial state (one of the category states).
         goal: the pair's own success predicate.
-        placements: the randomised placement range of trials.
+        placements: the region of ``binomap bench``'s trial placements, offsets from the task-frame
+            origin, centred on it (default :data:`NARROW`).
         description: one line for people.
         max_force_n: over-compression bound on the object-arm contact force [N].
         physics: the physics its trials run with (the scenes a benchmark makes for it carry them).
@@ -117,7 +108,7 @@ class TaskPair:
     category: str
     initial_state: str
     goal: Goal
-    placements: PlacementRange = field(default_factory=PlacementRange)
+    placements: PlacementRegion = NARROW
     description: str = ""
     max_force_n: float = DEFAULT_FORCE_BOUND_N
     physics: PhysicsSettings = PAIR_PHYSICS
@@ -134,6 +125,11 @@ class TaskPair:
             raise ConfigError("cooperative pairs have no primary arm; the others need one")
         if self.max_force_n <= 0.0:
             raise ConfigError("max_force_n must be positive")
+        if self.placements.centre_xy.any():
+            raise ConfigError(
+                "a task pair's placements must be centred on the task-frame origin "
+                f"(x, y centre {tuple(self.placements.centre_xy)} m)"
+            )
 
     def hyperparameter_overrides(self) -> dict[str, HyperValue]:
         """The skill hyperparameters this pair overrides (a copy of :attr:`hyperparameters`)."""

@@ -26,10 +26,10 @@ from binomap_core.perception.scene import perceive_scene_object
 from binomap_core.runtime.execution.results import ObjectPose, TrialResult
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.world import WorldLayout
-from binomap_core.scenes.model import PlacementRegion, SceneFile, SceneObject, TableSpec
+from binomap_core.scenes.model import SceneFile, SceneObject, TableSpec
 from binomap_core.skill.adapt import ADAPT_KEY, Level, adapt
 from binomap_core.stages.embodiment import fit_to_fingers
-from binomap_core.tasks.model import PlacementRange, TaskPair, find_task_pair
+from binomap_core.tasks.model import TaskPair, find_task_pair
 from binomap_core.verifiers import Verdict
 from binomap_planners.leads import with_lead
 
@@ -73,19 +73,12 @@ def scene_trial(scene: SceneFile, skill: str, object_name: str | None = None) ->
 
 def trial_scene(pair: TaskPair, size: ResolvedSize, placement: TrialPlacement, robot: str) -> SceneFile:
     """A scene holding the pair's object of ``size`` at ``placement`` on the default table, with
-    the pair's physics, the placement region being the pair's range about the table's centre (so
-    that the task frames agree)."""
+    the pair's physics, the placement region being the pair's :attr:`~TaskPair.placements` moved
+    from the task-frame origin to the table's centre (so that the task frames agree: the pair's
+    regions are centred)."""
     table = TableSpec()
     cx, cy = (float(v) for v in table.centre_xy_m)
-    r: PlacementRange = pair.placements
-    region = PlacementRegion(
-        x_min_m=cx - r.half_x_m,
-        x_max_m=cx + r.half_x_m,
-        y_min_m=cy - r.half_y_m,
-        y_max_m=cy + r.half_y_m,
-        yaw_min_rad=-r.half_yaw_rad,
-        yaw_max_rad=r.half_yaw_rad,
-    )
+    region = pair.placements.shifted(cx, cy)
     obj = SceneObject(
         name=pair.category,
         category=pair.category,

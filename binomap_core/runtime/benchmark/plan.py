@@ -10,7 +10,7 @@ from binomap_core.errors import InputError
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import ResolvedSize, get_category
 from binomap_core.runtime.benchmark.levels import BENCH_LEVELS, BenchLevel
-from binomap_core.runtime.execution.trials import sample_placement, trial_seeds
+from binomap_core.runtime.execution.trials import trial_seeds
 from binomap_core.tasks.model import TaskPair
 
 
@@ -63,6 +63,6 @@ def plan_trials(
         raise InputError("a series needs at least one trial and one size", field="--trials")
     seeds = trial_seeds(seed, trials_per_size * len(sizes))
     return [
-        PlannedTrial(i, s, sizes[i // trials_per_size], sample_placement(pair.placements, s))
+        PlannedTrial(i, s, sizes[i // trials_per_size], pair.placements.sample(s))
         for i, s in enumerate(seeds)
     ]

@@ -13,11 +13,11 @@ import numpy as np
 
 from binomap_core.errors import ConfigError
 from binomap_core.models.outcome import Outcome
-from binomap_core.nominal.model import NominalMotion, TrialPlacement
+from binomap_core.nominal.model import NominalMotion
 from binomap_core.objects import ResolvedSize
 from binomap_core.runtime.execution.results import TrialResult
 from binomap_core.runtime.execution.runner import RolloutRunner, TrialSpec
-from binomap_core.tasks.model import PlacementRange, TaskPair
+from binomap_core.tasks.model import TaskPair
 
 
 def trial_seeds(seed: int, trials: int) -> list[int]:
@@ -26,16 +26,6 @@ def trial_seeds(seed: int, trials: int) -> list[int]:
         raise ConfigError("trials must be >= 1")
     out: list[int] = np.random.SeedSequence(seed).generate_state(trials).tolist()
     return out
-
-
-def sample_placement(placements: PlacementRange, seed: int) -> TrialPlacement:
-    """A uniform placement within the range, from the trial's ``seed``."""
-    u = np.random.default_rng(seed).uniform(-1.0, 1.0, 3)
-    return TrialPlacement(
-        float(u[0] * placements.half_x_m),
-        float(u[1] * placements.half_y_m),
-        float(u[2] * placements.half_yaw_rad),
-    )
 
 
 @dataclass(frozen=True)
@@ -102,7 +92,7 @@ def run_series(
     indices: Iterable[int] = range(trials) if progress is None else progress(range(trials), trials)
     for i in indices:
         size: Mapping[str, float] = sizes[i % len(sizes)].size
-        placement = sample_placement(pair.placements, seeds[i])
+        placement = pair.placements.sample(seeds[i])
         spec = TrialSpec(pair, size, placement, motion.primitive(size, placement, runner.adapter), seeds[i])
         video = None if video_dir is None else video_dir / f"{pair.name}-{runner.adapter.name}-{i:03d}.mp4"
         results.append(runner.run(spec, video))

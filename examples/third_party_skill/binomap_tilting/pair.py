@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from binomap_core.models import SkillCategory
-from binomap_core.tasks import Goal, PlacementRange, SettledState, TaskPair
+from binomap_core.tasks import Goal, PlacementRegion, SettledState, TaskPair
 from binomap_core.verifiers import Verdict
 
 
@@ -37,6 +37,6 @@ TILTING_BOX = TaskPair(
     "box",
     "upright",
     LyingFlatGoal(),
-    PlacementRange(half_yaw_rad=math.radians(10.0)),
+    PlacementRegion.centred(0.03, 0.03, math.radians(10.0)),
     "tilt a standing thin box onto its large face",
 )

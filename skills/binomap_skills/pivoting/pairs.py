@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from binomap_core.models import SkillCategory
-from binomap_core.tasks.model import YAWED, PlacementRange, TaskPair
+from binomap_core.tasks.model import NARROW, NARROW_YAWED, TaskPair
 from binomap_core.tasks.predicates import FaceGoal, UprightGoal
 
 BOWL_ANCHORS = 8
@@ -52,7 +52,7 @@ def task_pairs() -> list[TaskPair]:
             "bowl",
             "inverted",
             UprightGoal(),
-            PlacementRange(),
+            NARROW,
             "flip an upside-down bowl upright",
             hyperparameters={
                 "n_anchors": BOWL_ANCHORS,
@@ -69,7 +69,7 @@ def task_pairs() -> list[TaskPair]:
             "box",
             "face_down",
             FaceGoal(),
-            YAWED,
+            NARROW_YAWED,
             "raise a thin box lying flat to standing on a narrow face",
         ),
         TaskPair(
@@ -80,7 +80,7 @@ def task_pairs() -> list[TaskPair]:
             "bottle",
             "lying",
             UprightGoal(),
-            YAWED,
+            NARROW_YAWED,
             "help a lying bottle up onto its base",
             hyperparameters={"press_m": BOTTLE_PRESS_M},
         ),

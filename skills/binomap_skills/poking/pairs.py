@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from binomap_core.models import SkillCategory
-from binomap_core.tasks.model import YAWED, TaskPair
+from binomap_core.tasks.model import NARROW_YAWED, TaskPair
 from binomap_core.tasks.predicates import UprightGoal
 
 MUG_ARC_SCALE = False
@@ -26,7 +26,7 @@ def task_pairs() -> list[TaskPair]:
             "cup",
             "toppled",
             UprightGoal(),
-            YAWED,
+            NARROW_YAWED,
             "upright a toppled plastic cup by hooking its rim through the mouth with a fingertip",
         ),
         TaskPair(
@@ -37,7 +37,7 @@ def task_pairs() -> list[TaskPair]:
             "mug",
             "toppled",
             UprightGoal(),
-            YAWED,
+            NARROW_YAWED,
             "upright a toppled ceramic mug with a handle",
             hyperparameters={"arc_scale": MUG_ARC_SCALE},
         ),

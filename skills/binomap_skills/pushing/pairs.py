@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from binomap_core.models import SkillCategory
 from binomap_core.scenes.model import PhysicsSettings
-from binomap_core.tasks.model import YAWED, TaskPair
+from binomap_core.tasks.model import NARROW_YAWED, TaskPair
 from binomap_core.tasks.predicates import PushGoal
 
 PUSH_DISTANCE_M = 0.10
@@ -22,7 +22,7 @@ def task_pairs() -> list[TaskPair]:
             "heavy_basket",
             "upright",
             PushGoal((PUSH_DISTANCE_M, 0.0)),
-            YAWED,
+            NARROW_YAWED,
             "push a heavy basket with a loose load a set distance without tipping the load",
             physics=PhysicsSettings(solver_iterations=50),
         ),

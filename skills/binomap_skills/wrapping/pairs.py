@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from binomap_core.models import SkillCategory
 from binomap_core.models.primitive import HyperValue
-from binomap_core.tasks.model import YAWED, PlacementRange, TaskPair
+from binomap_core.tasks.model import NARROW, NARROW_YAWED, TaskPair
 from binomap_core.tasks.predicates import TargetGoal, UprightGoal
 
 BALL_CARRY_XY_M = (0.0, 0.10)
@@ -46,7 +46,7 @@ def task_pairs() -> list[TaskPair]:
             "ball",
             "upright",
             TargetGoal(BALL_CARRY_XY_M),
-            PlacementRange(),
+            NARROW,
             "move a smooth ball by supporting it from both sides and below",
         ),
         TaskPair(
@@ -57,7 +57,7 @@ def task_pairs() -> list[TaskPair]:
             "basket",
             "inverted",
             UprightGoal(),
-            YAWED,
+            NARROW_YAWED,
             "reorient a face-down basket to face-up",
             hyperparameters={"n_anchors": BASKET_ANCHORS, **BASKET_SECTION_RULES},
         ),
