@@ -32,6 +32,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "binomap_core.runtime.cli.nominal_cmd",
     "binomap_core.runtime.cli.execute_cmd",
     "binomap_core.runtime.cli.bench_cmd",
+    "binomap_core.runtime.cli.workspace_cmd",
 )
 """Modules that contribute subcommands, in help order."""
 
