@@ -79,6 +79,19 @@ class PlacementRegion(FrozenModel):
             yaw_max_rad=half_yaw_rad,
         )
 
+    @classmethod
+    def from_bounds(cls, lower: np.ndarray, upper: np.ndarray, clearance_m: float = 0.02) -> PlacementRegion:
+        """The region between corners ``lower`` and ``upper`` (x [m], y [m], yaw [rad]), (3,) each."""
+        return cls(
+            x_min_m=float(lower[0]),
+            x_max_m=float(upper[0]),
+            y_min_m=float(lower[1]),
+            y_max_m=float(upper[1]),
+            yaw_min_rad=float(lower[2]),
+            yaw_max_rad=float(upper[2]),
+            clearance_m=clearance_m,
+        )
+
     @property
     def lower(self) -> np.ndarray:
         """The lower corner (x [m], y [m], yaw [rad]), (3,)."""
@@ -116,15 +129,7 @@ class PlacementRegion(FrozenModel):
         lo, hi = np.maximum(self.lower, other.lower), np.minimum(self.upper, other.upper)
         if (hi < lo).any():
             return None
-        return PlacementRegion(
-            x_min_m=float(lo[0]),
-            x_max_m=float(hi[0]),
-            y_min_m=float(lo[1]),
-            y_max_m=float(hi[1]),
-            yaw_min_rad=float(lo[2]),
-            yaw_max_rad=float(hi[2]),
-            clearance_m=max(self.clearance_m, other.clearance_m),
-        )
+        return PlacementRegion.from_bounds(lo, hi, max(self.clearance_m, other.clearance_m))
 
     def sample(self, seed: int) -> TrialPlacement:
         """A placement drawn uniformly from the region with ``seed``: three uniform numbers u in

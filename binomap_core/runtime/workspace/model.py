@@ -56,8 +56,8 @@ class WorkspaceGrid(FrozenModel):
         """The default grid: +-12 cm every 3 cm, and for an object whose yaw matters
         (:attr:`~binomap_core.objects.category.ObjectCategory.yaw_defined`) yaws -30, 0 and +30 deg.
 
-        Planning one cell costs about 1 s on one core, so this grid takes about 1.5 min (4 min with
-        the yaws); 2 cm steps would take twice as long and stay within one cell of these bounds.
+        Planning one cell costs about 1 s on one core, so this grid (81 cells, 243 with the yaws)
+        takes about 1.5 min (4 min with the yaws); 2 cm steps (169 cells a yaw) would double that.
         """
         return cls(half_yaw_rad=math.radians(30.0), yaw_steps=3) if yaw_defined else cls()
 
@@ -107,15 +107,7 @@ class WorkspaceGrid(FrozenModel):
     def region(self) -> PlacementRegion:
         """The placements the cells cover."""
         lower, upper = self.cell_bounds()
-        lo, hi = lower.min(axis=0), upper.max(axis=0)
-        return PlacementRegion(
-            x_min_m=float(lo[0]),
-            x_max_m=float(hi[0]),
-            y_min_m=float(lo[1]),
-            y_max_m=float(hi[1]),
-            yaw_min_rad=float(lo[2]),
-            yaw_max_rad=float(hi[2]),
-        )
+        return PlacementRegion.from_bounds(lower.min(axis=0), upper.max(axis=0))
 
 
 def _axis(half: float, step: float) -> np.ndarray:
@@ -150,7 +142,9 @@ class EnvironmentRecord(FrozenModel):
 
 
 class Workspace(VersionedFile):
-    """A skill's workspace on one robot (file kind ``workspace``).
+    """A skill's workspace on one robot (file kind ``workspace``): per grid point, whether the
+    trial's planner and the backend's safety layer accept the primitive moved there
+    (:mod:`binomap_core.runtime.workspace.compute`).
 
     Fields:
         pair: the task pair's name.
@@ -158,7 +152,6 @@ class Workspace(VersionedFile):
         primitive_sha256: :func:`primitive_sha256` of the primitive it was computed for.
         grid: the grid.
         cells: one per grid point, in the order of :meth:`WorkspaceGrid.placements`.
-        check: what decided reachability (``plan``: the trial's planner and safety layer).
         seconds_per_cell: mean wall time of one cell's check [s].
         binomap_version: the binomap that computed it.
         environment: where it was computed.
@@ -172,7 +165,6 @@ class Workspace(VersionedFile):
     primitive_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
     grid: WorkspaceGrid
     cells: list[WorkspaceCell]
-    check: str = "plan"
     seconds_per_cell: float = Field(ge=0.0, allow_inf_nan=False)
     binomap_version: str = ""
     environment: EnvironmentRecord
@@ -253,14 +245,8 @@ class Workspace(VersionedFile):
         k = int(rng.choice(len(measures), p=measures / total))
         lower, upper = self.grid.cell_bounds()
         bounds = self.region if within is None else within
-        lo, hi = np.maximum(lower[k], bounds.lower), np.minimum(upper[k], bounds.upper)
-        part = PlacementRegion(
-            x_min_m=float(lo[0]),
-            x_max_m=float(hi[0]),
-            y_min_m=float(lo[1]),
-            y_max_m=float(hi[1]),
-            yaw_min_rad=float(lo[2]),
-            yaw_max_rad=float(hi[2]),
+        part = PlacementRegion.from_bounds(
+            np.maximum(lower[k], bounds.lower), np.minimum(upper[k], bounds.upper)
         )
         return part.sample(int(rng.integers(2**63 - 1)))
 
