@@ -20,6 +20,7 @@ FILE_KINDS: dict[str, str] = {
     "refined_trajectory": "binomap_core.stages.trajectories:RefinedTrajectory",
     "demo": "binomap_core.demo.models:DemoMeta",
     "hand_keypoints": "binomap_core.demo.models:HandKeypoints",
+    "workspace": "binomap_core.runtime.workspace.model:Workspace",
 }
 """File kind -> ``module:Model`` of its pydantic model (a :class:`VersionedFile`)."""
 

@@ -79,7 +79,7 @@ def _workspace(reachable: list[bool], grid: WorkspaceGrid) -> Workspace:
 
 
 def test_the_command_writes_the_workspace_of_the_primitive_and_its_plot(
-    computed: dict[str, Path], designed: BimanualPrimitive
+    computed: dict[str, Path], designed: BimanualPrimitive, capsys: pytest.CaptureFixture[str]
 ) -> None:
     ws = load_workspace(computed["out"])
     assert (ws.kind, ws.pair, ws.robot) == ("workspace", PAIR, "dual_panda")
@@ -90,6 +90,7 @@ def test_the_command_writes_the_workspace_of_the_primitive_and_its_plot(
     assert refused and all(c.outcome in REFUSALS and c.reason for c in refused)
     assert ws.environment.packages["pybullet"] and ws.seconds_per_cell > 0.0
     assert computed["plot"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["validate", str(computed["out"])]) == 0 and "valid workspace" in capsys.readouterr().out
 
 
 def test_samples_stay_in_reachable_cells_inside_the_region() -> None:
