@@ -8,6 +8,7 @@ uninterrupted run's, byte for byte).
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
@@ -19,13 +20,19 @@ from binomap_core.io import load_model, save_model, write_json
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.benchmark.record import primitive_sha256
-from binomap_core.runtime.evaluate.executors import make_executor
-from binomap_core.runtime.evaluate.plan import EvalTrial, Protocol, Sampler, evaluation_region, plan_row
+from binomap_core.runtime.evaluate.executors import Executor, make_executor
+from binomap_core.runtime.evaluate.plan import (
+    EVAL_HALF_XY_M,
+    EvalTrial,
+    Protocol,
+    Sampler,
+    evaluation_region,
+    plan_row,
+)
 from binomap_core.runtime.evaluate.store import RunStore
-from binomap_core.runtime.evaluate.suites import Row, Suite, Variant, get_suite
+from binomap_core.runtime.evaluate.suites import FULL, Row, Suite, Variant, get_suite
 from binomap_core.runtime.evaluate.tables import RowResult, tally, write_tables
 from binomap_core.runtime.evaluate.trial import TrialOutcome, TrialTask, run_trial_task, trial_key
-from binomap_core.runtime.execution.trials import sample_placement
 from binomap_core.tasks.model import get_task_pair
 
 LEARN_ROBOT = "dual_panda"
@@ -158,11 +165,36 @@ class PrimitiveCache:
         return learned
 
 
-def _sampler(settings: EvalSettings, row: Row, cache: PrimitiveCache, folder: Path) -> tuple[Sampler, str]:
-    """The placement sampler of ``row``'s group and a note on it for the tables."""
+def _sampler(
+    settings: EvalSettings, row: Row, cache: PrimitiveCache, folder: Path, executor: Executor, echo: Echo
+) -> tuple[Sampler, str]:
+    """The placement sampler of ``row``'s group and a note on it for the tables. Under the
+    ``workspace`` protocol: uniform over the part of the evaluation region that the robot reaches
+    with the pair's full primitive (its workspace, computed once per primitive and robot, its cells
+    spread over the executor); under ``legacy``, the pair's own range (unused: the plan draws it)."""
+    pair = get_task_pair(row.pair)
+    if settings.protocol is Protocol.LEGACY:
+        r = pair.placements
+        return pair.placements.sample, (
+            f"{row.group}: binomap bench's range, x {100 * r.x_min_m:+.0f}..{100 * r.x_max_m:+.0f} cm, "
+            f"y {100 * r.y_min_m:+.0f}..{100 * r.y_max_m:+.0f} cm, yaw {math.degrees(r.yaw_min_rad):+.0f}..{math.degrees(r.yaw_max_rad):+.0f} deg"
+        )
+    from binomap_core.runtime.workspace import workspace_for, workspace_path
+
     region = evaluation_region(row.pair)
-    note = f"{row.group}: uniform in x, y +-{100 * region.half_x_m:g} cm, yaw +-{region.half_yaw_rad * 57.29578:.0f} deg"
-    return (lambda seed: sample_placement(region, seed)), note
+    full = cache.get(FULL, row.pair)
+    if not workspace_path(folder / "workspaces", row.pair, row.robot).is_file():
+        echo(f"workspace of {row.pair} on {row.robot}: checking the reach of every grid cell ...")
+    workspace = workspace_for(
+        full.primitive, row.pair, row.robot, folder / "workspaces", map_cells=executor.map_unordered
+    )
+    reach = workspace.reachable_fraction(region)
+    refusals = ", ".join(f"{o.value} x{n}" for o, n in workspace.refusals()) or "none"
+    note = (
+        f"{row.group}: uniform over the reachable part ({100 * reach:.0f} %) of x, y +-{100 * EVAL_HALF_XY_M:g} cm, "
+        f"yaw +-{math.degrees(region.yaw_max_rad):.0f} deg (workspace refusals on its grid: {refusals})"
+    )
+    return (lambda seed: workspace.sample(seed, within=region)), note
 
 
 def evaluate(
@@ -190,7 +222,7 @@ def evaluate(
         for row in suite.rows:
             learned = cache.get(row.variant, row.pair)
             if row.group not in samplers:
-                samplers[row.group], notes[row.group] = _sampler(settings, row, cache, out)
+                samplers[row.group], notes[row.group] = _sampler(settings, row, cache, out, executor, echo)
             trials: list[EvalTrial] = plan_row(
                 suite, row, settings.seed, settings.protocol, samplers[row.group], settings.trials
             )

@@ -25,12 +25,12 @@ from enum import StrEnum
 
 import numpy as np
 
-from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import ResolvedSize, get_category
 from binomap_core.runtime.benchmark.plan import bench_sizes
 from binomap_core.runtime.evaluate.suites import Row, Suite
-from binomap_core.runtime.execution.trials import sample_placement, trial_seeds
-from binomap_core.tasks.model import PlacementRange, get_task_pair
+from binomap_core.runtime.execution.trials import trial_seeds
+from binomap_core.scenes.region import PlacementRegion, TrialPlacement
+from binomap_core.tasks.model import get_task_pair
 
 
 class Protocol(StrEnum):
@@ -46,12 +46,12 @@ EVAL_HALF_YAW_RAD = math.radians(30.0)
 """Half range of yaw for categories whose yaw matters [rad]."""
 
 
-def evaluation_region(pair_name: str) -> PlacementRange:
+def evaluation_region(pair_name: str) -> PlacementRegion:
     """The region the ``workspace`` protocol draws placements from, before the workspace restricts
     it to what the robot reaches: +-8 cm by +-8 cm, with +-30 deg of yaw for yaw-defined categories."""
     pair = get_task_pair(pair_name)
     yaw = EVAL_HALF_YAW_RAD if get_category(pair.category).yaw_defined else 0.0
-    return PlacementRange(EVAL_HALF_XY_M, EVAL_HALF_XY_M, yaw)
+    return PlacementRegion.centred(EVAL_HALF_XY_M, EVAL_HALF_XY_M, yaw)
 
 
 def _words(text: str) -> list[int]:
@@ -105,9 +105,6 @@ def plan_row(
     if protocol is Protocol.LEGACY:
         seeds = trial_seeds(base_seed, n)
         pair = get_task_pair(row.pair)
-        return [
-            EvalTrial(i, s, sizes[i // per_size], sample_placement(pair.placements, s))
-            for i, s in enumerate(seeds)
-        ]
+        return [EvalTrial(i, s, sizes[i // per_size], pair.placements.sample(s)) for i, s in enumerate(seeds)]
     seeds = derived_seeds(base_seed, n, suite.name, row.group)
     return [EvalTrial(i, s, sizes[i // per_size], sampler(s)) for i, s in enumerate(seeds)]
