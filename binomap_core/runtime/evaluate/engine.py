@@ -26,6 +26,7 @@ from binomap_core.runtime.evaluate.plan import (
     EvalTrial,
     Protocol,
     Sampler,
+    evaluation_grid,
     evaluation_region,
     plan_row,
 )
@@ -186,14 +187,22 @@ def _sampler(
     if not workspace_path(folder / "workspaces", row.pair, row.robot).is_file():
         echo(f"workspace of {row.pair} on {row.robot}: checking the reach of every grid cell ...")
     workspace = workspace_for(
-        full.primitive, row.pair, row.robot, folder / "workspaces", map_cells=executor.map_unordered
+        full.primitive,
+        row.pair,
+        row.robot,
+        folder / "workspaces",
+        evaluation_grid(row.pair),
+        map_cells=executor.map_unordered,
     )
     reach = workspace.reachable_fraction(region)
     refusals = ", ".join(f"{o.value} x{n}" for o, n in workspace.refusals()) or "none"
     note = (
         f"{row.group}: uniform over the reachable part ({100 * reach:.0f} %) of x, y +-{100 * EVAL_HALF_XY_M:g} cm, "
-        f"yaw +-{math.degrees(region.yaw_max_rad):.0f} deg (workspace refusals on its grid: {refusals})"
+        f"yaw +-{math.degrees(region.yaw_max_rad):.0f} deg (its {len(workspace.cells)}-cell workspace refused: {refusals})"
     )
+    if reach == 0.0:
+        # nothing reachable: draw over the whole region, so that the table shows the refusals
+        return region.sample, note.replace("the reachable part (0 %)", "all (no cell is reachable)")
     return (lambda seed: workspace.sample(seed, within=region)), note
 
 

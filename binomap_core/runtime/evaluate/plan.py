@@ -29,6 +29,7 @@ from binomap_core.objects import ResolvedSize, get_category
 from binomap_core.runtime.benchmark.plan import bench_sizes
 from binomap_core.runtime.evaluate.suites import Row, Suite
 from binomap_core.runtime.execution.trials import trial_seeds
+from binomap_core.runtime.workspace import WorkspaceGrid
 from binomap_core.scenes.region import PlacementRegion, TrialPlacement
 from binomap_core.tasks.model import get_task_pair
 
@@ -52,6 +53,26 @@ def evaluation_region(pair_name: str) -> PlacementRegion:
     pair = get_task_pair(pair_name)
     yaw = EVAL_HALF_YAW_RAD if get_category(pair.category).yaw_defined else 0.0
     return PlacementRegion.centred(EVAL_HALF_XY_M, EVAL_HALF_XY_M, yaw)
+
+
+GRID_STEP_M = 0.04
+"""Spacing of the workspace grid an evaluation checks [m]: 5 x 5 cells over the region (x 3 yaws),
+each planned like a trial (about 1 s), where the default 3 cm grid over +-12 cm costs 3-4 times as
+much."""
+
+
+def evaluation_grid(pair_name: str) -> WorkspaceGrid:
+    """The workspace grid covering :func:`evaluation_region`: cells every 4 cm out to +-8 cm (their
+    bounds reach +-10 cm) and, for yaw-defined categories, yaws -30, 0 and +30 deg."""
+    region = evaluation_region(pair_name)
+    yaw = region.yaw_max_rad
+    return WorkspaceGrid(
+        half_x_m=EVAL_HALF_XY_M,
+        half_y_m=EVAL_HALF_XY_M,
+        step_m=GRID_STEP_M,
+        half_yaw_rad=yaw,
+        yaw_steps=3 if yaw else 1,
+    )
 
 
 def _words(text: str) -> list[int]:
