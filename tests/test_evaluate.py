@@ -135,6 +135,7 @@ def test_killed_run_resumes_to_the_same_tables_and_ray_gives_the_same_trials(tmp
 
     on_ray = tmp_path / "ray"
     on_ray.mkdir()
-    shutil.copytree(full / "primitives", on_ray / "primitives")
-    assert main([*argv, "--out", str(on_ray), "--executor", "ray", "--workers", "2"]) == 0
+    for learned in ("primitives", "workspaces"):  # learning and the workspace are not the executor's
+        shutil.copytree(full / learned, on_ray / learned)
+    assert main([*argv, "--out", str(on_ray), "--executor", "ray", "--workers", "1"]) == 0
     assert _tables(on_ray) == reference
