@@ -50,6 +50,11 @@ class PerceptionRequest:
         table_height_m: height of the table top [m], if known (used by ``geometric``).
         regions: named workspace regions (used by ``geometric``'s ``region:NAME`` rule).
         denoise: apply a masked depth median before back-projection (for noisy depth).
+        occluded: per frame, an (H,W) bool mask of pixels that show something in front of the
+            objects (a demonstrator's hands); every backend leaves them out of the object. Empty:
+            none.
+        anchors: (K,3) world points the queried object is known to touch [m] (a demonstrator's
+            contact points; used by ``geometric``'s ``near`` rule).
     """
 
     frames: Sequence[RGBDFrame]
@@ -58,10 +63,22 @@ class PerceptionRequest:
     table_height_m: float | None = None
     regions: Mapping[str, RegionBox] = field(default_factory=dict)
     denoise: bool = False
+    occluded: Sequence[np.ndarray] = ()
+    anchors: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if not self.frames:
             raise PerceptionError(f"query '{self.query}': no RGB-D frames given")
+        if self.occluded and len(self.occluded) != len(self.frames):
+            raise PerceptionError(
+                f"query '{self.query}': {len(self.occluded)} occlusion masks for {len(self.frames)} frames"
+            )
+
+    def unoccluded(self, masks: Sequence[np.ndarray]) -> list[np.ndarray]:
+        """Each frame's entry of ``masks`` without its :attr:`occluded` pixels."""
+        if not self.occluded:
+            return [np.asarray(m, dtype=bool) for m in masks]
+        return [np.asarray(m, dtype=bool) & ~np.asarray(o, dtype=bool) for m, o in zip(masks, self.occluded, strict=True)]
 
 
 @dataclass(frozen=True)

@@ -26,5 +26,5 @@ class SimBackend(PerceptionBackend):
         else:
             known = ", ".join(sorted(request.labels)) or "none"
             raise PerceptionError(f"query '{request.query}' (sim): no such object (known objects: {known})")
-        masks = [f.segmentation == body for f in request.frames]
+        masks = request.unoccluded([f.segmentation == body for f in request.frames])
         return cloud_from_masks(request.frames, masks, request.query, self.name, request.denoise)

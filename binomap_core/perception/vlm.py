@@ -140,7 +140,7 @@ class VlmBackend(PerceptionBackend):
         """Detect, segment and back-project in every frame; frames without a detection add nothing."""
         if not request.query.strip():
             raise PerceptionError("query '' (vlm): the text query is empty")
-        masks = [self._mask(f, request.query) for f in request.frames]
+        masks = request.unoccluded([self._mask(f, request.query) for f in request.frames])
         if not any(m.any() for m in masks):
             raise PerceptionError(
                 f"query '{request.query}' (vlm): no detection scored {self.score_threshold} or more in any view"
