@@ -111,6 +111,7 @@ def time_learn(pair: str, workers: int = 1) -> None:
     rollouts in ``workers`` processes."""
     from binomap_core.runtime.demo_synth import synthesize
     from binomap_core.runtime.learn import learn
+    from binomap_core.runtime.learn_truth import ground_truth_report
     from binomap_core.runtime.sim_verifier import SimVerifier
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -120,6 +121,7 @@ def time_learn(pair: str, workers: int = 1) -> None:
         result = learn(synth.folder, verifier)
         wall = time.perf_counter() - t0
         verifier.close()
+        truth = ground_truth_report(synth.folder, result)
     steps = result.adjustment.steps
     print(
         json.dumps(
@@ -132,7 +134,7 @@ def time_learn(pair: str, workers: int = 1) -> None:
                 "success": result.adjustment.success,
                 "reasons": [s.reason for s in steps],
                 "timings_s": {k: round(v, 3) for k, v in result.report["timings_s"].items()},
-                "ground_truth": result.report.get("ground_truth"),
+                "ground_truth": truth,
             }
         )
     )

@@ -1,21 +1,29 @@
 """The ground truth a synthetic demo writes beside itself, and the errors measured against it.
 
-It is for measurement only: the pipeline never reads it. The reference is the noise-free human
-contact-point trajectory (the humanised nominal motion, before any perception noise) over the
-contact window ``[t_s, t_e]``, in the demo's world frame (the task frame) [m, xyzw].
+It is for measurement only: learning never reads it. It holds the object instance's size and
+placement, the renderer's object masks (``ground_truth/mask_XXXX.png``, 8-bit, non-zero = the
+object) and the reference trajectory: the noise-free human contact-point trajectory (the humanised
+nominal motion, before any perception noise) over the contact window ``[t_s, t_e]``, in the demo's
+world frame (the task frame) [m, xyzw].
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from pydantic import Field
 
+from binomap_core.demo.images import read_png, write_png
+from binomap_core.demo.models import ObjectPlacement
 from binomap_core.errors import InputError
 from binomap_core.models import ARMS, Arm, PoseTrajectory
 from binomap_core.models.base import FrozenModel, VersionedFile
+
+MASKS_DIR = "ground_truth"
+"""Folder beside ``demo.json`` holding a synthetic demo's object masks."""
 
 
 class HandGap(FrozenModel):
@@ -44,6 +52,10 @@ class DemoGroundTruth(VersionedFile):
     Fields:
         task_pair: the demonstrated task pair.
         size: the object instance's size parameters [m].
+        placement: where the object stands: ``x``, ``y`` [m] of its body origin and ``yaw`` [rad]
+            in the task frame.
+        masks_dir: the folder (beside ``demo.json``) of the renderer's object mask of every frame,
+            ``mask_XXXX.png``; ``None``: no masks.
         robot: the embodiment the nominal motion's TCP conventions are those of.
         t_s, t_e: the contact window [frame index], inclusive.
         left, right: the noise-free human contact-point trajectories over ``[t_s, t_e]``
@@ -54,10 +66,12 @@ class DemoGroundTruth(VersionedFile):
     """
 
     KIND = "demo_ground_truth"
-    SCHEMA_VERSION = 1
+    SCHEMA_VERSION = 2
 
     task_pair: str
     size: dict[str, float]
+    placement: ObjectPlacement
+    masks_dir: str | None = MASKS_DIR
     robot: str
     t_s: int = Field(ge=0)
     t_e: int = Field(ge=0)
@@ -69,6 +83,27 @@ class DemoGroundTruth(VersionedFile):
     def arm(self, name: Arm) -> PoseTrajectory | None:
         """The truth of arm ``name`` (``None`` if idle)."""
         return self.left if name == "left" else self.right
+
+    def mask(self, folder: str | Path, index: int) -> np.ndarray:
+        """(H,W) bool, the object's pixels in frame ``index`` of the demo in ``folder``.
+
+        Raises:
+            InputError: the ground truth has no masks, or the mask is missing or unreadable.
+        """
+        if self.masks_dir is None:
+            raise InputError("the ground truth has no object masks", field="masks_dir")
+        return np.asarray(read_png(mask_path(folder, self.masks_dir, index), index) > 0)
+
+
+def mask_path(folder: str | Path, masks_dir: str, index: int) -> Path:
+    """The ground-truth object mask of frame ``index`` of the demo in ``folder``."""
+    return Path(folder) / masks_dir / f"mask_{index:04d}.png"
+
+
+def write_masks(folder: str | Path, masks_dir: str, masks: list[np.ndarray]) -> None:
+    """Write every frame's (H,W) bool object mask into ``folder/masks_dir``."""
+    for i, mask in enumerate(masks):
+        write_png(mask_path(folder, masks_dir, i), np.asarray(mask, dtype=np.uint8) * 255, force=True)
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ FRAMES_DIR = "frames"
 
 
 def frame_path(folder: Path, stream: str, index: int) -> Path:
-    """The path of frame ``index`` of ``stream`` (``rgb``, ``depth`` or ``mask``)."""
+    """The path of frame ``index`` of ``stream`` (``rgb`` or ``depth``)."""
     return folder / FRAMES_DIR / f"{stream}_{index:04d}.png"
 
 
@@ -52,20 +52,9 @@ class Demo:
         depth[raw == 0] = np.nan
         return depth
 
-    def mask(self, index: int) -> np.ndarray:
-        """(H,W) bool object mask of frame ``index``.
-
-        Raises:
-            InputError: the demo has no masks.
-        """
-        if not self.meta.has_masks:
-            raise InputError("the demo has no masks (has_masks is false)", path=self.folder / DEMO_FILE)
-        return np.asarray(read_png(frame_path(self.folder, "mask", index), index) > 0)
-
 
 def _check_frames(folder: Path, meta: DemoMeta) -> None:
     intr = meta.camera.intrinsics
-    streams = ["rgb", "depth"] + (["mask"] if meta.has_masks else [])
     for i in range(meta.n_frames):
         rgb = png_header(frame_path(folder, "rgb", i), i)
         if (rgb.width, rgb.height) != (intr.width, intr.height):
@@ -75,15 +64,13 @@ def _check_frames(folder: Path, meta: DemoMeta) -> None:
                 path=frame_path(folder, "rgb", i),
                 index=i,
             )
-        for stream in streams[1:]:
-            head = png_header(frame_path(folder, stream, i), i)
-            if (head.width, head.height) != (rgb.width, rgb.height):
-                raise InputError(
-                    f"frame {i}: {stream} is {head.width}x{head.height} px but RGB is {rgb.width}x{rgb.height}",
-                    path=frame_path(folder, stream, i),
-                    index=i,
-                )
         depth = png_header(frame_path(folder, "depth", i), i)
+        if (depth.width, depth.height) != (rgb.width, rgb.height):
+            raise InputError(
+                f"frame {i}: depth is {depth.width}x{depth.height} px but RGB is {rgb.width}x{rgb.height}",
+                path=frame_path(folder, "depth", i),
+                index=i,
+            )
         if depth.bit_depth != 16 or depth.color_type != 0:
             raise InputError(
                 f"frame {i}: depth must be a 16-bit greyscale PNG (got {depth.bit_depth}-bit, colour type "
@@ -118,7 +105,7 @@ def load_demo(folder: str | Path, tracker: HandTracker | None = None) -> Demo:
 
     Raises:
         InputError: naming the file (and frame) of: a malformed ``demo.json`` (e.g. ``t_s >= t_e``), a
-            missing or malformed frame, depth or mask not matching the RGB size, NaN joints, all
+            missing or malformed frame, depth not matching the RGB size, NaN joints, all
             frames invalid, one hand missing throughout a bimanual skill, or an unknown ``tracker``.
     """
     root = Path(folder)

@@ -2,8 +2,9 @@
 
 A folder holds ``demo.json`` (:class:`DemoMeta`), ``frames/rgb_XXXX.png`` (8-bit colour),
 ``frames/depth_XXXX.png`` (16-bit, depth along the optical axis in ``depth_unit_m``, 0 = no
-reading), optionally ``frames/mask_XXXX.png`` (8-bit, non-zero = the queried object) and the hand
-joints file (:class:`HandKeypoints`, JSON or NPZ). See ``docs/demo-format.md``.
+reading) and the hand joints file (:class:`HandKeypoints`, JSON or NPZ): what a recording holds.
+A synthetic demo's truth (the object's size, placement and masks) is kept apart, in its ground
+truth (:mod:`binomap_core.demo.ground_truth`). See ``docs/demo-format.md``.
 """
 
 from __future__ import annotations
@@ -57,7 +58,8 @@ class Camera(FrozenModel):
 
 
 class ObjectPlacement(FrozenModel):
-    """Where an object stands on the table: ``x``, ``y`` [m] and ``yaw`` [rad] in the task frame."""
+    """Where an object stands on the table: ``x``, ``y`` [m] of its body origin and ``yaw`` [rad],
+    in the task frame."""
 
     x: float = Field(allow_inf_nan=False)
     y: float = Field(allow_inf_nan=False)
@@ -76,22 +78,18 @@ class DemoMeta(VersionedFile):
         depth_unit_m: one depth PNG unit [m] (0.001: millimetres).
         hands_file: the hand joints file beside ``demo.json`` (``.json`` or ``.npz``).
         tracker: the hand tracker plugin that reads ``hands_file``.
-        has_masks: whether ``frames/mask_XXXX.png`` exist.
         active_hands: the hands the skill uses; both for a bimanual skill.
-        t_s, t_e: optional first and last contact frame [frame index], inclusive.
-        ground_truth_file: a synthetic demo's ground truth, for measurement only; the pipeline
-            never reads it.
-        object_category: the manipulated object's category, if known (a registered category name;
-            the ``sim`` verifier spawns it).
-        object_size: the object instance's size parameters [m], if known.
-        object_placement: where the object stands during the demo, if known: ``x``, ``y`` [m] and
-            ``yaw`` [rad] in the task frame. A simulated robot uses it to see o_base with its own
-            cameras and to recreate the scene for verification, as a real robot looks at the real
-            object left at the demonstration location.
+        t_s, t_e: optional first and last contact frame [frame index], inclusive (annotated).
+        ground_truth_file: a synthetic demo's ground truth, for measurement only; learning never
+            reads it.
+        object_category: the manipulated object's category, if known (a registered category name).
+
+    Version 1 also carried the synthetic object's size, placement and masks; it is refused with
+    a message to re-synthesise the demo.
     """
 
     KIND = "demo"
-    SCHEMA_VERSION = 1
+    SCHEMA_VERSION = 2
 
     skill: str = Field(min_length=1)
     object_query: str = Field(min_length=1)
@@ -101,14 +99,23 @@ class DemoMeta(VersionedFile):
     depth_unit_m: float = Field(default=0.001, gt=0.0, allow_inf_nan=False)
     hands_file: str = "hands.json"
     tracker: str = "keypoints"
-    has_masks: bool = False
     active_hands: list[Handedness] = Field(default_factory=lambda: list(_BOTH_HANDS), min_length=1)
     t_s: int | None = Field(default=None, ge=0)
     t_e: int | None = Field(default=None, ge=0)
     ground_truth_file: str | None = None
     object_category: str | None = None
-    object_size: dict[str, float] = Field(default_factory=dict)
-    object_placement: ObjectPlacement | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _not_version_1(cls, data: object) -> object:
+        if isinstance(data, dict) and data.get("schema_version") == 1:
+            raise ValueError(
+                "demo.json is schema_version 1, which carried a synthetic demo's ground truth "
+                "(object_size, object_placement, masks) that learning must not read: re-synthesise it "
+                "with binomap demo synth (a recorded demo: drop those fields and has_masks, and set "
+                "schema_version to 2)"
+            )
+        return data
 
     @field_validator("active_hands")
     @classmethod

@@ -26,7 +26,6 @@ def write_demo(
     hands: HandKeypoints,
     rgb: Sequence[np.ndarray],
     depth_m: Sequence[np.ndarray],
-    masks: Sequence[np.ndarray] | None = None,
     *,
     force: bool = False,
 ) -> Path:
@@ -34,32 +33,27 @@ def write_demo(
 
     Args:
         folder: the demo folder to create.
-        meta: the demo metadata (``hands_file`` must end in ``.json``; ``has_masks`` must match).
+        meta: the demo metadata (``hands_file`` must end in ``.json``).
         hands: per-frame hands.
         rgb: n_frames (H,W,3) uint8 images.
         depth_m: n_frames (H,W) depth images [m] (NaN: no reading).
-        masks: n_frames (H,W) bool object masks, or ``None``.
         force: overwrite an existing ``demo.json``.
 
     Raises:
         OutputExistsError: the folder holds a demo already and ``force`` is false.
-        ValueError: the frame counts or ``has_masks`` do not match ``meta``.
+        ValueError: the frame counts do not match ``meta``.
     """
     root = Path(folder)
     if (root / DEMO_FILE).exists() and not force:
         raise OutputExistsError(root / DEMO_FILE)
-    counts = {len(rgb), len(depth_m), len(hands.frames)} | ({len(masks)} if masks is not None else set())
+    counts = {len(rgb), len(depth_m), len(hands.frames)}
     if counts != {meta.n_frames}:
         raise ValueError(f"every stream needs n_frames={meta.n_frames} frames, got {sorted(counts)}")
-    if (masks is not None) != meta.has_masks:
-        raise ValueError("masks must be given exactly when meta.has_masks is true")
     if not meta.hands_file.endswith(".json"):
         raise ValueError("write_demo writes JSON joints: hands_file must end in .json")
     for i in range(meta.n_frames):
         write_png(frame_path(root, "rgb", i), rgb[i], force=True)
         write_png(frame_path(root, "depth", i), depth_to_png(depth_m[i], meta.depth_unit_m), force=True)
-        if masks is not None:
-            write_png(frame_path(root, "mask", i), masks[i].astype(np.uint8) * 255, force=True)
     save_model(hands, root / meta.hands_file, force=True)
     save_model(meta, root / DEMO_FILE, force=True)
     return root

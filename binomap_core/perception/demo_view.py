@@ -22,7 +22,7 @@ import numpy as np
 from binomap_core.demo.loader import Demo
 from binomap_core.demo.models import Camera, HandObservation
 from binomap_core.errors import ConfigError, InputError
-from binomap_core.perception.base import PerceptionRequest
+from binomap_core.perception.base import PerceptionRequest, PerceptionResult
 from binomap_core.sensing import BACKGROUND, CameraExtrinsics, CameraIntrinsics, CameraSpec, RGBDFrame
 from binomap_core.stages.extract import back_project
 from binomap_core.stages.hand_pose import contact_point
@@ -207,3 +207,17 @@ def demo_request(view: DemoView, backend: str, object_query: str) -> PerceptionR
     return PerceptionRequest(
         [view.frame], query, table_height_m=0.0, occluded=[view.occluded], anchors=view.anchors
     )
+
+
+def segment_view(view: DemoView, backend: str, object_query: str) -> PerceptionResult:
+    """The manipulated object in ``view`` segmented by perception ``backend`` (:func:`demo_request`).
+
+    Raises:
+        InputError: ``backend`` is ``sim``.
+        PerceptionError: the backend finds no object.
+        UnknownPluginError: no such backend.
+    """
+    from binomap_core.perception import get_backend
+
+    found = get_backend(backend)
+    return found.perceive(demo_request(view, backend, object_query))

@@ -49,12 +49,14 @@ class SceneNoise:
 
 @dataclass(frozen=True)
 class SyntheticDemo:
-    """A written synthetic demo: its folder, the contact window [frame] and each hand's truth."""
+    """A written synthetic demo: its folder, the contact window [frame], each hand's truth and the
+    ball's pixels (H,W) bool (the hands not drawn)."""
 
     folder: Path
     t_s: int
     t_e: int
     truth: dict[Arm, PoseTrajectory]
+    ball_mask: np.ndarray
 
 
 def look_at(eye: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -138,7 +140,7 @@ def build_demo(
     R_wc, t_wc = T[:3, :3].T, -T[:3, :3].T @ T[:3, 3]
     outliers = set(rng.choice(n_frames, size=noise.outlier_frames, replace=False).tolist())
     swaps = set(rng.choice(n_frames, size=noise.swap_frames, replace=False).tolist())
-    frames, depths, rgbs, masks = [], [], [], []
+    frames, depths, rgbs = [], [], []
     vv, uu = np.mgrid[0:height, 0:width]
     for i in range(n_frames):
         depth = scene.copy()
@@ -172,18 +174,16 @@ def build_demo(
         rgb = np.full((height, width, 3), 150, dtype=np.uint8)
         rgb[ball] = (200, 40, 40)
         rgbs.append(rgb)
-        masks.append(ball)
     meta = DemoMeta(
         skill="wrapping",
         object_query="red ball",
         fps=30.0,
         n_frames=n_frames,
         camera=Camera(intrinsics=intr, camera_to_world=T),
-        has_masks=True,
         t_s=t_s if with_window else None,
         t_e=t_e if with_window else None,
     )
-    root = write_demo(folder, meta, HandKeypoints(frames=frames), rgbs, depths, masks, force=True)
+    root = write_demo(folder, meta, HandKeypoints(frames=frames), rgbs, depths, force=True)
     times = np.arange(n_frames) / 30.0
     truth = {
         arm: PoseTrajectory(
@@ -191,4 +191,4 @@ def build_demo(
         )
         for arm, (pos, rot) in motion.items()
     }
-    return SyntheticDemo(root, t_s, t_e, truth)
+    return SyntheticDemo(root, t_s, t_e, truth, ball)

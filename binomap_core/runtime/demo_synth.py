@@ -18,8 +18,10 @@ that render, with the hands drawn over it (discs at the joints at their depth). 
 gets its own depth noise and dropouts (:class:`~binomap_core.sensing.noise.DepthNoise`). The
 tracker's output models WiLoR: 2D joints with pixel jitter, non-metric 3D joints with noise,
 confidences, occasional left/right mislabels, missed detections and outlier frames whose contact
-pixel reads a far wall. The noise-free human contact trajectories are written beside the demo
-(``ground_truth.json``), for measurement only.
+pixel reads a far wall. What a recording would not hold (the object's size and placement, the
+renderer's object masks and the noise-free human contact trajectories) is written beside the demo
+as its ground truth (``ground_truth.json`` and ``ground_truth/mask_XXXX.png``), for measurement
+only: learning reads neither.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from scipy.interpolate import PchipInterpolator
 from scipy.spatial.transform import Rotation, Slerp
 
 from binomap_core import plugins
-from binomap_core.demo.ground_truth import DemoGroundTruth, HandGap
+from binomap_core.demo.ground_truth import MASKS_DIR, DemoGroundTruth, HandGap, write_masks
 from binomap_core.demo.models import (
     Camera,
     DemoMeta,
@@ -446,6 +448,8 @@ def synthesize(
     truth = DemoGroundTruth(
         task_pair=pair.name,
         size=resolved,
+        placement=ObjectPlacement(x=placement.x, y=placement.y, yaw=placement.yaw),
+        masks_dir=MASKS_DIR,
         robot=robot,
         t_s=human.t_s,
         t_e=human.t_e,
@@ -466,16 +470,14 @@ def synthesize(
         fps=s.fps,
         n_frames=len(times),
         camera=camera,
-        has_masks=True,
         active_hands=active,
         t_s=human.t_s if s.annotate_window else None,
         t_e=human.t_e if s.annotate_window else None,
         ground_truth_file=GROUND_TRUTH_FILE,
         object_category=pair.category,
-        object_size=resolved,
-        object_placement=ObjectPlacement(x=placement.x, y=placement.y, yaw=placement.yaw),
     )
-    write_demo(root, meta, HandKeypoints(frames=frames), rgbs, depths, masks, force=True)
+    write_demo(root, meta, HandKeypoints(frames=frames), rgbs, depths, force=True)
+    write_masks(root, MASKS_DIR, masks)
     save_model(truth, root / GROUND_TRUTH_FILE, force=True)
     return SynthResult(root, truth, nominal)
 

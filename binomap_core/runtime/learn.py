@@ -1,10 +1,13 @@
 """``binomap learn``: a demo folder -> stage 1 -> stage 2 smoothing -> contact adjustment -> primitive.
 
-The skill's settings come from the registered skill (its contact rule and settings); the object
-category and size from the demo (``object_category`` / ``object_size``) unless given; the object
-cloud o_base (task frame) is stored in the primitive as ``base_cloud`` for stage 3. When the demo
-holds a synthetic ground truth, the report measures the raw (stage 1) and refined (stage 2
-smoothing, before the contact adjustment) trajectories against it, for measurement only.
+Only what a demonstration holds is read (:mod:`binomap_core.runtime.demo_object`): the frames, the
+camera, the hands, the skill, the object category (the demo's ``object_category`` unless given)
+and the annotated window. The object is segmented at t_s, its size and placement are estimated
+from that view (a given size replaces the estimate), and o_base (task frame) is stored in the
+primitive as ``base_cloud`` for stage 3; the estimates are its ``base_object.size`` and
+``provenance.stage_settings["base_placement"]``, from which the ``sim`` verifier recreates the
+object: a digital twin, never the truth. A synthetic demo's ground truth is not opened here; the
+CLI measures against it afterwards (:mod:`binomap_core.runtime.learn_truth`).
 """
 
 from __future__ import annotations
@@ -18,23 +21,27 @@ from typing import Any
 import numpy as np
 
 from binomap_core import plugins
-from binomap_core.demo.ground_truth import DemoGroundTruth, trajectory_errors
 from binomap_core.demo.loader import DEMO_FILE, load_demo
-from binomap_core.demo.models import ObjectPlacement
-from binomap_core.errors import InputError
-from binomap_core.geometry.cloud import measure_geometry, voxel_downsample
-from binomap_core.io import load_model
-from binomap_core.models import ARMS, Arm, BimanualPrimitive, Pose, Provenance, SkillCategory, other_arm
+from binomap_core.errors import ConfigError, InputError
+from binomap_core.geometry.cloud import measure_geometry
+from binomap_core.models import Arm, BimanualPrimitive, Pose, Provenance, SkillCategory, other_arm
 from binomap_core.models.arrays import as_float_array
 from binomap_core.models.primitive import HyperValue
 from binomap_core.objects import get_category
-from binomap_core.perception.measure import TableWorld
+from binomap_core.perception.instance_fit import FitSettings, InstanceEstimate
+from binomap_core.runtime.demo_object import (
+    BASE_CLOUDS,
+    BaseCloud,
+    estimate_instance,
+    extract_demo,
+    twin_cloud,
+)
 from binomap_core.stages.contact import (
     AdjustmentResult,
     adjust_contact,
 )
 from binomap_core.stages.embodiment import surface_offset
-from binomap_core.stages.extract import ExtractSettings, extract
+from binomap_core.stages.extract import ExtractSettings
 from binomap_core.stages.refine import RefineResult, RefineSettings, refine
 from binomap_core.stages.trajectories import CoarseTrajectory
 from binomap_core.tasks.model import find_task_pair
@@ -51,10 +58,6 @@ IDLE_HAND_FRAME = np.column_stack([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0,
 jaws closing along task x [-]."""
 
 
-BASE_CLOUD_VOXEL_M = 0.003
-"""Voxel size o_base is thinned to before it is stored in the primitive [m]."""
-
-
 @dataclass(frozen=True)
 class LearnSettings:
     """Settings of ``learn``.
@@ -65,21 +68,32 @@ class LearnSettings:
             (``n_anchors``, ``smooth_pose``... of
             :class:`~binomap_core.stages.refine.RefineSettings`) and contact adjustment
             (``max_iterations``, ``d1_m``...).
-        seed: seed passed to the verifier.
-        perceive_base: when the demo records the object's placement, take o_base from the robot's
-            own two fused cameras there (as the paper does at deployment) rather than from the
-            demo's single view, which sees one side of the object and misplaces its far surfaces.
+        seed: seed passed to the verifier (and to the twin's camera noise).
+        perception: the perception backend that segments the object at t_s.
+        base_cloud: o_base: ``completed`` (the fitted instance at the estimated placement as the
+            robot's two cameras see it) or ``segmented`` (the demo's single view, one side of the
+            object only); see :mod:`binomap_core.runtime.demo_object`.
+        fit: the size and placement fit.
     """
 
     extract: ExtractSettings = field(default_factory=ExtractSettings)
     hyperparameters: Mapping[str, HyperValue] = field(default_factory=dict)
     seed: int = 0
-    perceive_base: bool = True
+    perception: str = "geometric"
+    base_cloud: BaseCloud = "completed"
+    fit: FitSettings = field(default_factory=FitSettings)
+
+    def __post_init__(self) -> None:
+        if self.base_cloud not in BASE_CLOUDS:
+            raise ConfigError(
+                f"unknown base cloud '{self.base_cloud}'", field="base_cloud", choices=BASE_CLOUDS
+            )
 
 
 @dataclass(frozen=True)
 class LearnResult:
-    """What ``learn`` produced: the primitive, the intermediate trajectories and the report.
+    """What ``learn`` produced: the primitive, the intermediate trajectories, the object's estimate
+    and the report.
 
     ``smoothed`` is the primitive after stage 2's smoothing and before the contact adjustment
     (what the ``adjust_contact`` ablation executes).
@@ -90,6 +104,7 @@ class LearnResult:
     coarse: CoarseTrajectory
     refined: RefineResult
     adjustment: AdjustmentResult
+    estimate: InstanceEstimate
     report: dict[str, Any]
 
 
@@ -124,12 +139,14 @@ def learn(
         verifier: judges each contact-adjustment candidate.
         robot: the robot embodiment the verifier runs.
         category: the object category (default: the demo's ``object_category``).
-        size: the object's instance name or size parameters [m] (default: the demo's
-            ``object_size``, else the base instance).
-        settings: stage settings, hyperparameter overrides and seed.
+        size: the object's instance name or size parameters [m], when known (default: estimated
+            from the demo's view of it).
+        settings: stage settings, hyperparameter overrides, perception and seed.
 
     Raises:
-        InputError: the demo names no object category and none is given, or has no object cloud.
+        InputError: the demo names no object category and none is given, or the perception
+            backend is ``sim``.
+        PerceptionError: the object is not found in the frame at t_s, or too little of it.
         ConfigError: a hyperparameter override names no hyperparameter of the skill, or has the
             wrong type or range.
         UnknownPluginError: the skill, category or task pair is not registered.
@@ -148,25 +165,27 @@ def learn(
             path=demo.folder / DEMO_FILE,
             field="object_category",
         )
-    resolved = get_category(category).resolve_size(size or meta.object_size or "base").size
+    given = None if size is None else get_category(category).resolve_size(size).size
     pair = find_task_pair(skill.name, category)
     hyper = skill.hyperparameter_values({**pair.hyperparameter_overrides(), **s.hyperparameters})
     smoothing = skill.refine_settings(hyper)
     rule, contact = skill.contact_rule(hyper), skill.contact_settings(hyper)
     tic = time.perf_counter()
-    coarse = extract(demo, s.extract)
+    coarse, seen = extract_demo(demo, s.extract, s.perception)
     timings["stage1_extract"] = time.perf_counter() - tic
-    if coarse.object_cloud is None:
-        raise InputError(
-            "the demo has no object cloud (no masks)", path=demo.folder / DEMO_FILE, field="has_masks"
-        )
+    tic = time.perf_counter()
+    estimate = estimate_instance(seen, category, pair.initial_state, s.fit)
+    resolved = given or estimate.size
+    placement = estimate.placement
+    cloud = (
+        twin_cloud(category, resolved, placement, pair.initial_state, s.seed)
+        if s.base_cloud == "completed"
+        else seen.cloud
+    )
+    timings["object_estimate"] = time.perf_counter() - tic
     tic = time.perf_counter()
     refined = refine(coarse, smoothing)
     timings["stage2_smooth"] = time.perf_counter() - tic
-    cloud = coarse.object_cloud
-    placement = meta.object_placement
-    if s.perceive_base and placement is not None:
-        cloud = perceive_base_cloud(category, resolved, placement, pair.initial_state, s.seed)
     arms = refined.refined.arms()
     starts = {a: refined.refined.arm(a).positions[0] for a in arms}  # type: ignore[union-attr]
     if len(arms) == 2:
@@ -195,9 +214,15 @@ def learn(
                     k: v for k, v in vars(s.extract).items() if isinstance(v, bool | int | float | str)
                 },
                 "refine": smoothing.as_hyperparameters(),
-                "base_placement": placement.model_dump()
-                if placement is not None
-                else {"x": float(geometry.centroid[0]), "y": float(geometry.centroid[1]), "yaw": 0.0},
+                "perception": {
+                    "backend": s.perception,
+                    "frame": seen.view.index,
+                    "base_cloud": s.base_cloud,
+                    "size": "given" if given else "estimated",
+                    "fit_score": estimate.score,
+                    "fit_depth_rms_m": estimate.depth_rms_m,
+                },
+                "base_placement": placement.model_dump(),
             },
         ),
     ).model_copy(update={"hyperparameters": hyper, "base_cloud": as_float_array(cloud)})
@@ -229,43 +254,22 @@ def learn(
             "t_s": coarse.t_s,
             "t_e": coarse.t_e,
         },
+        "object": {
+            "category": category,
+            "perception": s.perception,
+            "segmented_frame": seen.view.index,
+            "segmented_points": len(seen.cloud),
+            "base_cloud": s.base_cloud,
+            "estimated_size": estimate.size,
+            "size": resolved,
+            "placement": placement.model_dump(),
+            "fit_score": estimate.score,
+            "fit_depth_rms_m": estimate.depth_rms_m,
+        },
         "refine": {arm: rep.as_dict() for arm, rep in refined.reports.items()},
         "timings_s": timings,
     }
-    truth = _ground_truth(demo.folder, meta.ground_truth_file)
-    if truth is not None:
-        report["ground_truth"] = {
-            "raw": trajectory_errors(truth, {a: coarse.arm(a) for a in ARMS}).as_dict(),
-            "refined": trajectory_errors(truth, {a: refined.refined.arm(a) for a in ARMS}).as_dict(),
-        }
-    return LearnResult(adjustment.primitive, base, coarse, refined, adjustment, report)
-
-
-def perceive_base_cloud(
-    category: str, size: Mapping[str, float], placement: ObjectPlacement, state: str, seed: int = 0
-) -> np.ndarray:
-    """o_base as the robot's two fused default cameras see it (sim perception), task frame [m].
-
-    The instance is placed in its ``state`` (the task pair's initial state) at the demo's ``placement`` (``x``, ``y`` [m], ``yaw`` [rad];
-    table top at z = 0), settled, rendered by both cameras and segmented. The demo's single view
-    sees one side of the object only, which misplaces the far surfaces that Eq. 4 measures to.
-    """
-    cat = get_category(category)
-    with TableWorld() as world:
-        centre = np.asarray(world.table.centre_xy_m, dtype=np.float64)
-        at = (float(centre[0] + placement.x), float(centre[1] + placement.y))
-        spawned = world.spawn(cat, size, at, yaw_rad=placement.yaw, state=state)
-        world.settle(spawned)
-        cloud = world.object_cloud(spawned.body_id, world.cameras_for(cat, size, at), seed=seed)
-        origin = np.array([centre[0], centre[1], world.table.top_height_m])
-    return voxel_downsample(cloud - origin, BASE_CLOUD_VOXEL_M)
-
-
-def _ground_truth(folder: Path, name: str | None) -> DemoGroundTruth | None:
-    """The synthetic demo's ground truth, for the report only (``None`` when absent)."""
-    if name is None or not (folder / name).is_file():
-        return None
-    return load_model(DemoGroundTruth, folder / name)
+    return LearnResult(adjustment.primitive, base, coarse, refined, adjustment, estimate, report)
 
 
 def skill_settings(skill: str | None, category: str | None = None) -> RefineSettings:

@@ -6,9 +6,10 @@ away from the base object's centroid) and, at the end, out the same way and then
 held the object from the side lets go before it rises), then runs
 the trial through :class:`~binomap_core.runtime.execution.runner.RolloutRunner`, in a
 :class:`~binomap_core.runtime.world.World` holding the task pair's object in its initial state (with
-the pair's physics), judged by the pair's success predicate. The object's size comes from
-``base_object.size`` (the category's base instance when empty) and its placement from the
-primitive's provenance (``stage_settings["base_placement"]``: x, y [m], yaw [rad]) or, without
+the pair's physics), judged by the pair's success predicate. The object is a digital twin of the
+demonstrated one, built from what learning estimated, never from a synthetic demo's truth: its
+size from ``base_object.size`` (the category's base instance when empty) and its placement from
+the primitive's provenance (``stage_settings["base_placement"]``: x, y [m], yaw [rad]) or, without
 it, from the base object's centroid at yaw 0.
 
 With ``workers`` > 1 the placements' rollouts run in a pool of spawned processes, ``workers`` at a

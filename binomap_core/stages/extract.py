@@ -5,10 +5,11 @@ from the scene depth with a neighbourhood median and outlier rejection (depth bo
 box) - the "map points" component; without it the tracker's own 3D is used. The orientation is
 Algorithm 1 with v_z negated for the left hand. Hands are assigned by temporal continuity in the
 image, never by the tracker's label, and the handedness used by Algorithm 1 is the assigned one;
-frames whose orientation jumps are rejected. The clip is trimmed to ``[t_s, t_e]``, or to the
-window from the first frame in which a hand is within ``contact_distance_m`` of the object cloud
-o_base to the last such frame or, for two hands, the last frame in which they still hold the
-object between them at their initial distance.
+frames whose orientation jumps are rejected. The clip is trimmed to the annotated ``[t_s, t_e]``,
+or to the window from the first frame in which a hand is within ``contact_distance_m`` of the
+object cloud o_base to the last such frame or, for two hands, the last frame in which they still
+hold the object between them at their initial distance. o_base comes from a perception backend
+(the caller's ``object_cloud``): stage 1 reads only the frames, the camera and the hands.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from binomap_core.stages.hand_pose import contact_point, hand_rotation
 from binomap_core.stages.trajectories import CoarseTrajectory
 
 ObjectCloudFn = Callable[[Demo], np.ndarray]
-"""Gives o_base (N,3) [m, world frame] of a demo, e.g. from a perception backend."""
+"""Gives o_base (N,3) [m, world frame] of a demo, e.g. segmented by a perception backend."""
 
 
 @dataclass(frozen=True)
@@ -50,8 +51,6 @@ class ExtractSettings:
         contact_distance_m: a hand closer than this to o_base is in contact (window detection) [m].
         grip_tolerance_m: for two hands, contact lasts while their distance stays within this of
             its value at t_s, even once the object has left o_base (window detection) [m].
-        cloud_frame: frame whose mask gives o_base, before the hands occlude the object [-].
-        cloud_max_points: o_base is subsampled (evenly, deterministically) to this many points.
     """
 
     map_points: bool = True
@@ -67,8 +66,6 @@ class ExtractSettings:
     orientation_half_window: int = 4
     contact_distance_m: float = 0.03
     grip_tolerance_m: float = 0.01
-    cloud_frame: int = 0
-    cloud_max_points: int = 4000
 
     def __post_init__(self) -> None:
         if not 0.0 < self.depth_min_m < self.depth_max_m:
@@ -77,8 +74,8 @@ class ExtractSettings:
             raise ConfigError("workspace_min must be below workspace_max on every axis")
         if self.depth_half_window_px < 0 or not 0.0 < self.min_depth_fraction <= 1.0:
             raise ConfigError("depth_half_window_px >= 0 and 0 < min_depth_fraction <= 1 are required")
-        if self.gate_px <= 0.0 or self.contact_distance_m <= 0.0 or self.cloud_max_points < 1:
-            raise ConfigError("gate_px, contact_distance_m and cloud_max_points must be positive")
+        if self.gate_px <= 0.0 or self.contact_distance_m <= 0.0:
+            raise ConfigError("gate_px and contact_distance_m must be positive")
 
 
 def back_project(demo: Demo, uv: np.ndarray, depth_m: np.ndarray) -> np.ndarray:
@@ -90,21 +87,6 @@ def back_project(demo: Demo, uv: np.ndarray, depth_m: np.ndarray) -> np.ndarray:
     T = demo.meta.camera.camera_to_world
     world: np.ndarray = cam @ T[:3, :3].T + T[:3, 3]
     return world
-
-
-def mask_cloud(demo: Demo, frame: int = 0, max_points: int = 4000) -> np.ndarray:
-    """o_base from the demo's stored mask of ``frame``: masked pixels with depth, back-projected.
-
-    Raises:
-        PerceptionError: the mask holds no pixel with a depth reading.
-    """
-    depth = demo.depth_m(frame)
-    v, u = np.nonzero(demo.mask(frame) & np.isfinite(depth))
-    if u.size == 0:
-        raise PerceptionError(f"frame {frame}: the object mask holds no pixel with depth ({demo.folder})")
-    stride = max(1, int(np.ceil(u.size / max_points)))
-    u, v = u[::stride], v[::stride]
-    return back_project(demo, np.stack([u, v], axis=1).astype(np.float64), depth[v, u])
 
 
 @dataclass(frozen=True)
@@ -294,8 +276,8 @@ def extract(
     Args:
         demo: a loaded demo.
         settings: stage 1 settings.
-        object_cloud: o_base (N,3) [m], or a function giving it (a perception backend); default:
-            back-projected from the demo's stored mask of ``settings.cloud_frame`` if it has masks.
+        object_cloud: o_base (N,3) [m], or a function giving it (a perception backend); without it
+            the window must be annotated (``t_s``, ``t_e``) and the result has no object cloud.
 
     Raises:
         InputError: an active hand has fewer than 2 valid frames in the window, or the window
@@ -306,10 +288,8 @@ def extract(
     meta = demo.meta
     if callable(object_cloud):
         cloud: np.ndarray | None = np.asarray(object_cloud(demo), dtype=np.float64)
-    elif object_cloud is not None:
-        cloud = np.asarray(object_cloud, dtype=np.float64)
     else:
-        cloud = mask_cloud(demo, s.cloud_frame, s.cloud_max_points) if meta.has_masks else None
+        cloud = None if object_cloud is None else np.asarray(object_cloud, dtype=np.float64)
     assigned = _assign_all(demo, s)
     with ThreadPoolExecutor(max_workers=2) as pool:  # PNG decoding releases the GIL
         per_frame = list(pool.map(lambda i: _frame_samples(demo, i, assigned[i], s), range(meta.n_frames)))

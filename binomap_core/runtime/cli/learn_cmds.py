@@ -43,10 +43,13 @@ def _coarse_result(coarse: CoarseTrajectory, seconds: float) -> CommandResult:
 
 def _extract(args: argparse.Namespace) -> CommandResult:
     from binomap_core.demo.loader import load_demo
-    from binomap_core.stages.extract import ExtractSettings, extract
+    from binomap_core.runtime.demo_object import extract_demo
+    from binomap_core.stages.extract import ExtractSettings
 
     start = time.perf_counter()
-    coarse = extract(load_demo(args.demo), ExtractSettings(map_points=not args.no_map_points))
+    coarse, _ = extract_demo(
+        load_demo(args.demo), ExtractSettings(map_points=not args.no_map_points), args.perception
+    )
     return _coarse_result(coarse, time.perf_counter() - start)
 
 
@@ -115,6 +118,7 @@ class _Progress(ContactVerifier):
 def _learn(args: argparse.Namespace) -> CommandResult:
     from binomap_core.runtime.cli.objects_cmd import parse_size
     from binomap_core.runtime.learn import LearnSettings, learn
+    from binomap_core.runtime.learn_truth import ground_truth_report
     from binomap_core.runtime.sim_verifier import SimVerifier
     from binomap_core.stages.plots import plot_refinement
 
@@ -143,7 +147,12 @@ def _learn(args: argparse.Namespace) -> CommandResult:
             robot=args.robot,
             category=args.object,
             size=None if args.size is None else parse_size(args.size),
-            settings=LearnSettings(hyperparameters=hyper, seed=args.seed),
+            settings=LearnSettings(
+                hyperparameters=hyper,
+                seed=args.seed,
+                perception=args.perception,
+                base_cloud=args.base_cloud,
+            ),
         )
     finally:
         close = getattr(inner, "close", None)
@@ -153,6 +162,9 @@ def _learn(args: argparse.Namespace) -> CommandResult:
         **result.report,
         "files": {"primitive": str(args.out), "report": str(report_path), "plot": str(plot_path)},
     }
+    truth = ground_truth_report(args.demo, result)
+    if truth is not None:
+        report["ground_truth"] = truth
 
     def write_out(path: Path, force: bool) -> None:
         save_model(result.primitive, path, force=force)
@@ -166,14 +178,25 @@ def _learn(args: argparse.Namespace) -> CommandResult:
         f"{len(steps)} iteration(s) (d_k = {steps[-1].distance_m * 1000:.2f} mm, s_k = {steps[-1].scale:.3f}); "
         f"{report['timings_s']['total']:.1f} s"
     )
-    if "ground_truth" in report:
-        gt = report["ground_truth"]
+    if truth is not None:
+        place = truth["object"]["placement_error"]
+        sizes = ", ".join(f"{k} {v * 1000:+.1f}" for k, v in truth["object"]["size_error_m"].items())
         text += (
-            f"\nvs ground truth: raw {gt['raw']['position_rmse_m'] * 1000:.1f} mm / "
-            f"{gt['raw']['orientation_rmse_deg']:.1f} deg, refined {gt['refined']['position_rmse_m'] * 1000:.1f} mm / "
-            f"{gt['refined']['orientation_rmse_deg']:.1f} deg"
+            f"\nvs ground truth: raw {truth['raw']['position_rmse_m'] * 1000:.1f} mm / "
+            f"{truth['raw']['orientation_rmse_deg']:.1f} deg, refined "
+            f"{truth['refined']['position_rmse_m'] * 1000:.1f} mm / {truth['refined']['orientation_rmse_deg']:.1f} deg;"
+            f" object size {sizes} mm, placement {place['x_m'] * 1000:+.1f}, {place['y_m'] * 1000:+.1f} mm,"
+            f" {place['yaw_deg']:+.1f} deg"
         )
     return CommandResult(report, text, write_out=write_out, exit_code=0 if result.adjustment.success else 1)
+
+
+def _perception_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--perception",
+        default="geometric",
+        help="perception backend that segments the object at t_s: geometric (default) or vlm",
+    )
 
 
 def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -181,6 +204,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p = sub.add_parser("extract", help="stage 1: a demo folder -> coarse trajectory")
     p.add_argument("demo", type=Path, help="the demo folder (holding demo.json)")
     p.add_argument("--no-map-points", action="store_true", help="ablation: use the tracker's 3D, not depth")
+    _perception_option(p)
     add_output_options(p, "write the coarse trajectory (JSON) here")
     p.set_defaults(handler=_extract)
 
@@ -213,7 +237,18 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     )
     p.add_argument("--verifier", default="sim", help="contact verifier plugin: sim (default) or manual")
     p.add_argument("--object", help="object category (default: the demo's object_category)")
-    p.add_argument("--size", help="instance name or k=v,... size parameters [m] (default: the demo's)")
+    p.add_argument(
+        "--size",
+        help="instance name or k=v,... size parameters [m], when known (default: estimated from the demo)",
+    )
+    _perception_option(p)
+    p.add_argument(
+        "--base-cloud",
+        choices=("completed", "segmented"),
+        default="completed",
+        help="o_base: the fitted instance as the robot's cameras see it (completed, default) or the "
+        "demo's single view (segmented)",
+    )
     p.add_argument(
         "--max-iterations", type=int, help="k_max of the contact adjustment (default: the skill's)"
     )
