@@ -41,10 +41,21 @@ def test_loads_and_validates(small_demo: SyntheticDemo) -> None:
     assert demo.meta.n_frames == 40 and len(demo.hands.frames) == 40
     assert demo.depth_m(0).shape == (240, 320)
     assert demo.rgb(0).shape == (240, 320, 3)
-    assert demo.mask(0).any()
+    assert not (small_demo.folder / "frames" / "mask_0000.png").exists()
     result = files.validate_path(small_demo.folder)
     assert result.kind == "demo"
     assert main(["validate", str(small_demo.folder)]) == 0
+
+
+def test_a_version_1_demo_is_refused_with_what_to_do(small_demo: SyntheticDemo, tmp_path: Path) -> None:
+    folder = _copy(small_demo, tmp_path)
+    meta = json.loads((folder / "demo.json").read_text())
+    meta.update(schema_version=1, has_masks=True, object_size={"radius": 0.06})
+    (folder / "demo.json").write_text(json.dumps(meta))
+    with pytest.raises(InputError, match="re-synthesise it with binomap demo synth") as err:
+        load_demo(folder)
+    assert err.value.path == str(folder / "demo.json")
+    assert main(["validate", str(folder)]) == 2
 
 
 def test_keypoints_tracker_is_registered() -> None:

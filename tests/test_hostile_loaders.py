@@ -93,7 +93,7 @@ FRAME_DAMAGE = st.sampled_from(["delete", "truncate", "junk", "folder", "resize"
 
 
 @EXAMPLES
-@given(damage=FRAME_DAMAGE, stream=st.sampled_from(["rgb", "depth", "mask"]), frame=st.integers(0, 7))
+@given(damage=FRAME_DAMAGE, stream=st.sampled_from(["rgb", "depth"]), frame=st.integers(0, 7))
 def test_demo_frames_hostile(tmp_path: Path, damage: str, stream: str, frame: int) -> None:
     import cv2
 
@@ -115,7 +115,7 @@ def test_demo_frames_hostile(tmp_path: Path, damage: str, stream: str, frame: in
         cv2.imwrite(str(path), np.zeros((24, 32), dtype=np.uint8))
     with pytest.raises(BinomapError) as info:
         demo = load_demo(folder)
-        demo.rgb(frame), demo.depth_m(frame), demo.mask(frame)  # decoding is lazy
+        demo.rgb(frame), demo.depth_m(frame)  # decoding is lazy
     assert path.name in str(info.value) or "frames" in str(info.value)
 
 

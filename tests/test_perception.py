@@ -11,6 +11,7 @@ from binomap_core import plugins
 from binomap_core.errors import ModelMissingError, PerceptionError
 from binomap_core.objects import get_category
 from binomap_core.perception import PerceptionRequest, RegionBox, get_backend
+from binomap_core.perception.geometric import GeometricBackend
 from binomap_core.perception.measure import TableWorld
 from binomap_core.perception.vlm import VlmBackend
 from binomap_core.sensing import back_project, render_all
@@ -156,3 +157,42 @@ def test_vlm_plumbing_with_tiny_random_models(tiny_models, two_objects):
             [back_project(f.depth_m, f.camera, m).points for f, m in zip(frames, res.masks, strict=True)]
         )
         assert np.array_equal(res.cloud, expected) and res.backend == "vlm"
+
+
+def _strip(frame, labels, name):  # type: ignore[no-untyped-def]
+    """(H,W) a vertical band of columns across the middle of object ``name`` in ``frame``."""
+    cols = np.nonzero(frame.segmentation == labels[name])[1]
+    mid = int(np.median(cols))
+    band = np.zeros(frame.depth_m.shape, dtype=bool)
+    band[:, mid - 6 : mid + 6] = True
+    return band
+
+
+def test_geometric_near_rule_picks_the_cluster_the_anchors_touch(two_objects):
+    frames, labels, _ = two_objects
+    for name in ("cup", "box"):
+        truth = np.vstack(
+            [back_project(f.depth_m, f.camera, f.segmentation == labels[name]).points for f in frames]
+        )
+        touch = truth[np.argmax(truth[:, 2])] + [0.0, 0.0, 0.01]  # a hand just above its top
+        res = get_backend("geometric").perceive(PerceptionRequest(frames, "near", anchors=touch[None]))
+        assert np.linalg.norm(res.cloud.mean(axis=0) - truth.mean(axis=0)) < 0.01, name
+    with pytest.raises(PerceptionError, match="no anchor points"):
+        get_backend("geometric").perceive(PerceptionRequest(frames, "near"))
+
+
+def test_occluded_pixels_are_left_out_and_a_split_object_stays_whole(two_objects):
+    frames, labels, _ = two_objects
+    occluded = [_strip(f, labels, "box") for f in frames]
+    box_px = [f.segmentation == labels["box"] for f in frames]
+    res = get_backend("sim").perceive(PerceptionRequest(frames, "box", labels=labels, occluded=occluded))
+    assert not any((m & o).any() for m, o in zip(res.masks, occluded, strict=True))
+    request = PerceptionRequest(frames, "largest", occluded=occluded)
+    whole = get_backend("geometric").perceive(request)
+    assert not any((m & o).any() for m, o in zip(whole.masks, occluded, strict=True))
+    visible = sum(int((b & ~o).sum()) for b, o in zip(box_px, occluded, strict=True))
+    assert sum(int((m & b).sum()) for m, b in zip(whole.masks, box_px, strict=True)) > 0.8 * visible
+    split = GeometricBackend(join_m=0.0).perceive(request)  # not joined: one side of the box only
+    assert sum(int(m.sum()) for m in split.masks) < 0.7 * sum(int(m.sum()) for m in whole.masks)
+    with pytest.raises(PerceptionError, match="1 occlusion masks for 2 frames"):
+        PerceptionRequest(frames, "largest", occluded=occluded[:1])

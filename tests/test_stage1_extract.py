@@ -11,11 +11,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from binomap_core.demo.loader import load_demo
+from binomap_core.errors import InputError
 from binomap_core.io import load_model
 from binomap_core.models import PoseTrajectory
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.demo_builder import SceneNoise, SyntheticDemo, build_demo
-from binomap_core.stages.extract import ExtractSettings, extract, mask_cloud
+from binomap_core.runtime.demo_object import extract_demo, segment_demo_object
+from binomap_core.stages.extract import ExtractSettings, extract
 from binomap_core.stages.hand_pose import canonical_hand_joints, contact_point, hand_rotation
 from binomap_core.stages.trajectories import CoarseTrajectory
 
@@ -87,15 +89,20 @@ def test_without_map_points_the_non_metric_3d_is_far_off(demo120: SyntheticDemo)
 def test_window_detected_from_object_distance(tmp_path: Path) -> None:
     demo = build_demo(tmp_path / "nowin", n_frames=60, seed=2, with_window=False)
     # the synthetic hands hold 8 mm off the ball and approach slowly: 15 mm separates contact
-    coarse = extract(load_demo(demo.folder), ExtractSettings(contact_distance_m=0.015))
+    coarse, seen = extract_demo(load_demo(demo.folder), ExtractSettings(contact_distance_m=0.015))
     assert coarse.object_cloud is not None and len(coarse.object_cloud) > 100
     assert abs(coarse.t_s * 30.0 - demo.t_s) <= 3 and abs(coarse.t_e * 30.0 - demo.t_e) <= 3
+    assert seen.view.index == round(coarse.t_s * 30.0)  # o_base is segmented at the detected t_s
+    with pytest.raises(InputError, match="no object cloud"):
+        extract(load_demo(demo.folder))  # stage 1 alone reads no object: the window must be given
 
 
-def test_mask_cloud_lies_on_the_ball(demo120: SyntheticDemo) -> None:
-    cloud = mask_cloud(load_demo(demo120.folder))
-    radius = np.linalg.norm(cloud - [0.0, 0.0, 0.06], axis=1)
-    assert np.median(np.abs(radius - 0.06)) < 0.003
+def test_segmented_cloud_lies_on_the_ball_without_the_hands(demo120: SyntheticDemo) -> None:
+    seen = segment_demo_object(load_demo(demo120.folder), demo120.t_s)
+    radius = np.linalg.norm(seen.cloud - [0.0, 0.0, 0.06], axis=1)
+    assert np.median(np.abs(radius - 0.06)) < 0.003 and np.abs(radius - 0.06).max() < 0.01
+    assert not (seen.mask & seen.view.occluded).any()  # the hands' pixels are left out
+    assert (seen.mask & demo120.ball_mask).sum() >= 0.7 * demo120.ball_mask.sum()
 
 
 def test_single_arm_demo(demo120: SyntheticDemo, tmp_path: Path) -> None:

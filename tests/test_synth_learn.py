@@ -2,23 +2,30 @@
 
 from __future__ import annotations
 
+import builtins
+import io
 import json
-from collections.abc import Mapping
+import os
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any
 
+import cv2
 import numpy as np
 import pytest
 
 from binomap_core import plugins
-from binomap_core.demo.ground_truth import trajectory_errors
+from binomap_core.demo.ground_truth import MASKS_DIR, trajectory_errors
 from binomap_core.demo.loader import load_demo
 from binomap_core.io import load_model
 from binomap_core.models import BimanualPrimitive, PoseTrajectory
 from binomap_core.nominal.model import NominalMotion, TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
+from binomap_core.runtime.benchmark.learning import UnverifiedContact
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.demo_synth import SynthResult, synthesize
-from binomap_core.runtime.learn import skill_settings
+from binomap_core.runtime.learn import learn, skill_settings
+from binomap_core.runtime.learn_truth import ground_truth_report
 from binomap_core.runtime.sim_verifier import SimVerifier, base_placement
 from binomap_core.stages.extract import extract
 from binomap_core.stages.refine import refine
@@ -51,7 +58,12 @@ def test_synth_extract_refine_meets_the_accuracy_targets(
 def test_synth_writes_the_gap_and_noise_it_claims(synth_demos: dict[str, SynthResult]) -> None:
     synth = synth_demos["wrapping-ball"]
     demo = load_demo(synth.folder)
-    assert demo.meta.object_category == "ball" and demo.meta.has_masks
+    assert demo.meta.object_category == "ball"
+    written = json.loads((synth.folder / "demo.json").read_text())
+    assert not {"object_size", "object_placement", "has_masks"} & set(written)  # a recording's fields only
+    assert synth.truth.size == {"radius": 0.09} and synth.truth.placement.x == 0.0
+    assert synth.truth.mask(synth.folder, demo.meta.t_s).sum() > 1000
+    assert not (synth.folder / "frames" / "mask_0000.png").exists()
     assert demo.meta.t_s == synth.truth.t_s and 0 < synth.truth.t_s < synth.truth.t_e < demo.meta.n_frames - 1
     for gap in synth.truth.gaps.values():
         assert 0.006 <= abs(gap.along_line_m) <= 0.015
@@ -105,6 +117,41 @@ def test_idle_hand_of_a_single_arm_skill(tmp_path: Path) -> None:
     refined = refine(coarse).refined
     err = trajectory_errors(synth.truth, {"right": refined.right})
     assert err.position_rmse_m <= 0.003 and err.orientation_rmse_deg <= 5.0
+
+
+def test_learn_never_opens_the_ground_truth(
+    synth_demos: dict[str, SynthResult], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    folder = synth_demos["wrapping-ball"].folder.resolve()
+    truth = (folder / "ground_truth.json", folder / MASKS_DIR)
+    opened: list[Path] = []
+
+    def spy(real: Callable[..., Any]) -> Callable[..., Any]:
+        def wrapped(file: Any, *args: Any, **kwargs: Any) -> Any:
+            if isinstance(file, str | bytes | os.PathLike):
+                opened.append(Path(os.fsdecode(file)).resolve())
+            return real(file, *args, **kwargs)
+
+        return wrapped
+
+    real_path_open = Path.open
+
+    def path_open(self: Path, *args: Any, **kwargs: Any) -> Any:
+        opened.append(self.resolve())
+        return real_path_open(self, *args, **kwargs)
+
+    for module, name in ((builtins, "open"), (io, "open"), (os, "open"), (cv2, "imread"), (np, "load")):
+        monkeypatch.setattr(module, name, spy(getattr(module, name)))
+    monkeypatch.setattr(Path, "open", path_open)
+
+    def read_truth() -> list[Path]:
+        return [p for p in opened if any(p == t or t in p.parents for t in truth)]
+
+    result = learn(folder, UnverifiedContact())
+    assert any(p.name == "demo.json" for p in opened) and any(p.name.startswith("depth_") for p in opened)
+    assert read_truth() == [], "learn opened the ground truth"
+    assert ground_truth_report(folder, result) is not None
+    assert read_truth(), "the spies see the ground truth opened"
 
 
 def test_lead_in_and_out_wrap_the_candidate(synth_demos: dict[str, SynthResult]) -> None:

@@ -110,7 +110,7 @@ class DemoMeta(VersionedFile):
     def _not_version_1(cls, data: object) -> object:
         if isinstance(data, dict) and data.get("schema_version") == 1:
             raise ValueError(
-                "demo.json is schema_version 1, which carried a synthetic demo's ground truth "
+                "schema_version 1 carried a synthetic demo's ground truth "
                 "(object_size, object_placement, masks) that learning must not read: re-synthesise it "
                 "with binomap demo synth (a recorded demo: drop those fields and has_masks, and set "
                 "schema_version to 2)"

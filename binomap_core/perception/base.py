@@ -78,7 +78,10 @@ class PerceptionRequest:
         """Each frame's entry of ``masks`` without its :attr:`occluded` pixels."""
         if not self.occluded:
             return [np.asarray(m, dtype=bool) for m in masks]
-        return [np.asarray(m, dtype=bool) & ~np.asarray(o, dtype=bool) for m, o in zip(masks, self.occluded, strict=True)]
+        return [
+            np.asarray(m, dtype=bool) & ~np.asarray(o, dtype=bool)
+            for m, o in zip(masks, self.occluded, strict=True)
+        ]
 
 
 @dataclass(frozen=True)

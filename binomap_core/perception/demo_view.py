@@ -3,9 +3,9 @@
 A demo's frame is handed to the backend as an :class:`~binomap_core.sensing.RGBDFrame` in the
 sensing camera model (square pixels, principal point at the image centre: the demo's depth is
 resampled into it when its intrinsics differ). At the first contact frame t_s the demonstrator's
-hands touch the object, so the pixels their tracked 2-D joints cover (the bones drawn as thick
-lines and the palm filled, widened by a margin) are marked occluded and left out, and the hands'
-contact points (the thumb-tip/index-tip midpoints lifted with the frame's depth) are the anchors
+hands touch the object, so the pixels their tracked 2-D joints and contact points cover (a disc
+a finger wide and a margin more at each, and the palm filled) are marked occluded and left out,
+and the hands' contact points (the thumb-tip/index-tip midpoints lifted with the frame's depth) are the anchors
 that ``geometric``'s ``near`` rule picks the object cluster by. A real recording's forearm is not
 tracked: it stays in the scene as a cluster of its own, farther from the contact points than the
 object.
@@ -27,11 +27,6 @@ from binomap_core.sensing import BACKGROUND, CameraExtrinsics, CameraIntrinsics,
 from binomap_core.stages.extract import back_project
 from binomap_core.stages.hand_pose import contact_point
 
-HAND_BONES: tuple[tuple[int, int], ...] = tuple(
-    (0 if k == 0 else base + k - 1, base + k) for base in (1, 5, 9, 13, 17) for k in range(4)
-)
-"""The 20 bones of a 21-joint hand (OpenPose/MediaPipe order): wrist to each finger's first joint,
-then along the finger."""
 PALM_JOINTS = (0, 1, 5, 9, 13, 17)
 """The wrist and each finger's base joint: the palm's outline."""
 CONTACT_HALF_WINDOW_PX = 3
@@ -46,7 +41,7 @@ class HandMaskSettings:
     """How much of the image a tracked hand covers.
 
     Fields:
-        finger_width_m: width of a finger (a bone drawn as a line this thick) [m].
+        finger_width_m: width of a finger: the diameter of the disc drawn at each joint [m].
         margin_m: extra border around the hand, for the tracker's joint error and the edge pixels
             whose depth mixes hand and object [m].
         min_confidence: detections below this confidence are ignored [-].
@@ -55,7 +50,6 @@ class HandMaskSettings:
     finger_width_m: float = 0.02
     margin_m: float = 0.008
     min_confidence: float = 0.3
-    palm: bool = True
 
     def __post_init__(self) -> None:
         if self.finger_width_m <= 0.0 or self.margin_m < 0.0:
@@ -135,11 +129,10 @@ def hand_mask(
         if depth is None:
             continue
         radius = max(1, round(fy * (0.5 * settings.finger_width_m + settings.margin_m) / depth))
-        pts = np.round(uv).astype(np.int32)
+        pts = np.round(np.vstack([uv, contact_point(uv)])).astype(np.int32)
         for joint in pts:
             cv2.circle(mask, (int(joint[0]), int(joint[1])), radius, 1, -1)
-        if settings.palm:
-            cv2.fillConvexPoly(mask, cv2.convexHull(pts[list(PALM_JOINTS)]), 1)
+        cv2.fillConvexPoly(mask, cv2.convexHull(pts[list(PALM_JOINTS)]), 1)
     return mask.astype(bool)
 
 

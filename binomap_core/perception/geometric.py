@@ -4,6 +4,7 @@ request's anchor points, e.g. the hands touching the object) or ``region:NAME``.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,7 +129,7 @@ class GeometricBackend(PerceptionBackend):
             rim = cv2.dilate(regions.astype(np.float32), np.ones((5, 5), np.uint8)).astype(np.int64)
             for region in range(1, count):
                 touching = np.unique(labels[(rim == region) & (labels >= 0)])
-                for a, b in zip(touching[:-1], touching[1:], strict=True):
+                for a, b in itertools.pairwise(touching):
                     near, _ = trees[a].query(clusters[b].points, distance_upper_bound=self.join_m)
                     if np.isfinite(near).any():
                         parent[root(int(b))] = root(int(a))

@@ -1,33 +1,38 @@
-"""Estimating an object's size parameters and placement from one RGB-D view of it (render and compare).
+"""Estimating an object's size parameters and placement from RGB-D views of it (render and compare).
 
 The category and its initial state are known; its size and where it stands are not. A candidate
 instance is the category's pieces at some size, spawned in the state at (x, y, yaw) on the table
-(:meth:`~binomap_core.objects.ObjectCategory.spawn_pose_matrix`, table top at z = 0), drawn into
-the view's camera as a depth image (surface points splatted into a z-buffer). It is scored against
-the observed depth:
+(the spawn convention of :meth:`~binomap_core.objects.ObjectCategory.spawn_pose_matrix`, table top
+at z = 0), drawn into each view's camera as a depth image: points on its surface, those facing the
+camera, splatted into a z-buffer (companion bodies, such as a heavy basket's load, only hide what
+is behind them). A candidate is scored against what the camera saw:
 
-- on the object's pixels, the truncated squared depth difference (pixels the candidate does not
-  cover count as the truncation);
-- pixels where the candidate would stand in front of what the camera saw through free space (the
-  table around the object) count as misses, relative to the object's pixel count;
-- pixels the view cannot judge (occluded by the hands, no reading, or showing something else
-  above the table, which may be an unseen part of the object) are left out, as is the band just
-  above the table that the segmentation drops.
+- the truncated squared distances from the seen object points to the drawn ones, and from the
+  drawn ones to the seen ones (both relative to the truncation's), so that a candidate reaching a
+  little past the object's outline costs as much as one falling short of it;
+- each pixel where the candidate stands in front of what the camera saw through free space (the
+  table around the object) is a miss, counted relative to the object's pixels;
+- pixels the view cannot judge are left out: occluded by the hands, without a reading, showing
+  something else above the table (it may be a part of the object the segmentation split off), the
+  band just above the table that the segmentation drops, and surfaces seen at a grazing angle,
+  where a sub-pixel difference in outline is a centimetre in depth; misses are not counted in a
+  guard band along the outline.
 
-The search runs in two steps. First the base instance's surface is scaled along its body axes
-(one scale across a body of revolution) and posed, from several yaws; a weak prior pulls each
-scale to 1, so that an axis the view cannot see keeps the base instance's proportion. The size
-parameters are then the least-squares fit of the instance's body extents to the scaled ones, a weak
-prior holding parameters that barely change them (a wall) at the base values, and the pose is
-refined with that instance's own pieces. A yaw that the view cannot tell apart from another (a
-toppled cup's mouth and bottom look alike from the side) is resolved towards ``prefer_yaw_rad``,
-the orientation the task is set out in.
+The search, Nelder-Mead on every second pixel first and then on all: the base instance's surface
+is posed from four yaws (the seen footprint's long side against the instance's), then scaled along
+its body axes (one scale across a body of revolution) with its pose, a weak prior pulling each scale
+to 1 so that an axis the views cannot see keeps the base instance's proportion. The size parameters
+are the least-squares fit of the instance's body extents to the scaled ones (a weak prior holding
+parameters that barely change them, such as a wall, at the base values), and the pose is refined
+with that instance's own pieces. Poses whose scores tie (a toppled cup's mouth and bottom look
+alike from the side) are resolved towards ``prefer_yaw_rad``, the orientation the task is set out
+in.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,7 +68,7 @@ class FitSettings:
     """Settings of :func:`fit_instance`.
 
     Fields:
-        truncation_m: depth differences are truncated here [m].
+        truncation_m: distances between seen and drawn points are truncated here [m].
         free_tolerance_m: a candidate pixel this far or more in front of the observed free-space
             depth is a miss [m].
         visible_tolerance_m: a surface point within this of its pixel's nearest is visible [m].
@@ -71,8 +76,8 @@ class FitSettings:
         min_incidence_cos: surfaces seen at a grazing angle, whose cosine between the viewing ray
             and the normal is below this, are not matched on either side (they only occlude):
             there a sub-pixel difference in outline is a centimetre in depth [-].
-        spacing_px: surface points are spaced this fraction of a pixel's footprint at the object
-            [px].
+        spacing_px: surface points are spaced this many pixel footprints at the object's depth
+            apart (gaps inside a drawn surface are filled) [px].
         scale_prior: weight of each body-axis scale's squared log in the first step [-].
         size_prior: weight of each size parameter's squared log-ratio to the base instance in the
             extents fit [-].
@@ -96,10 +101,15 @@ class FitSettings:
     def __post_init__(self) -> None:
         if min(self.truncation_m, self.free_tolerance_m, self.visible_tolerance_m, self.spacing_px) <= 0.0:
             raise ConfigError("the fit's tolerances and spacing must be positive")
-        if min(self.scale_prior, self.size_prior, self.tie_tolerance, self.min_height_m) < 0.0:
-            raise ConfigError("the fit's priors, tie tolerance and table band must be non-negative")
+        if min(self.scale_prior, self.size_prior, self.tie_tolerance, self.min_height_m) < 0.0 or not (
+            0.0 <= self.min_incidence_cos < 1.0
+        ):
+            raise ConfigError(
+                "the fit's priors, tie tolerance and table band must be non-negative, "
+                "min_incidence_cos in [0, 1)"
+            )
         if min(self.pose_evaluations, self.size_evaluations) < 20:
-            raise ConfigError("the fit needs at least 10 evaluations")
+            raise ConfigError("each search of the fit needs at least 20 evaluations")
 
 
 @dataclass(frozen=True)
@@ -123,14 +133,15 @@ class ObjectView:
     ) -> ObjectView:
         """The view of a segmented frame: pixels other than the object's that are occluded, have no
         reading or show something higher than ``min_height_m`` above the table (z = 0) cannot be
-        judged; the rest show free space."""
+        judged, nor can the object's own pixels in that band above the table (a segmentation drops
+        them with the table); the rest show free space."""
         depth = np.asarray(depth_m, dtype=np.float64)
         seen = back_project(depth, camera)
         above = np.zeros(depth.shape, dtype=bool)
         above[seen.pixels[:, 0], seen.pixels[:, 1]] = seen.points[:, 2] > min_height_m
         mask = np.asarray(object_mask, dtype=bool)
-        unknown = ~mask & (np.asarray(occluded, dtype=bool) | (depth <= 0.0) | above)
-        return cls(camera, depth, mask, unknown)
+        unknown = (~mask & (np.asarray(occluded, dtype=bool) | (depth <= 0.0) | above)) | (mask & ~above)
+        return cls(camera, depth, mask & above, unknown)
 
     def object_points(self) -> np.ndarray:
         """(N,3) the object's pixels back-projected, task frame [m]."""
@@ -163,7 +174,9 @@ class _Body:
 
     def __init__(self, category: ObjectCategory, size: Mapping[str, float], spacing_m: float) -> None:
         own, own_n = pieces_surface(category.pieces(dict(size)), spacing_m)
-        more, more_n = pieces_surface([q for c in category.companion_pieces(dict(size)) for q in c], spacing_m)
+        more, more_n = pieces_surface(
+            [q for c in category.companion_pieces(dict(size)) for q in c], spacing_m
+        )
         self.points = np.vstack([own, more])
         self.normals = np.vstack([own_n, more_n])
         self.companion = np.r_[np.zeros(len(own), dtype=bool), np.ones(len(more), dtype=bool)]
@@ -176,30 +189,42 @@ def _pose(points: np.ndarray, state: str, yaw: float, x: float, y: float) -> tup
     return R, np.array([x, y, -float((points @ R[2]).min())])
 
 
+def _difference(points: np.ndarray, valid: np.ndarray, axis: int) -> np.ndarray:
+    """Per pixel, the difference of its neighbours' points along image ``axis`` (central where both
+    are ``valid``, else one-sided with the pixel itself; 0 where neither is)."""
+    ahead = np.roll(points, -1, axis=axis)
+    behind = np.roll(points, 1, axis=axis)
+    ok_ahead = np.roll(valid, -1, axis=axis)
+    ok_behind = np.roll(valid, 1, axis=axis)
+    edge = [slice(None)] * 2
+    for i in (0, -1):  # np.roll wraps around: the image border has no neighbour there
+        edge[axis] = slice(i, i + 1) if i == 0 else slice(-1, None)
+        (ok_behind if i == 0 else ok_ahead)[tuple(edge)] = False
+    a = np.where(ok_ahead[..., None], ahead, points)
+    b = np.where(ok_behind[..., None], behind, points)
+    return np.where((ok_ahead | ok_behind)[..., None], a - b, 0.0)
+
+
 def _incidence(view: ObjectView) -> np.ndarray:
-    """(H,W) the cosine between each pixel's viewing ray and the seen surface's normal [-] (the
-    normal from the cross product of the back-projected neighbours, depth box-filtered over 5x5
-    pixels first; 0 where a neighbour has no reading)."""
+    """(H,W) the cosine between each object pixel's viewing ray and the seen surface's normal [-]:
+    the normal from the differences of the back-projected neighbours on the object, its depth
+    box-filtered over 5x5 object pixels first (0 off the object)."""
     import cv2
 
+    mask = (view.object_mask & (view.depth_m > 0.0)).astype(np.float32)
     depth = view.depth_m.astype(np.float32)
-    valid = (depth > 0.0).astype(np.float32)
-    total = cv2.boxFilter(depth * valid, -1, (5, 5), normalize=False)
-    count = cv2.boxFilter(valid, -1, (5, 5), normalize=False)
-    smooth = np.where(count > 0.0, total / np.maximum(count, 1.0), 0.0)
+    total = cv2.boxFilter(depth * mask, -1, (5, 5), normalize=False)
+    count = cv2.boxFilter(mask, -1, (5, 5), normalize=False)
+    smooth = np.where(mask > 0.0, total / np.maximum(count, 1.0), 0.0)
     K = view.camera.intrinsics
     rows, cols = np.mgrid[0 : depth.shape[0], 0 : depth.shape[1]]
     rays = np.stack([(cols - K.cx) / K.fx, (K.cy - 1.0 - rows) / K.fy, -np.ones(depth.shape)], axis=-1)
     points = rays * smooth[..., None]
-    du = np.zeros_like(points)
-    dv = np.zeros_like(points)
-    du[:, 1:-1] = points[:, 2:] - points[:, :-2]
-    dv[1:-1] = points[2:] - points[:-2]
-    normal = np.cross(du, dv)
-    cos = np.abs(np.sum(normal * rays, axis=-1)) / (
-        np.linalg.norm(normal, axis=-1) * np.linalg.norm(rays, axis=-1) + 1e-12
-    )
-    return np.where((smooth > 0.0) & (np.linalg.norm(normal, axis=-1) > 0.0), cos, 0.0)
+    valid = mask > 0.0
+    normal = np.cross(_difference(points, valid, 1), _difference(points, valid, 0))
+    length = np.linalg.norm(normal, axis=-1)
+    cos = np.abs(np.sum(normal * rays, axis=-1)) / (length * np.linalg.norm(rays, axis=-1) + 1e-12)
+    return np.where(valid & (length > 0.0), cos, 0.0)
 
 
 class _Scorer:
@@ -218,7 +243,9 @@ class _Scorer:
         band = cv2.dilate(view.object_mask.astype(np.uint8), np.ones((2 * GUARD_PX + 1,) * 2, np.uint8))
         self.free = (~band.astype(bool) & ~view.unknown & (view.depth_m > 0.0))[pick]
         self.n_obj = int(self.obj.sum())
-        self.obj = self.obj & (_incidence(view)[pick] >= s.min_incidence_cos)
+        grazing = view.object_mask & (_incidence(view) < s.min_incidence_cos)
+        self.obj = self.obj & ~grazing[pick]
+        self.judged = (~view.unknown & ~grazing)[pick]
         if self.n_obj < 10:
             raise PerceptionError("the object covers fewer than 10 pixels of the view: nothing to fit")
         seen = self.lift(np.where(self.obj, self.depth, 0.0))
@@ -280,21 +307,37 @@ class _Scorer:
     def score(self, depth: np.ndarray) -> tuple[float, float]:
         """(score, RMS depth difference on the object pixels covered [m]) of a candidate's drawn
         ``depth`` (:meth:`draw`): the truncated squared distances from the seen object points to
-        the drawn ones and from the drawn ones on the object's pixels to the seen ones, relative to
-        the truncation's, and the misses relative to the object's pixel count."""
+        the drawn ones and from the drawn ones on pixels that can be judged (the object's and the
+        free space's) to the seen ones, relative to the truncation's, and the misses relative to
+        the object's pixel count."""
         s = self.s
         drawn = depth < FAR_M
         misses = float((drawn & self.free & (self.depth > depth + s.free_tolerance_m)).sum()) / self.n_obj
         on_obj = drawn & self.obj
         if not on_obj.any():
             return 2.0 + misses, math.inf
-        shown = self.lift(np.where(on_obj, depth, 0.0))
+        shown = self.lift(np.where(drawn & self.judged, depth, 0.0))
         to_model = cKDTree(shown).query(self.seen, distance_upper_bound=s.truncation_m)[0]
         to_seen = self.seen_tree.query(shown, distance_upper_bound=s.truncation_m)[0]
         data = float(np.mean(np.minimum(to_model, s.truncation_m) ** 2))
         data += float(np.mean(np.minimum(to_seen, s.truncation_m) ** 2))
         rms = float(np.sqrt(np.mean((depth[on_obj] - self.depth[on_obj]) ** 2)))
         return data / s.truncation_m**2 + misses, rms
+
+
+class _Views:
+    """The scorers of every view of the object, at one stride; a candidate's score is their mean."""
+
+    def __init__(self, views: Sequence[ObjectView], s: FitSettings, stride: int) -> None:
+        if not views:
+            raise PerceptionError("no view of the object to fit")
+        self.scorers = [_Scorer(v, s, stride) for v in views]
+        self.first = self.scorers[0]
+
+    def score(self, body: _Body, scale: np.ndarray, R: np.ndarray, t: np.ndarray) -> tuple[float, float]:
+        """(mean score, mean RMS depth difference [m]) of a candidate over the views."""
+        results = [sc.score(sc.draw(body, scale, R, t)) for sc in self.scorers]
+        return float(np.mean([r[0] for r in results])), float(np.mean([r[1] for r in results]))
 
 
 def _search(
@@ -344,7 +387,7 @@ def _size_from_extents(category: ObjectCategory, target: np.ndarray, s: FitSetti
     return category.validate_size(size_of(best))
 
 
-def _centre(scorer: _Scorer, body: _Body, state: str, yaw: float) -> np.ndarray:
+def _centre(scorer: _Scorer, body: _Body, state: str, yaw: float) -> tuple[float, float]:
     """(x, y) [m] at which ``body`` at ``yaw`` shows its points centred on the seen ones."""
     xy = np.zeros(2)
     for _ in range(2):
@@ -353,7 +396,7 @@ def _centre(scorer: _Scorer, body: _Body, state: str, yaw: float) -> np.ndarray:
         if len(shown) == 0:
             break
         xy = xy + scorer.seen[:, :2].mean(axis=0) - shown[:, :2].mean(axis=0)
-    return xy
+    return float(xy[0]), float(xy[1])
 
 
 @dataclass(frozen=True)
@@ -389,59 +432,63 @@ class _Candidates:
 def fit_instance(
     category: ObjectCategory,
     state: str,
-    view: ObjectView,
+    views: Sequence[ObjectView],
     settings: FitSettings | None = None,
     prefer_yaw_rad: float = 0.0,
 ) -> InstanceEstimate:
-    """The instance of ``category`` in ``state`` that best explains ``view`` (module docstring).
+    """The instance of ``category`` in ``state`` that best explains ``views`` of it standing still
+    (module docstring); the first view places the starting poses.
 
     Raises:
         InputError: ``state`` is not an object state.
-        PerceptionError: the view holds too little of the object.
+        PerceptionError: no view, or a view holds too little of the object.
     """
     s = settings or FitSettings()
     if state not in STATE_ROTATIONS:
         raise InputError(f"unknown state '{state}'", field="state")
-    coarse, fine = _Scorer(view, s, COARSE_STRIDE), _Scorer(view, s, 1)
+    coarse, fine = _Views(views, s, COARSE_STRIDE), _Views(views, s, 1)
     space = _Candidates(state, yaw_free(category, state), not category.yaw_defined)
-    bodies = {k: _Body(category, category.base, sc.spacing_m) for k, sc in ((2, coarse), (1, fine))}
+    coarse_base = _Body(category, category.base, coarse.first.spacing_m)
 
-    def scaled(scorer: _Scorer, body: _Body) -> Callable[[np.ndarray], float]:
+    def scaled(scorer: _Views, body: _Body) -> Callable[[np.ndarray], float]:
         def fn(v: np.ndarray) -> float:
             x, y, yaw, scale = space.unpack(v)
-            drawn = scorer.draw(body, scale, *_pose(body.points * scale, state, yaw, x, y))
-            return scorer.score(drawn)[0] + s.scale_prior * float(np.sum(np.log(scale) ** 2))
+            score = scorer.score(body, scale, *_pose(body.points * scale, state, yaw, x, y))[0]
+            return score + s.scale_prior * float(np.sum(np.log(scale) ** 2))
 
         return fn
 
-    seen = coarse.seen
     yaws = [0.0]
-    if space.free_yaw:
-        base_rot = bodies[2].points @ STATE_ROTATIONS[state].as_matrix().T
-        turn = footprint(seen).yaw - footprint(base_rot).yaw
+    if space.free_yaw:  # the long side of the seen footprint against the instance's, four ways
+        lying = coarse_base.points @ STATE_ROTATIONS[state].as_matrix().T
+        turn = footprint(coarse.first.seen).yaw - footprint(lying).yaw
         yaws = [turn + k * 0.5 * math.pi for k in range(4)]
-    placed = []
+    posed = []
     for yaw in yaws:
-        xy = _centre(coarse, bodies[2], state, yaw)
-        placed.append(_search(scaled(coarse, bodies[2]), space.pose(*xy, yaw), space.pose_steps(), s.pose_evaluations))
-    best = min(score for _, score in placed)
-    tied = [v for v, score in placed if score <= best * (1.0 + s.tie_tolerance)]
+        x, y = _centre(coarse.first, coarse_base, state, yaw)
+        start = space.pose(x, y, yaw)
+        posed.append(_search(scaled(coarse, coarse_base), start, space.pose_steps(), s.pose_evaluations))
+    best = min(score for _, score in posed)
+    tied = [v for v, score in posed if score <= best * (1.0 + s.tie_tolerance)]
     pose = min(tied, key=lambda v: abs(least_equivalent_yaw(space.unpack(v)[2] - prefer_yaw_rad, 1)))
     steps = np.r_[space.pose_steps() * 0.5, np.full(space.n_scales(), 0.05)]
-    v, _ = _search(scaled(coarse, bodies[2]), np.r_[pose, np.zeros(space.n_scales())], steps, s.size_evaluations)
-    v, _ = _search(scaled(fine, bodies[1]), v, steps * 0.3, s.size_evaluations // 2)
+    start = np.r_[pose, np.zeros(space.n_scales())]
+    v, _ = _search(scaled(coarse, coarse_base), start, steps, s.size_evaluations)
+    fine_base = _Body(category, category.base, fine.first.spacing_m)
+    v, _ = _search(scaled(fine, fine_base), v, steps * 0.3, s.size_evaluations // 2)
     x, y, yaw, scale = space.unpack(v)
     lo, hi = aabb(category.pieces(category.base))
     size = _size_from_extents(category, (hi - lo) * scale, s)
-    fitted = _Body(category, size, fine.spacing_m)
-    fixed = _Candidates(state, space.free_yaw, space.round_body)
+    fitted = _Body(category, size, fine.first.spacing_m)
 
-    def pose_score(u: np.ndarray) -> float:
-        px, py, pyaw, _ = fixed.unpack(u)
-        return fine.score(fine.draw(fitted, np.ones(3), *_pose(fitted.points, state, pyaw, px, py)))[0]
+    def placed(u: np.ndarray) -> tuple[float, float]:
+        px, py, pyaw, _ = space.unpack(u)
+        return fine.score(fitted, np.ones(3), *_pose(fitted.points, state, pyaw, px, py))
 
-    u, score = _search(pose_score, fixed.pose(x, y, yaw), fixed.pose_steps() * 0.3, s.pose_evaluations)
-    px, py, pyaw, _ = fixed.unpack(u)
+    u, score = _search(
+        lambda u: placed(u)[0], space.pose(x, y, yaw), space.pose_steps() * 0.3, s.pose_evaluations
+    )
+    px, py, pyaw, _ = space.unpack(u)
     pyaw = prefer_yaw_rad + least_equivalent_yaw(pyaw - prefer_yaw_rad, 1)
-    _, rms = fine.score(fine.draw(fitted, np.ones(3), *_pose(fitted.points, state, pyaw, px, py)))
+    rms = placed(space.pose(px, py, pyaw))[1]
     return InstanceEstimate(category.name, state, size, ObjectPlacement(x=px, y=py, yaw=pyaw), score, rms)

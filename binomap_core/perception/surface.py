@@ -51,7 +51,7 @@ def _cylinder(radius: float, length: float, spacing: float) -> tuple[np.ndarray,
         a = 2.0 * math.pi * np.arange(n) / n
         ring = np.column_stack([r * np.cos(a), r * np.sin(a), np.zeros(n)])
         for sign in (-1.0, 1.0):
-            points.append(ring + [0.0, 0.0, 0.5 * sign * length])
+            points.append(ring + np.array([0.0, 0.0, 0.5 * sign * length]))
             normals.append(np.tile([0.0, 0.0, sign], (n, 1)))
     return np.vstack(points), np.vstack(normals)
 

@@ -9,7 +9,9 @@ the object's category (with its initial state from the task pair) and the annota
   (:mod:`binomap_core.perception.demo_view`). Without an annotated window, stage 1 first detects it
   against the object segmented in frame 0, before the hands arrive.
 - **Estimate**: the category's size parameters and the placement are fitted to that view
-  (:func:`~binomap_core.perception.instance_fit.fit_instance`).
+  (:func:`~binomap_core.perception.instance_fit.fit_instance`), optionally together with frame 0's:
+  the object stands where it stands at t_s until the hands reach it, and there they cover none of
+  it.
 - **o_base**: ``segmented`` is the view's own cloud: one side of the object only, so the far
   surfaces that Eq. 4 measures to are missing. ``completed`` is the fitted instance at the
   estimated placement as the robot's two default cameras see it: the digital twin's cloud.
@@ -38,9 +40,9 @@ BASE_CLOUDS: tuple[BaseCloud, ...] = ("completed", "segmented")
 
 BASE_CLOUD_VOXEL_M = 0.003
 """Voxel size o_base is thinned to [m]."""
-WINDOW_FRAME = 0
-"""The frame segmented to detect an unannotated contact window in: the object stands still and
-the hands have not reached it yet [-]."""
+FIRST_FRAME = 0
+"""The frame segmented to detect an unannotated contact window in, and fitted beside t_s: the
+object stands still and the hands have not reached it yet [-]."""
 
 
 @dataclass(frozen=True)
@@ -87,24 +89,37 @@ def extract_demo(
     if meta.t_s is not None and meta.t_e is not None:
         seen = segment_demo_object(demo, meta.t_s, backend)
         return extract(demo, settings, seen.cloud), seen
-    coarse = extract(demo, settings, segment_demo_object(demo, WINDOW_FRAME, backend).cloud)
+    coarse = extract(demo, settings, segment_demo_object(demo, FIRST_FRAME, backend).cloud)
     seen = segment_demo_object(demo, round(coarse.t_s * meta.fps), backend)
     return coarse.model_copy(update={"object_cloud": seen.cloud}), seen
 
 
-def estimate_instance(
-    seen: SegmentedObject, category: str, state: str, settings: FitSettings | None = None
-) -> InstanceEstimate:
-    """The size parameters and placement of the ``category`` instance in ``state`` that the
-    segmented view shows (the yaw resolved towards the task's canonical 0 where the view cannot
-    tell).
+def object_views(
+    demo: Demo, seen: SegmentedObject, backend: str = "geometric", first_frame: bool = False
+) -> list[SegmentedObject]:
+    """The views the estimate fits: ``seen`` (at t_s) and, with ``first_frame`` and t_s later than
+    it, the object segmented in :data:`FIRST_FRAME`.
 
     Raises:
-        PerceptionError: the view holds too little of the object.
+        PerceptionError: no object is found in the first frame.
+    """
+    if not first_frame or seen.view.index == FIRST_FRAME:
+        return [seen]
+    return [seen, segment_demo_object(demo, FIRST_FRAME, backend)]
+
+
+def estimate_instance(
+    views: list[SegmentedObject], category: str, state: str, settings: FitSettings | None = None
+) -> InstanceEstimate:
+    """The size parameters and placement of the ``category`` instance in ``state`` that the
+    segmented views show (the yaw resolved towards the task's canonical 0 where they cannot tell).
+
+    Raises:
+        PerceptionError: a view holds too little of the object.
         UnknownPluginError: no such category.
     """
     s = settings or FitSettings()
-    return fit_instance(get_category(category), state, seen.object_view(s.min_height_m), s)
+    return fit_instance(get_category(category), state, [v.object_view(s.min_height_m) for v in views], s)
 
 
 def twin_cloud(

@@ -34,6 +34,7 @@ from binomap_core.runtime.demo_object import (
     BaseCloud,
     estimate_instance,
     extract_demo,
+    object_views,
     twin_cloud,
 )
 from binomap_core.stages.contact import (
@@ -74,6 +75,8 @@ class LearnSettings:
             robot's two cameras see it) or ``segmented`` (the demo's single view, one side of the
             object only); see :mod:`binomap_core.runtime.demo_object`.
         fit: the size and placement fit.
+        first_frame: fit the object's view in frame 0 as well as at t_s (it stands still until the
+            hands reach it, and there they cover none of it).
     """
 
     extract: ExtractSettings = field(default_factory=ExtractSettings)
@@ -82,6 +85,7 @@ class LearnSettings:
     perception: str = "geometric"
     base_cloud: BaseCloud = "completed"
     fit: FitSettings = field(default_factory=FitSettings)
+    first_frame: bool = False
 
     def __post_init__(self) -> None:
         if self.base_cloud not in BASE_CLOUDS:
@@ -174,7 +178,8 @@ def learn(
     coarse, seen = extract_demo(demo, s.extract, s.perception)
     timings["stage1_extract"] = time.perf_counter() - tic
     tic = time.perf_counter()
-    estimate = estimate_instance(seen, category, pair.initial_state, s.fit)
+    views = object_views(demo, seen, s.perception, s.first_frame)
+    estimate = estimate_instance(views, category, pair.initial_state, s.fit)
     resolved = given or estimate.size
     placement = estimate.placement
     cloud = (
@@ -217,6 +222,7 @@ def learn(
                 "perception": {
                     "backend": s.perception,
                     "frame": seen.view.index,
+                    "fitted_frames": [v.view.index for v in views],
                     "base_cloud": s.base_cloud,
                     "size": "given" if given else "estimated",
                     "fit_score": estimate.score,
@@ -258,6 +264,7 @@ def learn(
             "category": category,
             "perception": s.perception,
             "segmented_frame": seen.view.index,
+            "fitted_frames": [v.view.index for v in views],
             "segmented_points": len(seen.cloud),
             "base_cloud": s.base_cloud,
             "estimated_size": estimate.size,
