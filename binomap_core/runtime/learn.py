@@ -222,7 +222,7 @@ def learn(
                 "perception": {
                     "backend": s.perception,
                     "frame": seen.view.index,
-                    "fitted_frames": [v.view.index for v in views],
+                    "fitted_frames": ",".join(str(v.view.index) for v in views),
                     "base_cloud": s.base_cloud,
                     "size": "given" if given else "estimated",
                     "fit_score": estimate.score,
