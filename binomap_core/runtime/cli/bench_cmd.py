@@ -24,7 +24,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from binomap_core.io import save_model, write_json
-from binomap_core.runtime.cli.common import CommandResult, add_output_options, load_primitive, progress
+from binomap_core.runtime.cli.common import (
+    CommandResult,
+    add_output_options,
+    add_pair_options,
+    load_primitive,
+    progress,
+)
 
 if TYPE_CHECKING:
     from binomap_core.runtime.execution.results import TrialResult
@@ -108,9 +114,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     from binomap_core.runtime.benchmark.levels import BENCH_LEVELS
 
     p = sub.add_parser("bench", help="learn a primitive from a synthetic demo and measure its success rate")
-    p.add_argument("--skill", required=True, help="skill name (poking, pivoting, pushing, wrapping)")
-    p.add_argument("--object", required=True, help="object category of the task pair")
-    p.add_argument("--robot", default="dual_panda", help="robot embodiment (default: dual_panda)")
+    add_pair_options(p)
     p.add_argument(
         "--level",
         choices=BENCH_LEVELS,

@@ -50,6 +50,13 @@ def add_output_options(
     parser.add_argument("--force", action="store_true", help="overwrite an existing output file")
 
 
+def add_pair_options(parser: argparse.ArgumentParser) -> None:
+    """Add ``--skill``, ``--object`` (together they name a task pair) and ``--robot``."""
+    parser.add_argument("--skill", required=True, help="skill name (poking, pivoting, pushing, wrapping)")
+    parser.add_argument("--object", required=True, help="object category of the task pair")
+    parser.add_argument("--robot", default="dual_panda", help="robot embodiment (default: dual_panda)")
+
+
 def emit(result: CommandResult, args: argparse.Namespace) -> int:
     """Write ``--out``, then print JSON or text; return the exit code."""
     out: Path | None = getattr(args, "out", None)

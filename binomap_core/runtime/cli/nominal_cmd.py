@@ -8,7 +8,7 @@ from pathlib import Path
 
 from binomap_core import plugins
 from binomap_core.objects import get_category
-from binomap_core.runtime.cli.common import CommandResult, add_output_options, progress
+from binomap_core.runtime.cli.common import CommandResult, add_output_options, add_pair_options, progress
 from binomap_core.runtime.cli.objects_cmd import parse_size
 
 
@@ -44,9 +44,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p = sub.add_parser(
         "nominal", help="run a task pair's nominal motion over seeded placements (feasibility)"
     )
-    p.add_argument("--skill", required=True, help="skill name (poking, pivoting, pushing, wrapping)")
-    p.add_argument("--object", required=True, help="object category of the task pair")
-    p.add_argument("--robot", default="dual_panda", help="robot embodiment (default: dual_panda)")
+    add_pair_options(p)
     p.add_argument("--trials", type=int, default=20, help="number of trials (default: 20)")
     p.add_argument("--seed", type=int, default=0, help="series seed; trial seeds derive from it (default: 0)")
     p.add_argument(

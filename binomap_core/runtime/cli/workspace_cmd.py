@@ -10,7 +10,13 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from binomap_core.runtime.cli.common import CommandResult, add_output_options, load_primitive, progress
+from binomap_core.runtime.cli.common import (
+    CommandResult,
+    add_output_options,
+    add_pair_options,
+    load_primitive,
+    progress,
+)
 
 if TYPE_CHECKING:
     from binomap_core.runtime.workspace import WorkspaceGrid
@@ -133,9 +139,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p = sub.add_parser(
         "workspace", help="the object placements a robot can reach with a skill's primitive (map and PNG)"
     )
-    p.add_argument("--skill", required=True, help="skill name (poking, pivoting, pushing, wrapping)")
-    p.add_argument("--object", required=True, help="object category of the task pair")
-    p.add_argument("--robot", default="dual_panda", help="robot embodiment (default: dual_panda)")
+    add_pair_options(p)
     p.add_argument(
         "--primitive",
         type=Path,
