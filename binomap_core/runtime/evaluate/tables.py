@@ -117,56 +117,40 @@ def main_table(suite: Suite, results: Mapping[str, RowResult]) -> tuple[list[str
     return header, body
 
 
+FIELDS = ("pair", "robot", "level", "method", "variant")
+"""What names a row in the failures table and the CSV."""
+
+
+def _fields(r: RowResult, method: str) -> list[str]:
+    return [r.row.pair, r.row.robot, r.row.level, method, r.row.variant.name]
+
+
+def _failures(r: RowResult, sep: str) -> str:
+    return sep.join(f"{o} x{n}" for o, n in r.failures)
+
+
 def failures_table(suite: Suite, results: Mapping[str, RowResult]) -> tuple[list[str], list[list[str]]]:
     """Every row's failures by outcome."""
-    body = [
-        [
-            r.row.pair,
-            r.row.robot,
-            r.row.level,
-            r.row.method.label,
-            r.row.variant.name,
-            r.cell,
-            ", ".join(f"{o} x{n}" for o, n in r.failures) or "none",
-        ]
-        for r in results.values()
-    ]
-    return ["pair", "robot", "level", "method", "variant", "success", "failures"], body
+    body = [[*_fields(r, r.row.method.label), r.cell, _failures(r, ", ") or "none"] for r in results.values()]
+    return [*FIELDS, "success", "failures"], body
 
 
 def csv_text(suite: Suite, results: Mapping[str, RowResult]) -> str:
-    """One CSV line per row: its fields, trials, successes, success rate and failures."""
+    """One CSV line per row: the suite, the row's key and fields, trials, successes, success rate
+    and failures."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(
-        [
-            "suite",
-            "row",
-            "pair",
-            "robot",
-            "level",
-            "method",
-            "variant",
-            "trials",
-            "successes",
-            "success_rate",
-            "failures",
-        ]
-    )
+    writer.writerow(["suite", "row", *FIELDS, "trials", "successes", "success_rate", "failures"])
     for r in results.values():
         writer.writerow(
             [
                 suite.name,
                 r.row.key,
-                r.row.pair,
-                r.row.robot,
-                r.row.level,
-                r.row.method.value,
-                r.row.variant.name,
+                *_fields(r, r.row.method.value),
                 r.trials,
                 r.successes,
                 f"{r.rate:.4f}",
-                "; ".join(f"{o} x{n}" for o, n in r.failures),
+                _failures(r, "; "),
             ]
         )
     return buffer.getvalue()
