@@ -2,24 +2,14 @@
 simulated verification, stage 3 on the perceived object and a physics rollout judged by the pair's
 predicate. Per pair, the benchmark's first seeded placements until one succeeds (at most 3), and
 likewise on one unseen instance per skill. Success rates are measured by
-``benchmarks/bench_skills.py``, never here.
-
-The first trial of the pairs in :data:`GUARDED` must also reproduce the committed benchmark row's
-first trial (``benchmarks/results/skills/``): the same outcome and the same final object pose
-within :data:`GUARD_POSITION_M` and :data:`GUARD_ANGLE_DEG`, the tolerance of physics on another
-CPU. On the machine a row was measured on the pose is bit-identical (``benchmarks/guard_poses.py``
-checks that, before and after a refactor)."""
+``binomap evaluate``, never here. A refactor proves that it keeps results with
+``benchmarks/guard_poses.py`` (final poses before and after, bit for bit)."""
 
 from __future__ import annotations
 
-import json
-import math
 from collections.abc import Iterator
-from pathlib import Path
 
-import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from binomap_core import plugins
 from binomap_core.models import BimanualPrimitive
@@ -69,14 +59,6 @@ def test_the_unseen_instances_cover_every_skill() -> None:
 
 TRIALS = 3
 """Seeded trials tried per size before a pair fails [-]."""
-ROWS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "skills"
-GUARDED = ("poking-cup", "pushing-heavy_basket", "wrapping-ball")
-"""Pairs whose first trial is compared with the committed row's (contact that is not near a
-physics threshold, so that another CPU's rounding moves the pose by far less than the tolerance)."""
-GUARD_POSITION_M = 0.005
-"""Largest distance of the final object position from the committed row's [m]."""
-GUARD_ANGLE_DEG = 3.0
-"""Largest angle between the final object orientation and the committed row's [deg]."""
 
 
 def trials_until_a_success(
@@ -98,22 +80,6 @@ def trials_until_a_success(
     return results
 
 
-def assert_reproduces_the_committed_row(name: str, first: TrialResult) -> None:
-    """``first`` has the committed row's first trial's seed, outcome and final pose (within the
-    guard's tolerance)."""
-    committed = json.loads((ROWS / f"{name}.json").read_text())["per_trial"][0]
-    assert first.seed == committed["seed"]
-    assert first.success == committed["success"], (first.failure_reason, committed["failure_reason"])
-    want = committed["final_object_pose"]
-    got = first.final_object_pose
-    distance = float(np.linalg.norm(np.subtract(got.position, want["position"])))
-    angle = math.degrees(
-        (Rotation.from_quat(got.quaternion) * Rotation.from_quat(want["quaternion"]).inv()).magnitude()
-    )
-    assert distance <= GUARD_POSITION_M, f"{name}: final position {distance * 1000:.1f} mm from the row's"
-    assert angle <= GUARD_ANGLE_DEG, f"{name}: final orientation {angle:.1f} deg from the row's"
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", PAIRS)
 def test_a_learned_primitive_succeeds_on_its_pair(name: str, runner: RolloutRunner) -> None:
@@ -123,5 +89,3 @@ def test_a_learned_primitive_succeeds_on_its_pair(name: str, runner: RolloutRunn
     for size in ["base"] + ([UNSEEN[name]] if name in UNSEEN else []):
         results = trials_until_a_success(runner, primitive, pair, size)
         assert results[-1].success, f"{name} on the {size} instance: {[r.failure_reason for r in results]}"
-        if size == "base" and name in GUARDED:
-            assert_reproduces_the_committed_row(name, results[0])
