@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -88,8 +88,8 @@ class ExecutionSettings:
 
 @dataclass(frozen=True)
 class LearnedPrimitive:
-    """A primitive of the run: its file, its SHA-256 (canonical JSON), whether Eq. 4 verified it
-    and how long learning took [s] (``None`` when it was learned by an earlier run)."""
+    """A primitive of the run: its file, the primitive, its content SHA-256 and whether Eq. 4
+    verified it."""
 
     path: Path
     primitive: BimanualPrimitive
@@ -164,6 +164,11 @@ class PrimitiveCache:
         learned = LearnedPrimitive(path, primitive, primitive_sha256(primitive), verified)
         self._loaded[key] = learned
         return learned
+
+    @property
+    def loaded(self) -> dict[str, LearnedPrimitive]:
+        """The primitives used so far, by ``<variant>/<pair>``."""
+        return dict(self._loaded)
 
 
 def _sampler(
@@ -255,7 +260,7 @@ def evaluate(
         resumed,
         store.dropped_torn_line,
         time.perf_counter() - tic,
-        dict(cache._loaded),
+        cache.loaded,
     )
 
 
@@ -266,7 +271,7 @@ def _primitive_index(cache: PrimitiveCache) -> dict[str, Any]:
             "sha256": p.sha256,
             "verified": p.verified,
         }
-        for key, p in sorted(cache._loaded.items())
+        for key, p in sorted(cache.loaded.items())
     }
 
 
@@ -274,19 +279,8 @@ def _notes(settings: EvalSettings, groups: Mapping[str, str], cache: PrimitiveCa
     notes = [f"protocol `{settings.protocol.value}`, base seed {settings.seed}"]
     notes += [groups[g] for g in sorted(groups)]
     unverified = sorted(
-        k for k, p in cache._loaded.items() if not p.verified and not k.startswith(("raw/", "no-adjust"))
+        k for k, p in cache.loaded.items() if not p.verified and not k.startswith(("raw/", "no-adjust"))
     )
     if unverified:
         notes.append(f"primitives whose contact adjustment did not verify: {', '.join(unverified)}")
     return notes
-
-
-def iter_records(out: Path) -> Iterator[dict[str, Any]]:
-    """The trial records of a run directory, in file order (for reports and tests)."""
-    import json
-
-    path = out / "trials.jsonl"
-    if path.is_file():
-        for line in path.read_text(encoding="utf-8").splitlines():
-            if line:
-                yield json.loads(line)

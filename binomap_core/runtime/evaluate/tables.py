@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from binomap_core.io import write_bytes, write_text
-from binomap_core.runtime.evaluate.suites import ABLATION_VARIANTS, SWEEPS, Method, Row, Suite
+from binomap_core.runtime.evaluate.suites import ABLATION_VARIANTS, SWEEPS, Row, Suite
 
 COMPONENTS = ("map_points", "smooth_points", "smooth_pose", "adjust_contact")
 
@@ -212,8 +212,3 @@ def write_tables(
     write_text(paths[1], csv_text(suite, results), force=True)
     write_bytes(paths[2], chart_png(suite, results), force=True)
     return paths
-
-
-def methods_present(suite: Suite) -> list[Method]:
-    """The methods a suite runs, in order."""
-    return list(dict.fromkeys(r.method for r in suite.rows))
