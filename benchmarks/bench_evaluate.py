@@ -2,7 +2,7 @@
 local process pool, and Ray's overhead per trial against the local pool at the same worker count.
 
 The same trials (table-a's poking-cup row at instance level, ``--trials N``) run in a fresh run
-directory per configuration, all from one primitive learned first, so that only the executor
+directory per configuration, all from one primitive learned (and its workspace mapped) first, so that only the executor
 differs; each configuration's trial records must be identical (checked). Wall time covers the
 trials only: spawning the workers, their first imports and their trials, as a user waits for them.
 
@@ -43,7 +43,8 @@ def main() -> int:
         records: dict[str, list[str]] = {}
         for executor, workers in CONFIGS:
             run = Path(tmp) / f"{executor}-{workers}"
-            shutil.copytree(learned / "primitives", run / "primitives")
+            for cached in ("primitives", "workspaces"):  # learned and mapped once, outside the timing
+                shutil.copytree(learned / cached, run / cached)
             tic = time.perf_counter()
             summary = evaluate(settings, run, ExecutionSettings(executor, workers))
             wall = time.perf_counter() - tic

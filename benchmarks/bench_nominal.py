@@ -8,7 +8,7 @@ saves four PNG frames of it as ``DIR/<pair>-<robot>-<k>.png``; ``--pairs`` restr
 some pairs (on both robots where they apply) and ``--robots`` to some robots.
 
 ``--level category`` runs each pair's nominal motion, built for the exact size, on the trials of
-``bench_skills.py``'s category row instead (every instance but the base, ``--trials`` per instance,
+``binomap bench --level category``'s trials instead (every instance but the base, ``--trials`` per instance,
 the same seeds, sizes and placements as ``binomap bench --level category``): what a motion designed
 for each size achieves, against which the learned and adapted primitive can be read trial by trial.
 """
@@ -116,7 +116,7 @@ def main() -> None:
         "--level",
         choices=("instance", "category"),
         default="instance",
-        help="category: the trials of bench_skills.py's category rows, on dual_panda (default: instance)",
+        help="category: the trials of `binomap bench --level category`, on dual_panda (default: instance)",
     )
     args = parser.parse_args()
     print("| pair | robot | successes | rate | wall s / trial | main failure reasons |")
