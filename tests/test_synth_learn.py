@@ -185,6 +185,11 @@ def test_learn_writes_primitive_report_and_plot(synth_demos: dict[str, SynthResu
     report = json.loads(out.with_suffix(".report.json").read_text())
     assert set(report["timings_s"]) >= {"stage1_extract", "stage2_smooth", "stage2_contact"}
     assert report["ground_truth"]["refined"]["position_rmse_m"] <= 0.003
+    place = report["ground_truth"]["object"]["placement_error"]
+    assert abs(place["x_m"]) < 0.005 and abs(place["y_m"]) < 0.005  # estimated from the demo's view
+    assert abs(report["ground_truth"]["object"]["size_error_m"]["radius"]) < 0.006
+    assert prim.base_object.size == report["object"]["size"]  # the verifier's twin is the estimate
+    assert base_placement(prim).x == pytest.approx(report["object"]["placement"]["x"])
     assert (
         report["ground_truth"]["raw"]["position_rmse_m"]
         > report["ground_truth"]["refined"]["position_rmse_m"]
@@ -228,3 +233,13 @@ def test_the_absent_arm_of_a_single_arm_skill_waits_above_its_own_side() -> None
     approach = pose.matrix()[:3, 1]  # Algorithm 1's v_y
     assert approach == pytest.approx([0.0, 0.0, -1.0])  # pointing down, clear of the table
     assert _idle_pose("right", np.zeros(3)).position[1] < 0.0
+
+
+def test_learn_refuses_a_perception_backend_a_demo_cannot_use(
+    synth_demos: dict[str, SynthResult], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    demo = str(synth_demos["wrapping-ball"].folder)
+    out = str(tmp_path / "p.json")
+    assert main(["learn", demo, "--out", out, "--perception", "sim"]) == 2
+    assert "use geometric or vlm" in capsys.readouterr().err
+    assert main(["learn", demo, "--out", out, "--perception", "nosuch"]) == 2

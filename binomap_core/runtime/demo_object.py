@@ -123,7 +123,7 @@ def estimate_instance(
 
 
 def twin_cloud(
-    category: str, size: Mapping[str, float], placement: ObjectPlacement, state: str, seed: int = 0
+    category: str, size: Mapping[str, float], placement: ObjectPlacement, state: str
 ) -> np.ndarray:
     """The instance of ``size`` in ``state`` at ``placement`` (task frame, table top at z = 0) as the
     robot's two default cameras see it once it has settled, segmented by the simulator, task frame
@@ -134,6 +134,6 @@ def twin_cloud(
         at = (float(centre[0] + placement.x), float(centre[1] + placement.y))
         spawned = world.spawn(cat, size, at, yaw_rad=placement.yaw, state=state)
         world.settle(spawned)
-        cloud = world.object_cloud(spawned.body_id, world.cameras_for(cat, size, at), seed=seed)
+        cloud = world.object_cloud(spawned.body_id, world.cameras_for(cat, size, at))
         origin = np.array([centre[0], centre[1], world.table.top_height_m])
     return voxel_downsample(cloud - origin, BASE_CLOUD_VOXEL_M)

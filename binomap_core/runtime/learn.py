@@ -69,7 +69,7 @@ class LearnSettings:
             (``n_anchors``, ``smooth_pose``... of
             :class:`~binomap_core.stages.refine.RefineSettings`) and contact adjustment
             (``max_iterations``, ``d1_m``...).
-        seed: seed passed to the verifier (and to the twin's camera noise).
+        seed: seed passed to the verifier.
         perception: the perception backend that segments the object at t_s.
         base_cloud: o_base: ``completed`` (the fitted instance at the estimated placement as the
             robot's two cameras see it) or ``segmented`` (the demo's single view, one side of the
@@ -183,7 +183,7 @@ def learn(
     resolved = given or estimate.size
     placement = estimate.placement
     cloud = (
-        twin_cloud(category, resolved, placement, pair.initial_state, s.seed)
+        twin_cloud(category, resolved, placement, pair.initial_state)
         if s.base_cloud == "completed"
         else seen.cloud
     )
