@@ -2,11 +2,13 @@
 local process pool, and Ray's overhead per trial against the local pool at the same worker count.
 
 The same trials (table-a's poking-cup row at instance level, ``--trials N``) run in a fresh run
-directory per configuration, all from one primitive learned (and its workspace mapped) first, so that only the executor
-differs; each configuration's trial records must be identical (checked). Wall time covers the
-trials only: spawning the workers, their first imports and their trials, as a user waits for them.
+directory per configuration, all from one primitive learned (and its workspace mapped) first, so that
+only the executor differs; each configuration's trial records must be identical (checked). Each
+configuration is one ``binomap evaluate`` command in a new process, timed from its start to its
+exit as a user waits for it: the imports, spawning the workers (or starting Ray), every trial and
+the tables.
 
-Run: ``.venv/bin/python benchmarks/bench_evaluate.py [--trials 12] [--out benchmarks/results/evaluate/scaling.json]``
+Run: ``.venv/bin/python benchmarks/bench_evaluate.py [--trials 48] [--out benchmarks/results/evaluate/scaling.json]``
 with nothing else on the machine (2 cores for the issue's targets: at least 1.7x with 2 workers,
 Ray's overhead under 10 % of a trial).
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -23,7 +26,7 @@ from pathlib import Path
 import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_core.io import write_json
 from binomap_core.runtime.benchmark import environment
-from binomap_core.runtime.evaluate.engine import EvalSettings, ExecutionSettings, evaluate
+from binomap_core.runtime.evaluate.engine import EvalSettings, evaluate
 from binomap_core.runtime.evaluate.store import TRIALS_FILE
 
 CONFIGS = (("local", 1), ("local", 2), ("ray", 1), ("ray", 2))
@@ -32,10 +35,9 @@ DEFAULT_OUT = Path(__file__).resolve().parent / "results" / "evaluate" / "scalin
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--trials", type=int, default=12)
+    parser.add_argument("--trials", type=int, default=48)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     args = parser.parse_args()
-    settings = EvalSettings("table-a", trials=args.trials, baselines=False, only=("poking-cup",))
     with tempfile.TemporaryDirectory(prefix="binomap-bench-evaluate-") as tmp:
         learned = Path(tmp) / "learn"
         evaluate(EvalSettings("table-a", trials=1, baselines=False, only=("poking-cup",)), learned)
@@ -45,16 +47,17 @@ def main() -> int:
             run = Path(tmp) / f"{executor}-{workers}"
             for cached in ("primitives", "workspaces"):  # learned and mapped once, outside the timing
                 shutil.copytree(learned / cached, run / cached)
+            argv = [sys.executable, "-m", "binomap_core.runtime.cli.main", "evaluate", "table-a",
+                    "--only", "poking-cup", "--no-baselines", "--trials", str(args.trials),
+                    "--executor", executor, "--workers", str(workers), "--out", str(run)]  # fmt: skip
             tic = time.perf_counter()
-            summary = evaluate(settings, run, ExecutionSettings(executor, workers))
+            subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
             wall = time.perf_counter() - tic
             name = f"{executor} x{workers}"
             records[name] = sorted((run / TRIALS_FILE).read_text().splitlines())
-            rows[name] = {"wall_s": wall, "trials": summary.ran, "trials_per_s": summary.ran / wall}
-            print(
-                f"{name}: {summary.ran} trials in {wall:.1f} s ({summary.ran / wall:.3f} trials/s)",
-                file=sys.stderr,
-            )
+            ran = len(records[name])
+            rows[name] = {"wall_s": wall, "trials": ran, "trials_per_s": ran / wall}
+            print(f"{name}: {ran} trials in {wall:.1f} s ({ran / wall:.3f} trials/s)", file=sys.stderr)
     same = all(r == records["local x1"] for r in records.values())
     trial_s = rows["local x1"]["wall_s"] / args.trials
     result = {

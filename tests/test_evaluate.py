@@ -11,10 +11,13 @@ import pytest
 
 from binomap_core.errors import ConfigError, InputError
 from binomap_core.runtime.cli.main import main
-from binomap_core.runtime.evaluate.plan import derived_seeds
+from binomap_core.runtime.evaluate.engine import PrimitiveCache
+from binomap_core.runtime.evaluate.plan import Protocol, derived_seeds, plan_row
 from binomap_core.runtime.evaluate.store import RunStore
 from binomap_core.runtime.evaluate.suites import SUITES, Method, get_suite
 from binomap_core.runtime.evaluate.tables import markdown_text, tally
+from binomap_core.runtime.evaluate.trial import not_learned
+from binomap_core.scenes.region import TrialPlacement
 
 ARGS = {"suite": "table-a", "trials": 2}
 TABLES = ("table.md", "table.csv", "trials.jsonl")
@@ -99,6 +102,26 @@ def test_tables_follow_the_layout_and_are_stable():
     assert "| map_points | smooth_points | smooth_pose | adjust_contact |" in text
     assert text.count("02/04") == len(suite.rows) * 2  # main table and failures table
     assert text == markdown_text(suite, tally(suite, list(reversed(records))))
+
+
+def test_a_demonstration_that_learning_refused_fails_its_rows_as_not_learned(tmp_path: Path):
+    """A refused demonstration is kept (a rerun does not learn it again) and every trial of its rows
+    is recorded as not learned, with the trial's planned seed, placement and size."""
+    suite = get_suite("table-b", only=("pivoting-bowl",))
+    row = next(r for r in suite.rows if r.variant.name == "no-map_points")
+    refused = tmp_path / "no-map_points" / "pivoting-bowl.not-learned.json"
+    refused.parent.mkdir()
+    refused.write_text(json.dumps({"error": "the left hand has 0 valid frame(s)"}))
+    cache = PrimitiveCache(tmp_path, seed=0, workers=1, echo=lambda _: None)
+    assert cache.get(row.variant, row.pair) is None
+    assert cache.refused == {"no-map_points/pivoting-bowl": "the left hand has 0 valid frame(s)"}
+    trial = plan_row(suite, row, 0, Protocol.WORKSPACE, lambda seed: TrialPlacement(0.01, -0.02, 0.0))[0]
+    outcome = not_learned(row, trial, cache.refusal(row.variant, row.pair))
+    assert outcome.record["outcome"] == "not_learned" and outcome.record["success"] is False
+    assert outcome.record["placement"] == {"x": 0.01, "y": -0.02, "yaw": 0.0}
+    assert outcome.record["seed"] == trial.seed and outcome.key == f"{row.key}#000"
+    result = tally(suite, [outcome.record])[row.key]
+    assert result.failures == (("not_learned", 1),)
 
 
 def test_cli_refuses_bad_arguments(tmp_path: Path, capsys):

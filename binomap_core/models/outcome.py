@@ -57,6 +57,9 @@ class Outcome(StrEnum):
     """Perception or the ICP placement found no object (evidence: ``message``)."""
     OPERATOR_REJECTED = "operator_rejected"
     """An operator judged the run a failure (manual verifier)."""
+    NOT_LEARNED = "not_learned"
+    """Learning gave no primitive to run: stage 1 or 2 refused the demonstration (evidence:
+    ``message``). An evaluation counts every trial of such a row as this failure."""
 
     @property
     def success(self) -> bool:
@@ -100,6 +103,7 @@ _LABELS: dict[Outcome, str] = {
     Outcome.TIMING_FAILED: "timing failed",
     Outcome.PERCEPTION_FAILED: "perception failed",
     Outcome.OPERATOR_REJECTED: "operator: failure",
+    Outcome.NOT_LEARNED: "not learned",
 }
 _BY_LABEL = {label: outcome for outcome, label in _LABELS.items()}
 
@@ -122,7 +126,7 @@ class Evidence(FrozenModel):
         ruckig_result: the name of ruckig's result code for the segment (``ErrorInvalidInput``, ...).
         joints: joint indices past a position limit (both arms' joints, left first) [-].
         offset_m: the sim verifier's placement offset (dx, dy) of the failed rollout [m].
-        message: the error's own words (perception).
+        message: the error's own words (perception, learning).
     """
 
     angle_deg: float | None = None

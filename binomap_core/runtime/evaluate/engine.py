@@ -16,11 +16,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from binomap_core.io import load_model, save_model, write_json
+from binomap_core.errors import BinomapError
+from binomap_core.io import load_model, read_json, save_model, write_json
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.benchmark.record import primitive_sha256
-from binomap_core.runtime.evaluate.executors import Executor, make_executor
+from binomap_core.runtime.evaluate.executors import Executor, LocalExecutor, make_executor
 from binomap_core.runtime.evaluate.plan import (
     EVAL_HALF_XY_M,
     EvalTrial,
@@ -33,7 +34,13 @@ from binomap_core.runtime.evaluate.plan import (
 from binomap_core.runtime.evaluate.store import RunStore
 from binomap_core.runtime.evaluate.suites import FULL, Row, Suite, Variant, get_suite
 from binomap_core.runtime.evaluate.tables import RowResult, tally, write_tables
-from binomap_core.runtime.evaluate.trial import TrialOutcome, TrialTask, run_trial_task, trial_key
+from binomap_core.runtime.evaluate.trial import (
+    TrialOutcome,
+    TrialTask,
+    not_learned,
+    run_trial_task,
+    trial_key,
+)
 from binomap_core.tasks.model import get_task_pair
 
 LEARN_ROBOT = "dual_panda"
@@ -123,10 +130,57 @@ class EvalSummary:
         return "\n".join(lines)
 
 
+@dataclass(frozen=True)
+class LearnTask:
+    """One primitive to learn: the task pair, the learning variant, the base seed and the number of
+    processes its verifier runs rollouts in."""
+
+    pair: str
+    variant: Variant
+    seed: int
+    workers: int
+
+
+@dataclass(frozen=True)
+class LearnResult:
+    """A learning task's result: the primitive, or the error that refused the demonstration, and
+    the wall time [s]."""
+
+    task: LearnTask
+    primitive: BimanualPrimitive | None
+    error: str
+    seconds: float
+
+
+def learn_task(task: LearnTask) -> LearnResult:
+    """Learn ``task``'s primitive on :data:`LEARN_ROBOT` from the synthetic demonstration of its seed
+    (top level, so that executors can run it). A demonstration that stage 1 or 2 refuses (an
+    ablation can leave no usable frame) is a result, not an exception: its rows fail as not learned."""
+    from binomap_core.runtime.benchmark.learning import learn_for_bench
+
+    pair = get_task_pair(task.pair)
+    tic = time.perf_counter()
+    try:
+        primitive = learn_for_bench(
+            pair.skill,
+            pair.category,
+            LEARN_ROBOT,
+            task.seed,
+            task.variant.ablate,
+            task.workers,
+            dict(task.variant.hyperparameters),
+        )
+    except BinomapError as exc:
+        return LearnResult(task, None, str(exc), time.perf_counter() - tic)
+    return LearnResult(task, primitive, "", time.perf_counter() - tic)
+
+
 class PrimitiveCache:
     """The run's learned primitives, ``folder/<variant>/<pair>.json``: learned once from the
     synthetic demonstration of the base seed on :data:`LEARN_ROBOT`, written atomically, reused by
-    every later row and rerun."""
+    every later row and rerun. A demonstration that learning refused leaves
+    ``folder/<variant>/<pair>.not-learned.json`` with the error instead, so a rerun does not learn it
+    again."""
 
     def __init__(self, folder: Path, seed: int, workers: int, echo: Echo = _stderr) -> None:
         self.folder = folder
@@ -134,36 +188,76 @@ class PrimitiveCache:
         self.workers = workers
         self.echo = echo
         self._loaded: dict[str, LearnedPrimitive] = {}
+        self._refused: dict[str, str] = {}
 
-    def get(self, variant: Variant, pair_name: str) -> LearnedPrimitive:
-        """The primitive of ``variant`` on ``pair_name``, learned now if missing."""
-        path = self.folder / variant.name / f"{pair_name}.json"
+    def _path(self, variant: Variant, pair_name: str) -> Path:
+        return self.folder / variant.name / f"{pair_name}.json"
+
+    def _refusal_path(self, variant: Variant, pair_name: str) -> Path:
+        return self.folder / variant.name / f"{pair_name}.not-learned.json"
+
+    def _done(self, variant: Variant, pair_name: str) -> bool:
+        return self._path(variant, pair_name).is_file() or self._refusal_path(variant, pair_name).is_file()
+
+    def _keep(self, result: LearnResult) -> None:
+        task = result.task
+        if result.primitive is None:
+            write_json(self._refusal_path(task.variant, task.pair), {"error": result.error}, force=True)
+            self.echo(
+                f"  {task.variant.name}/{task.pair} NOT learned ({result.seconds:.0f} s): {result.error}"
+            )
+            return
+        path = self._path(task.variant, task.pair)
+        save_model(result.primitive, path, force=True)
+        self.echo(f"  {task.variant.name}/{task.pair} learned in {result.seconds:.0f} s -> {path}")
+
+    def learn_missing(self, needed: Iterable[tuple[Variant, str]], executor: Executor) -> None:
+        """Learn every primitive of ``needed`` (variant, pair) that is not on disk yet.
+
+        One missing primitive is learned here, its verifier running ``workers`` rollouts at a time;
+        several are learned side by side on ``executor``, one process each, which keeps every worker
+        busy where a verifier's early exits leave its second process idle. A primitive is the same
+        wherever and with however many verifier processes it was learned."""
+        missing = {f"{v.name}/{p}": (v, p) for v, p in needed if not self._done(v, p)}
+        if not missing:
+            return
+        side_by_side = len(missing) > 1 and self.workers > 1
+        tasks = [LearnTask(p, v, self.seed, 1 if side_by_side else self.workers) for v, p in missing.values()]
+        self.echo(
+            f"learning {len(missing)} primitive(s) from the seed-{self.seed} demonstration, "
+            f"{min(self.workers, len(missing)) if side_by_side else 1} at a time: {', '.join(missing)} ..."
+        )
+        results = executor.map_unordered(learn_task, tasks) if side_by_side else map(learn_task, tasks)
+        for result in results:
+            self._keep(result)
+
+    def refusal(self, variant: Variant, pair_name: str) -> str:
+        """Why learning refused ``variant`` on ``pair_name``'s demonstration ("" if it did not)."""
+        path = self._refusal_path(variant, pair_name)
+        return str(read_json(path)["error"]) if path.is_file() else ""
+
+    def get(self, variant: Variant, pair_name: str) -> LearnedPrimitive | None:
+        """The primitive of ``variant`` on ``pair_name``, learned now if missing; ``None`` when
+        learning refused the demonstration (:meth:`refusal` says why)."""
         key = f"{variant.name}/{pair_name}"
         if key in self._loaded:
             return self._loaded[key]
-        if path.is_file():
-            primitive = load_model(BimanualPrimitive, path)
-        else:
-            from binomap_core.runtime.benchmark.learning import learn_for_bench
-
-            pair = get_task_pair(pair_name)
-            self.echo(f"learning {pair_name} ({variant.name}) from the seed-{self.seed} demonstration ...")
-            tic = time.perf_counter()
-            primitive = learn_for_bench(
-                pair.skill,
-                pair.category,
-                LEARN_ROBOT,
-                self.seed,
-                variant.ablate,
-                self.workers,
-                dict(variant.hyperparameters),
-            )
-            save_model(primitive, path, force=True)
-            self.echo(f"  learned in {time.perf_counter() - tic:.0f} s -> {path}")
+        self.learn_missing([(variant, pair_name)], LocalExecutor())
+        if self.refusal(variant, pair_name):
+            self._refused[key] = self.refusal(variant, pair_name)
+            return None
+        primitive = load_model(BimanualPrimitive, self._path(variant, pair_name))
         verified = any(step.success for step in primitive.provenance.contact_adjustment)
-        learned = LearnedPrimitive(path, primitive, primitive_sha256(primitive), verified)
+        learned = LearnedPrimitive(
+            self._path(variant, pair_name), primitive, primitive_sha256(primitive), verified
+        )
         self._loaded[key] = learned
         return learned
+
+    @property
+    def refused(self) -> dict[str, str]:
+        """The primitives that learning refused so far, by ``<variant>/<pair>``, with the error."""
+        return dict(self._refused)
 
     @property
     def loaded(self) -> dict[str, LearnedPrimitive]:
@@ -189,6 +283,11 @@ def _sampler(
 
     region = evaluation_region(row.pair)
     full = cache.get(FULL, row.pair)
+    if full is None:
+        return (
+            region.sample,
+            f"{row.group}: uniform over all of the region (the full primitive was not learned)",
+        )
     if not workspace_path(folder / "workspaces", row.pair, row.robot).is_file():
         echo(f"workspace of {row.pair} on {row.robot}: checking the reach of every grid cell ...")
     workspace = workspace_for(
@@ -233,6 +332,10 @@ def evaluate(
         tasks: list[TrialTask] = []
         notes: dict[str, str] = {}
         samplers: dict[str, Sampler] = {}
+        needed = [(row.variant, row.pair) for row in suite.rows]
+        if settings.protocol is Protocol.WORKSPACE:  # the placements come from the full primitive's reach
+            needed += [(FULL, row.pair) for row in suite.rows]
+        cache.learn_missing(needed, executor)
         for row in suite.rows:
             learned = cache.get(row.variant, row.pair)
             if row.group not in samplers:
@@ -241,7 +344,12 @@ def evaluate(
                 suite, row, settings.seed, settings.protocol, samplers[row.group], settings.trials
             )
             for t in trials:
-                if trial_key(row, t.index) not in store.records:
+                if trial_key(row, t.index) in store.records:
+                    continue
+                if learned is None:  # nothing to run: every trial fails as not learned
+                    done = not_learned(row, t, cache.refusal(row.variant, row.pair))
+                    store.add(done.key, done.record, done.wall_s)
+                else:
                     tasks.append(TrialTask(row, t, learned.primitive, learned.sha256, settings.perception))
         resumed = len(store.records)
         stream: Iterable[TrialOutcome] = executor.map_unordered(run_trial_task, tasks)
@@ -283,4 +391,5 @@ def _notes(settings: EvalSettings, groups: Mapping[str, str], cache: PrimitiveCa
     )
     if unverified:
         notes.append(f"primitives whose contact adjustment did not verify: {', '.join(unverified)}")
+    notes += [f"not learned, {key}: {error}" for key, error in sorted(cache.refused.items())]
     return notes

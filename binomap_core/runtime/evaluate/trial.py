@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from binomap_core.models import BimanualPrimitive
+from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.runtime.benchmark.episode import run_episode, scene_trial, trial_scene
 from binomap_core.runtime.benchmark.series import runner_for
 from binomap_core.runtime.evaluate.plan import EvalTrial
@@ -18,6 +19,7 @@ from binomap_core.runtime.world import WorldLayout
 from binomap_core.skill.adapt import Level
 from binomap_core.stages.embodiment import fit_to_fingers
 from binomap_core.tasks.model import get_task_pair
+from binomap_core.verifiers import Verdict
 from binomap_planners.leads import with_lead
 
 
@@ -64,6 +66,43 @@ def _replay(task: TrialTask) -> TrialResult:
     return runner.run_in(world, pair, scene_trial(scene, pair.skill).name, motion, task.trial.seed)
 
 
+def _labels(row: Row, trial: EvalTrial, primitive_sha256: str | None) -> dict[str, Any]:
+    """The fields that place a trial's record in its suite."""
+    return {
+        "key": trial_key(row, trial.index),
+        "row": row.key,
+        "index": trial.index,
+        "pair": row.pair,
+        "robot": row.robot,
+        "level": row.level,
+        "method": row.method.value,
+        "variant": row.variant.name,
+        "size_name": trial.size.name,
+        "primitive_sha256": primitive_sha256,
+    }
+
+
+def not_learned(row: Row, trial: EvalTrial, message: str) -> TrialOutcome:
+    """The record of a trial whose row has no primitive, because learning refused the demonstration
+    (:attr:`~binomap_core.models.outcome.Outcome.NOT_LEARNED`): its seed, placement and size as
+    planned, no motion and no poses."""
+    verdict = Verdict.failed(Outcome.NOT_LEARNED, f"not learned ({message})", Evidence(message=message))
+    record = {
+        "seed": trial.seed,
+        "placement": {"x": trial.placement.x, "y": trial.placement.y, "yaw": trial.placement.yaw},
+        "size": dict(trial.size.size),
+        "success": False,
+        "outcome": verdict.outcome.value,
+        "evidence": verdict.evidence.to_dict(),
+        "failure_reason": verdict.reason,
+        "initial_object_pose": None,
+        "final_object_pose": None,
+        "peak_force_n": 0.0,
+    }
+    record.update(_labels(row, trial, None))
+    return TrialOutcome(trial_key(row, trial.index), record, 0.0)
+
+
 def run_trial_task(task: TrialTask) -> TrialOutcome:
     """Run one trial (a top-level function, so that process pools and Ray can ship it)."""
     tic = time.perf_counter()
@@ -77,16 +116,5 @@ def run_trial_task(task: TrialTask) -> TrialOutcome:
     else:
         result = _replay(task)
     record = {k: v for k, v in result.to_dict().items() if k != "wall_s"}
-    record.update(
-        key=task.key,
-        row=task.row.key,
-        index=task.trial.index,
-        pair=task.row.pair,
-        robot=task.row.robot,
-        level=task.row.level,
-        method=task.row.method.value,
-        variant=task.row.variant.name,
-        size_name=task.trial.size.name,
-        primitive_sha256=task.primitive_sha256,
-    )
+    record.update(_labels(task.row, task.trial, task.primitive_sha256))
     return TrialOutcome(task.key, record, time.perf_counter() - tic)
