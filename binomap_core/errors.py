@@ -25,6 +25,7 @@ class InputError(BinomapError):
         field: a dotted field path inside the file, e.g. ``left.quaternions``.
         index: the row / waypoint / frame index, if the fault is at one element.
         line: the 1-based line in a text file (YAML), if known.
+        column: the 1-based column on that line, if known (rendered ``path:line:column``).
     """
 
     def __init__(
@@ -35,18 +36,21 @@ class InputError(BinomapError):
         field: str | None = None,
         index: int | None = None,
         line: int | None = None,
+        column: int | None = None,
     ) -> None:
         self.message = message
         self.path = None if path is None else str(path)
         self.field = field
         self.index = index
         self.line = line
+        self.column = None if line is None else column
         super().__init__(self._render())
 
     def _render(self) -> str:
         where: list[str] = []
         if self.path is not None:
-            where.append(self.path + (f":{self.line}" if self.line is not None else ""))
+            mark = "" if self.line is None else f":{self.line}" + (f":{self.column}" if self.column else "")
+            where.append(self.path + mark)
         if self.field is not None:
             where.append(f"field '{self.field}'" + (f" index {self.index}" if self.index is not None else ""))
         elif self.index is not None:
@@ -76,6 +80,7 @@ class ConfigError(InputError, ValueError):
         value: str | None = None,
         path: str | Path | None = None,
         line: int | None = None,
+        column: int | None = None,
     ) -> None:
         self.choices = sorted(choices)
         if self.choices:
@@ -83,7 +88,7 @@ class ConfigError(InputError, ValueError):
             message += f" (valid: {', '.join(self.choices)})" + (
                 f"; did you mean '{close[0]}'?" if close else ""
             )
-        super().__init__(message, path=path, field=field, line=line)
+        super().__init__(message, path=path, field=field, line=line, column=column)
 
 
 class OutputExistsError(BinomapError):

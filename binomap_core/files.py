@@ -21,8 +21,16 @@ FILE_KINDS: dict[str, str] = {
     "demo": "binomap_core.demo.models:DemoMeta",
     "hand_keypoints": "binomap_core.demo.models:HandKeypoints",
     "workspace": "binomap_core.runtime.workspace.model:Workspace",
+    "task": "binomap_core.runtime.compose.keys:TaskFile",
 }
 """File kind -> ``module:Model`` of its pydantic model (a :class:`VersionedFile`)."""
+
+FILE_LOADERS: dict[str, str] = {"task": "binomap_core.runtime.compose.load:validate_task"}
+"""Kinds whose files need more than their model to be valid (a task's scene, names and includes)
+-> ``module:function(path)`` that loads and checks one."""
+
+SCHEMA_BUILDERS: dict[str, str] = {"task": "binomap_core.runtime.compose.schema:task_json_schema"}
+"""Kinds whose JSON Schema depends on the plugins (a task's step types) -> ``module:function()``."""
 
 PATH_LOADERS: dict[str, str] = {"demo": "binomap_core.demo.loader:DEMO_LOADER"}
 """Kinds that are not one JSON/YAML document (a demo folder, a CSV) -> ``module:function(path)``."""
@@ -56,7 +64,10 @@ def model_for(kind: str) -> type[VersionedFile]:
 
 def json_schema(kind: str) -> dict[str, Any]:
     """The JSON Schema of file kind ``kind``."""
-    schema: dict[str, Any] = model_for(kind).model_json_schema()
+    model = model_for(kind)
+    schema: dict[str, Any] = (
+        _resolve(SCHEMA_BUILDERS[kind])() if kind in SCHEMA_BUILDERS else model.model_json_schema()
+    )
     return schema
 
 
@@ -91,4 +102,6 @@ def validate_path(path: str | Path) -> Validated:
             path=p,
             field="kind",
         )
+    if kind in FILE_LOADERS:
+        return Validated(str(p), kind, _resolve(FILE_LOADERS[kind])(p))
     return Validated(str(p), kind, load_model(model_for(kind), p))

@@ -124,10 +124,24 @@ def binomap_contact_verifiers() -> list[Any]:
 
 @hookspec
 def binomap_composer_steps() -> list[Any]:
-    """Register step types of the YAML task composer (perceive, skill, grasp, place, ...).
+    """Register step types of the YAML task composer (perceive, skill, check, sequence, ...).
 
     Returns:
-        Step types with a ``name`` and a pydantic model of their YAML arguments.
+        :class:`~binomap_core.runtime.compose.step_type.StepType` objects: a ``name`` (the YAML key
+        that names the step type), a pydantic ``model`` of the step's YAML keys and a ``resolve``
+        that checks them against the task (names, paths, bound variables) before anything moves.
+    """
+
+
+@hookspec
+def binomap_composer_predicates() -> list[Any]:
+    """Register predicates of the task composer: conditions on the world's state that a task's
+    ``check`` steps and its steps' ``pre`` and ``post`` conditions name.
+
+    Returns:
+        :class:`~binomap_core.runtime.compose.predicates.Predicate` objects: a ``name``, the object
+        arguments it takes (``object``, and ``other`` for a relation) and a judgement of a
+        :class:`~binomap_core.scenes.state.WorldState` that returns a ``Verdict`` with evidence.
     """
 
 

@@ -189,8 +189,9 @@ def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None]:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
         data = yaml.safe_load(text)
     except yaml.MarkedYAMLError as exc:
-        line = exc.problem_mark.line + 1 if exc.problem_mark is not None else None
-        raise InputError(f"invalid YAML: {exc.problem}", path=path, line=line) from None
+        mark = exc.problem_mark
+        line, column = (None, None) if mark is None else (mark.line + 1, mark.column + 1)
+        raise InputError(f"invalid YAML: {exc.problem}", path=path, line=line, column=column) from None
     except yaml.YAMLError as exc:
         raise InputError(f"invalid YAML: {exc}", path=path) from None
     except RecursionError:
@@ -198,21 +199,31 @@ def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None]:
     return data, node
 
 
-def yaml_line(node: yaml.Node | None, loc: Sequence[str | int]) -> int | None:
-    """The 1-based line of the YAML node at ``loc`` (the deepest existing ancestor if missing)."""
-    line = None if node is None else node.start_mark.line + 1
-    for key in loc:
+def yaml_node(node: yaml.Node, loc: Sequence[str | int], *, key: bool = False) -> yaml.Node:
+    """The YAML node at ``loc`` below ``node``, or its deepest existing ancestor; with ``key``, the
+    node of the last mapping key of ``loc`` rather than its value (where an unknown key is)."""
+    for i, part in enumerate(loc):
+        child: yaml.Node | None = None
         if isinstance(node, yaml.MappingNode):
-            child = next((v for k, v in node.value if getattr(k, "value", None) == str(key)), None)
-        elif isinstance(node, yaml.SequenceNode) and isinstance(key, int) and 0 <= key < len(node.value):
-            child = node.value[key]
-        else:
-            child = None
+            pair = next((kv for kv in node.value if getattr(kv[0], "value", None) == str(part)), None)
+            if pair is not None:
+                child = pair[0] if key and i == len(loc) - 1 else pair[1]
+        elif isinstance(node, yaml.SequenceNode) and isinstance(part, int) and 0 <= part < len(node.value):
+            child = node.value[part]
         if child is None:
             break
         node = child
-        line = node.start_mark.line + 1
-    return line
+    return node
+
+
+def yaml_mark(
+    node: yaml.Node | None, loc: Sequence[str | int], *, key: bool = False
+) -> tuple[int, int] | None:
+    """The 1-based (line, column) of the YAML node at ``loc`` (see :func:`yaml_node`)."""
+    if node is None:
+        return None
+    mark = yaml_node(node, loc, key=key).start_mark
+    return mark.line + 1, mark.column + 1
 
 
 def _restore_arrays(node: Any, arrays: Any, path: Path) -> Any:
@@ -257,7 +268,8 @@ def validation_error(
         if head.isdigit():
             index, msg = int(head), rest
     msg = msg.removeprefix("Value error, ")
-    return InputError(msg, path=path, field=field, index=index, line=yaml_line(node, loc) if node else None)
+    line, column = yaml_mark(node, loc) or (None, None)
+    return InputError(msg, path=path, field=field, index=index, line=line, column=column)
 
 
 def parse_model(

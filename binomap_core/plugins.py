@@ -56,6 +56,7 @@ KINDS: dict[str, str] = {
     "hand_tracker": "binomap_hand_trackers",
     "contact_verifier": "binomap_contact_verifiers",
     "composer_step": "binomap_composer_steps",
+    "composer_predicate": "binomap_composer_predicates",
     "task_pair": "binomap_task_pairs",
     "nominal_motion": "binomap_nominal_motions",
 }

@@ -30,6 +30,14 @@ class Outcome(StrEnum):
     """A gripper still touches the object after the retreat (evidence: ``arms``)."""
     NOT_UPRIGHT = "not_upright"
     """The object's up axis is too far from world up (evidence: ``angle_deg``)."""
+    NOT_HELD = "not_held"
+    """The hands do not carry the object: no arm touches it, or something else holds it up
+    (evidence: ``arms``, ``message``)."""
+    NOT_LIFTED = "not_lifted"
+    """The object is not held clear of the table (evidence: ``value`` its height [m] and
+    ``limit`` the clearance it needs [m], ``arms``)."""
+    NOT_ON_TOP = "not_on_top"
+    """The object does not rest on the other object named (evidence: ``message``)."""
     NOT_ON_NARROW_FACE = "not_on_narrow_face"
     """The object does not stand on a narrow face (evidence: ``angle_deg``)."""
     OFF_TARGET = "off_target"
@@ -88,6 +96,9 @@ _LABELS: dict[Outcome, str] = {
     Outcome.NOT_ON_TABLE: "not on the table",
     Outcome.NOT_RELEASED: "not released",
     Outcome.NOT_UPRIGHT: "not upright",
+    Outcome.NOT_HELD: "not held",
+    Outcome.NOT_LIFTED: "not lifted",
+    Outcome.NOT_ON_TOP: "not on top",
     Outcome.NOT_ON_NARROW_FACE: "not on a narrow face",
     Outcome.OFF_TARGET: "off target",
     Outcome.YAWED: "yawed",

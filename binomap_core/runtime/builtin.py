@@ -14,3 +14,19 @@ def binomap_contact_verifiers() -> list[Any]:
     from binomap_core.verifiers import ManualVerifier
 
     return [ManualVerifier(), SimVerifier()]
+
+
+@hookimpl
+def binomap_composer_steps() -> list[Any]:
+    """The task composer's step types: perceive, skill, move, check, sequence, for_each, include."""
+    from binomap_core.runtime.compose.steps import BUILTIN_STEP_TYPES
+
+    return list(BUILTIN_STEP_TYPES)
+
+
+@hookimpl
+def binomap_composer_predicates() -> list[Any]:
+    """The task composer's predicates: upright, on_table, at_rest, held, lifted, on_top."""
+    from binomap_core.runtime.compose.predicates import BUILTIN_PREDICATES
+
+    return list(BUILTIN_PREDICATES)

@@ -11,6 +11,7 @@ from binomap_core import files, plugins
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime import doctor
 from binomap_core.runtime.cli.common import CommandResult, add_output_options, primitive_skill
+from binomap_core.runtime.compose import Task
 from binomap_core.skill import Skill
 
 
@@ -54,9 +55,14 @@ def _validate(args: argparse.Namespace) -> CommandResult:
     result = files.validate_path(args.path)
     if isinstance(result.obj, BimanualPrimitive):
         primitive_skill(result.obj, Path(result.path))
-    return CommandResult(
-        {"path": result.path, "kind": result.kind, "valid": True}, f"{result.path}: valid {result.kind}"
-    )
+    data: dict[str, Any] = {"path": result.path, "kind": result.kind, "valid": True}
+    text = f"{result.path}: valid {result.kind}"
+    if isinstance(result.obj, Task):
+        missing = [str(p) for p in result.obj.missing_primitives]
+        data["missing_primitives"] = missing
+        if missing:
+            text += f" (primitives not learned yet: {', '.join(missing)})"
+    return CommandResult(data, text)
 
 
 def _doctor(args: argparse.Namespace) -> CommandResult:
@@ -94,7 +100,8 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
 
     p = sub.add_parser(
         "validate",
-        help="validate any binomap file or demo folder (a primitive's hyperparameters against its skill)",
+        help="validate any binomap file or demo folder (a primitive's hyperparameters against its skill; "
+        "a task's scene, names and includes, listing primitives not learned yet)",
     )
     p.add_argument("path")
     add_output_options(p)

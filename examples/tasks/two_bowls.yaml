@@ -1,0 +1,34 @@
+# Two inverted bowls on the default table, one behind the other between the arms, 20 cm apart
+# (a base bowl is 16 cm across; pivoting's hands reach 13 cm back from a bowl's centre, on its
+# sides), for examples/tasks/flip_two_bowls.yaml.
+kind: scene
+schema_version: 1
+name: two-bowls
+robot: dual_panda
+table:
+  size_m: [0.8, 1.2, 0.04]
+  top_height_m: 0.75
+  centre_xy_m: [0.55, 0.0]
+objects:
+  - name: bowl_a
+    category: bowl
+    size: base
+    state: inverted
+    position_xy_m: [0.65, 0.0]
+  - name: bowl_b
+    category: bowl
+    size: base
+    state: inverted
+    position_xy_m: [0.45, 0.0]
+placement_region:
+  x_min_m: 0.43
+  x_max_m: 0.67
+  y_min_m: -0.06
+  y_max_m: 0.06
+  yaw_min_rad: -0.5
+  yaw_max_rad: 0.5
+  clearance_m: 0.02
+physics:
+  timestep_s: 0.004166666666666667
+  solver_iterations: 150
+cameras: []
