@@ -25,6 +25,10 @@ M = TypeVar("M", bound=BaseModel)
 MAX_FILE_BYTES = 512 * 1024 * 1024
 """Largest file a loader reads [bytes]; a larger one is refused rather than exhausting memory."""
 
+SAFE_LOADER: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+"""The YAML loader: PyYAML's safe loader (no object construction from tags), with libyaml's C
+parser when PyYAML was built with it (about ten times faster)."""
+
 SIDECAR_KEY = "$array"
 """JSON marker of an array stored in the sidecar: ``{"$array": "left.positions"}``."""
 
@@ -183,11 +187,13 @@ def read_json(path: str | Path) -> Any:
 
 
 def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None]:
-    """Parse a YAML file with ``safe_load`` semantics; returns the data and its node tree (for lines)."""
+    """Parse a YAML file with ``safe_load`` semantics (libyaml's parser when PyYAML has it); returns
+    the data and its node tree (for lines and columns), parsed once."""
     text = read_text(path)
+    loader = SAFE_LOADER(text)
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        node = loader.get_single_node()
+        data = None if node is None else loader.construct_document(node)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         line, column = (None, None) if mark is None else (mark.line + 1, mark.column + 1)
@@ -196,6 +202,8 @@ def read_yaml(path: str | Path) -> tuple[Any, yaml.Node | None]:
         raise InputError(f"invalid YAML: {exc}", path=path) from None
     except RecursionError:
         raise InputError("invalid YAML: nested too deeply", path=path) from None
+    finally:
+        loader.dispose()
     return data, node
 
 

@@ -68,6 +68,14 @@ def test_hook_binomap_contact_verifiers() -> None:
 
 def test_hook_binomap_composer_steps() -> None:
     _roundtrip("binomap_composer_steps")
+    builtin = plugins.collect("composer_step", plugins.build_plugin_manager(load_entry_points=False))
+    assert builtin.names() == ["check", "for_each", "include", "move", "perceive", "sequence", "skill"]
+
+
+def test_hook_binomap_composer_predicates() -> None:
+    _roundtrip("binomap_composer_predicates")
+    builtin = plugins.collect("composer_predicate", plugins.build_plugin_manager(load_entry_points=False))
+    assert builtin.names() == ["at_rest", "held", "lifted", "on_table", "on_top", "upright"]
 
 
 def test_hook_binomap_task_pairs() -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 import pluggy
 
 from binomap_core.errors import BinomapError, ConfigError
-from binomap_core.io import read_yaml
+from binomap_core.io import parse_model, read_yaml
 from binomap_core.runtime.compose.catalog import Catalog
 from binomap_core.runtime.compose.keys import TaskFile
 from binomap_core.runtime.compose.resolve import Scope, TaskState, is_file, resolve_steps
@@ -46,8 +46,8 @@ def load_task(
     scene_path = source.path.parent / task_file.scene
     if not is_file(scene_path):
         raise source.error(("scene",), f"no such scene file: {scene_path}")
-    scene = load_scene(scene_path)
-    scene_source = _check_scene(catalog, scene, scene_path)
+    scene, scene_source = _read_scene(scene_path)
+    _check_scene(catalog, scene, scene_source)
     state = TaskState(
         catalog,
         scene,
@@ -66,11 +66,16 @@ def validate_task(path: Path) -> Task:
     return load_task(path, require_primitives=False)
 
 
-def _check_scene(catalog: Catalog, scene: SceneFile, path: Path) -> SourceFile:
-    """Every scene object's category must be registered and its size valid; returns the scene's
-    source for locating errors in it."""
-    node = read_yaml(path)[1] if path.suffix.lower() in {".yaml", ".yml"} else None
-    source = SourceFile(path, node)
+def _read_scene(path: Path) -> tuple[SceneFile, SourceFile]:
+    """The scene file at ``path`` and, for locating errors in it, its source."""
+    if path.suffix.lower() not in {".yaml", ".yml"}:
+        return load_scene(path), SourceFile(path, None)
+    data, node = read_yaml(path)
+    return parse_model(SceneFile, data, path, node), SourceFile(path, node)
+
+
+def _check_scene(catalog: Catalog, scene: SceneFile, source: SourceFile) -> None:
+    """Every scene object's category must be registered and its size valid."""
     for i, obj in enumerate(scene.objects):
         if obj.category not in catalog.categories:
             raise source.error(
@@ -83,7 +88,6 @@ def _check_scene(catalog: Catalog, scene: SceneFile, path: Path) -> SourceFile:
             catalog.categories.get(obj.category).resolve_size(obj.size)
         except BinomapError as exc:
             raise source.error(("objects", i, "size"), str(exc)) from None
-    return source
 
 
 def _robot(
