@@ -111,6 +111,18 @@ class StepContext:
         self._prefix = prefix
         self._depth = depth
 
+    def seeing(self, binds: Iterable[Binding]) -> StepContext:
+        """This context with ``binds`` added to its scope (what a step's post conditions see)."""
+        return StepContext(
+            self._state,
+            self._source,
+            self._loc,
+            self.scope.with_(binds),
+            self.id,
+            self._prefix,
+            self._depth,
+        )
+
     # ------------------------------------------------------------------ the task
     @property
     def catalog(self) -> Catalog:
@@ -377,7 +389,7 @@ def _resolve_step(
     _check_recovery(ctx, keys)
     pre = _conditions(ctx, "pre", keys.pre)
     resolved = step_type.resolve(keys, ctx)
-    after = StepContext(state, source, loc, scope.with_(resolved.binds), step_id, prefix, depth)
+    after = ctx.seeing(resolved.binds)
     return Step(
         id=step_id,
         type=type_name,
