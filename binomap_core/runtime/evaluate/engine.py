@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from binomap_core.errors import BinomapError
+from binomap_core.errors import BinomapError, InputError
 from binomap_core.io import load_model, read_json, save_model, write_json
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.benchmark import environment
@@ -170,8 +170,9 @@ def learn_task(task: LearnTask) -> LearnResult:
             task.workers,
             dict(task.variant.hyperparameters),
         )
-    except BinomapError as exc:
-        return LearnResult(task, None, str(exc), time.perf_counter() - tic)
+    except BinomapError as exc:  # the error's own words: the demonstration's temporary path varies
+        error = exc.message if isinstance(exc, InputError) else str(exc)
+        return LearnResult(task, None, error, time.perf_counter() - tic)
     return LearnResult(task, primitive, "", time.perf_counter() - tic)
 
 
