@@ -182,3 +182,27 @@ def test_the_command_refuses_to_overwrite_without_force(
     args = ["--skill", "pivoting", "--object", "bowl", "--primitive", str(computed["primitive"])]
     assert main(["workspace", *args, "--plot", str(computed["plot"])]) == 2
     assert str(computed["plot"]) in capsys.readouterr().err
+
+
+def test_a_turned_twin_of_a_symmetric_body_moves_the_motion_as_the_body_itself() -> None:
+    """The box looks the same turned by pi: a base placement recorded as its turned twin (the body
+    origin on the far side of its middle) moves the motion to a trial's placement as the untwisted
+    pose does, instead of turning it by pi and swapping the arms."""
+    box = fixture_primitive("pivoting-box")
+    assert box.base_cloud is not None
+    middle = compute_module.footprint(box.base_cloud).centre_xy
+    own = compute_module.nearest_equivalent_base(box, 0.2)
+    assert own == compute_module.base_placement(box)  # nothing to turn: the same placement
+    twin_at = {"x": 2 * middle[0] - own.x, "y": 2 * middle[1] - own.y, "yaw": own.yaw + math.pi}
+    settings = {**box.provenance.stage_settings, "base_placement": twin_at}
+    twin = box.model_copy(
+        update={"provenance": box.provenance.model_copy(update={"stage_settings": settings})}
+    )
+    back = compute_module.nearest_equivalent_base(twin, 0.2)
+    assert (back.x, back.y, back.yaw) == pytest.approx((own.x, own.y, own.yaw), abs=1e-9)
+    trial = TrialPlacement(0.04, -0.03, 0.3)
+    moved, moved_twin = compute_module.placed_motion(box, trial), compute_module.placed_motion(twin, trial)
+    for arm in ("left", "right"):
+        np.testing.assert_allclose(
+            getattr(moved_twin, arm).positions, getattr(moved, arm).positions, atol=1e-9
+        )

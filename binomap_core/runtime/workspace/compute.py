@@ -20,6 +20,7 @@ and it misses the collisions that refuse whole rows (a cup poked with the arm fo
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -29,6 +30,7 @@ import numpy as np
 
 from binomap_core import __version__, plugins
 from binomap_core.errors import InputError, UnreachablePose, UnsafeTrajectory
+from binomap_core.geometry.cloud import footprint
 from binomap_core.io import save_model
 from binomap_core.models import ARMS, BimanualPrimitive
 from binomap_core.objects import get_category
@@ -47,7 +49,7 @@ from binomap_core.runtime.workspace.model import (
     load_workspace,
 )
 from binomap_core.scenes.region import TrialPlacement
-from binomap_core.stages.adapt.placement import PlanarMotion, move_primitive
+from binomap_core.stages.adapt.placement import PlanarMotion, least_equivalent_yaw, move_primitive
 from binomap_core.stages.embodiment import fit_to_fingers
 from binomap_core.tasks.model import TaskPair, get_task_pair
 from binomap_core.verifiers import Verdict
@@ -61,11 +63,35 @@ CellMap = Callable[
 """Runs a function over the cells, in any order (``map``, or an executor's ``map_unordered``)."""
 
 
+def nearest_equivalent_base(primitive: BimanualPrimitive, yaw: float) -> TrialPlacement:
+    """The base placement (:func:`~binomap_core.runtime.sim_verifier.base_placement`) as the pose of
+    the same body, turned by a whole period of its category's yaw symmetry about the body's middle
+    (the centre of o_base's footprint), whose yaw lies nearest ``yaw`` [rad].
+
+    A symmetric body's fit may come out turned: the box's learned twin stands at yaw pi, its body
+    origin on the far side of its middle. Moving the primitive from that pose to a trial's turns the
+    motion by about pi and has the arms swap sides, where a trial's stage 3 sees the body itself
+    (ICP on its clouds) and turns the motion by the small yaw between them."""
+    base = base_placement(primitive)
+    category = primitive.base_object.category
+    symmetry = get_category(category).yaw_symmetry if category else 1
+    turn = yaw - base.yaw
+    extra = least_equivalent_yaw(turn, symmetry) - turn  # a multiple of 2 pi / symmetry
+    if abs(extra) < 1e-9 or primitive.base_cloud is None:
+        return base
+    middle = footprint(primitive.base_cloud).centre_xy
+    c, s = math.cos(-extra), math.sin(-extra)
+    dx, dy = base.x - middle[0], base.y - middle[1]
+    return TrialPlacement(
+        float(middle[0] + c * dx - s * dy), float(middle[1] + s * dx + c * dy), base.yaw - extra
+    )
+
+
 def placed_motion(fitted: BimanualPrimitive, placement: TrialPlacement) -> BimanualPrimitive:
     """What a trial at ``placement`` runs between approach and retreat: ``fitted`` moved from its
-    base placement (:func:`~binomap_core.runtime.sim_verifier.base_placement`) to ``placement``,
-    with its lead-in and lead-out."""
-    base = base_placement(fitted)
+    base placement, taken as the pose of the same body nearest in yaw
+    (:func:`nearest_equivalent_base`), to ``placement``, with its lead-in and lead-out."""
+    base = nearest_equivalent_base(fitted, placement.yaw)
     motion = PlanarMotion(
         placement.x - base.x, placement.y - base.y, placement.yaw - base.yaw, (base.x, base.y)
     )
