@@ -15,6 +15,7 @@ from binomap_core.errors import OutputExistsError
 from binomap_core.io import save_model
 from binomap_core.models import ArmJoints, JointTrajectory
 from binomap_core.runtime.cli import robot_cmds
+from binomap_core.runtime.cli.common import emit
 
 
 def _trajectory() -> JointTrajectory:
@@ -35,7 +36,7 @@ def _run(*argv: str) -> None:
     parser = argparse.ArgumentParser()
     robot_cmds.add_parsers(parser.add_subparsers())
     args = parser.parse_args(list(argv))
-    args.handler(args)
+    emit(args.handler(args), args)
 
 
 def test_csv_and_ros2_exports(tmp_path: Path) -> None:

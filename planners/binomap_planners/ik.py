@@ -9,6 +9,7 @@ far-off solution is ever returned.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
 
@@ -309,6 +310,13 @@ class BimanualIK:
             arm: ArmIK(arm, emb.arms[arm], emb.urdfs[arm], emb.base_poses[arm], self.settings) for arm in ARMS
         }
 
-    def solve(self, targets: dict[Arm, np.ndarray]) -> dict[Arm, ArmIKResult]:
-        """Solve both arms' (T,4,4) world TCP targets [m] (see :meth:`ArmIK.solve_path`)."""
-        return {arm: self.arms[arm].solve_path(targets[arm]) for arm in ARMS}
+    def solve(
+        self, targets: dict[Arm, np.ndarray], seed_q: Mapping[Arm, np.ndarray] | None = None
+    ) -> dict[Arm, ArmIKResult]:
+        """Solve both arms' (T,4,4) world TCP targets [m], each arm's first waypoint seeded from
+        ``seed_q`` (arm -> (n,) [rad]; the home configuration if omitted; see
+        :meth:`ArmIK.solve_path`)."""
+        return {
+            arm: self.arms[arm].solve_path(targets[arm], None if seed_q is None else seed_q[arm])
+            for arm in ARMS
+        }

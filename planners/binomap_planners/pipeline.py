@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,6 +78,7 @@ def plan_joint_trajectory(
     timing: TimingSettings | None = None,
     collisions: CollisionSettings | None = None,
     check: bool = True,
+    seed_q: Mapping[Arm, np.ndarray] | None = None,
 ) -> PlannedMotion:
     """Map a bimanual primitive (task frame) or world motion to a timed :class:`JointTrajectory`.
 
@@ -88,6 +90,9 @@ def plan_joint_trajectory(
         timing: timing settings.
         collisions: collision-check settings.
         check: run the arm-arm / arm-table check before returning.
+        seed_q: arm -> (n,) the IK seed of the first waypoint [rad] (default: the home
+            configuration). A motion that starts where the arms are gives their configuration, so
+            that its first sample is that configuration and not another IK branch of the same pose.
 
     When an arm's path is unreachable or overshoots a joint limit and its jaws are symmetric, the
     path is planned again with that arm's TCP turned half about its approach axis.
@@ -104,7 +109,7 @@ def plan_joint_trajectory(
     while True:
         targets = tcp_targets(adapter, motion, object_origin, turned)
         try:
-            result = solver.solve(targets)
+            result = solver.solve(targets, seed_q)
             timed = time_joint_path(adapter, {a: result[a].q for a in ARMS}, motion.left.times, timing)
             break
         except (UnreachablePose, TimingError) as exc:

@@ -31,6 +31,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "binomap_core.runtime.cli.adapt_cmd",
     "binomap_core.runtime.cli.nominal_cmd",
     "binomap_core.runtime.cli.execute_cmd",
+    "binomap_core.runtime.cli.run_cmd",
     "binomap_core.runtime.cli.bench_cmd",
     "binomap_core.runtime.cli.workspace_cmd",
     "binomap_core.runtime.cli.evaluate_cmd",

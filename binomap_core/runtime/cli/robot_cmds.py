@@ -87,7 +87,10 @@ def _export(args: argparse.Namespace) -> CommandResult:
     from binomap_adapters.export import export_trajectory
 
     traj = load_model(JointTrajectory, args.trajectory)
-    export_trajectory(traj, args.out, args.format, force=args.force)
+
+    def write(out: Path, force: bool) -> None:
+        export_trajectory(traj, out, args.format, force=force)
+
     return CommandResult(
         {
             "input": str(args.trajectory),
@@ -96,6 +99,7 @@ def _export(args: argparse.Namespace) -> CommandResult:
             "samples": len(traj.times),
         },
         f"{args.out}: {len(traj.times)} samples as {args.format}",
+        write_out=write,
         files=[str(args.out)],
     )
 

@@ -226,7 +226,11 @@ class RolloutRunner:
         return None, step.peak_arm_force_n(name)
 
     def plan(
-        self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, safety: SafetySettings | None = None
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        safety: SafetySettings | None = None,
+        seed_from_start: bool = False,
     ) -> PlannedMotion:
         """Approach from ``start_q`` (arm -> (n,) [rad]), ``motion`` and the retreat, timed and
         checked, the approach kept inside the workspace boxes of ``safety`` (the backend's safety
@@ -236,12 +240,16 @@ class RolloutRunner:
         has a primary arm, the other (support) hand is turned about its contact point away from the
         primary by each of :attr:`RunnerSettings.gap_tilts_deg` in turn (:func:`tilt_away`).
 
+        With ``seed_from_start`` the IK of the first waypoint is seeded from ``start_q``, so that
+        the trajectory starts exactly there (a task's later motions, which start where the last one
+        left the arms); otherwise from the home configuration, as a trial from home is planned.
+
         Raises:
             UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory` (when
                 no turn helps, the untouched motion's refusal).
         """
         try:
-            return self._plan_motion(start_q, motion, safety)
+            return self._plan_motion(start_q, motion, safety, seed_from_start)
         except UnsafeTrajectory as exc:
             if exc.check != "inter_arm_gap" or motion.primary_arm is None:
                 raise
@@ -253,7 +261,7 @@ class RolloutRunner:
             except ValueError:
                 break
             try:
-                return self._plan_motion(start_q, turned, safety)
+                return self._plan_motion(start_q, turned, safety, seed_from_start)
             except UnsafeTrajectory as exc:
                 if exc.check != "inter_arm_gap":
                     break
@@ -262,25 +270,33 @@ class RolloutRunner:
         raise refused
 
     def _plan_motion(
-        self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, safety: SafetySettings | None
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        safety: SafetySettings | None,
+        seed_from_start: bool,
     ) -> PlannedMotion:
         approach = self.settings.approach
         boxes = {a: safety_box(self.adapter, a, safety or SafetySettings()) for a in ARMS}
         entry = plan_entry(self.adapter, self.ik, start_q, motion, approach, boxes)
+        seed = entry.start_q if seed_from_start else None
         try:
-            return self._plan(entry, approach)
+            return self._plan(entry, approach, seed)
         except UnsafeTrajectory as exc:
             if approach.one_arm_at_a_time or exc.check not in ARM_ARM_CHECKS:
                 raise
-        return self._plan(entry, replace(approach, one_arm_at_a_time=True))
+        return self._plan(entry, replace(approach, one_arm_at_a_time=True), seed)
 
-    def _plan(self, entry: Entry, approach: ApproachSettings) -> PlannedMotion:
+    def _plan(
+        self, entry: Entry, approach: ApproachSettings, seed: dict[Arm, np.ndarray] | None
+    ) -> PlannedMotion:
         return plan_joint_trajectory(
             self.adapter,
             assemble(self.ik, entry, approach),
             ik=self.ik,
             collisions=self.settings.collision,
             check=self.settings.check_collisions,
+            seed_q=seed,
         )
 
 
