@@ -19,7 +19,7 @@ from binomap_core.models import ARMS, BimanualPrimitive, JointTrajectory
 from binomap_core.models.outcome import Outcome
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.compose import load_task
-from binomap_core.runtime.compose.plan import TaskPlan, plan
+from binomap_core.runtime.compose.planning import TaskPlan, plan
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.world import WorldLayout
 from tests.test_bench_support import fixture_primitive

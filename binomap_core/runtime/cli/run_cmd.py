@@ -1,4 +1,5 @@
-"""``binomap run``: a task file planned before anything moves (``--dry-run``)."""
+"""``binomap run``: a task file planned before anything moves (``--dry-run``) or run closed loop
+with recovery; ``binomap report``: a run's summary table again, from its record."""
 
 from __future__ import annotations
 
@@ -12,6 +13,9 @@ from binomap_core.runtime.cli.common import CommandResult
 
 if TYPE_CHECKING:
     from binomap_core.runtime.compose import Task
+    from binomap_core.runtime.compose.closed_loop import Event
+    from binomap_core.runtime.execution.runner import RolloutRunner
+    from binomap_core.runtime.world import World
 
 
 def _note(text: str) -> None:
@@ -36,24 +40,23 @@ def load_runnable(path: Path, robot: str | None) -> Task:
     return load_task(path, robot=robot)
 
 
-def _run(args: argparse.Namespace) -> CommandResult:
-    from binomap_core import plugins
-    from binomap_core.runtime.compose.plan import plan
-    from binomap_core.runtime.execution.runner import RolloutRunner
-    from binomap_core.runtime.world import WorldLayout
-
-    if not args.dry_run:
-        raise ConfigError("running a task moves the arms: only '--dry-run' is available", field="--dry-run")
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse before anything runs: options that do not go together, outputs that exist."""
+    if args.plan_out is not None and not args.dry_run:
+        raise ConfigError("--plan-out goes with --dry-run", field="--plan-out")
+    if args.dry_run and (args.record is not None or args.no_recovery):
+        raise ConfigError("--record and --no-recovery go with a run, not with --dry-run", field="--dry-run")
     out: Path | None = args.plan_out
     if out is not None and out.is_dir() and any(out.iterdir()) and not args.force:
         raise OutputExistsError(out)
-    task = load_runnable(args.task, args.robot)
-    runner = RolloutRunner(plugins.get("robot", task.robot))
-    try:
-        world = runner.world(WorldLayout.from_scene(task.scene))
-        task_plan = plan(task, world, runner)
-    finally:
-        runner.close()
+    if args.record is not None and args.record.exists() and not args.force:
+        raise OutputExistsError(args.record)
+
+
+def _dry_run(args: argparse.Namespace, task: Task, world: World, runner: RolloutRunner) -> CommandResult:
+    from binomap_core.runtime.compose.planning import plan
+
+    task_plan = plan(task, world, runner)
     data = task_plan.to_dict()
     files: list[str] = []
     if args.plan_out is not None:
@@ -62,11 +65,84 @@ def _run(args: argparse.Namespace) -> CommandResult:
     return CommandResult(data, task_plan.table(), exit_code=0 if task_plan.feasible else 1, files=files)
 
 
+def _progress(event: Event) -> None:
+    """One line on stderr per finished step, when stderr is a terminal."""
+    if event.kind == "step_end" and sys.stderr.isatty():
+        data = event.data
+        attempts = data["attempts"]
+        count = len(attempts) if isinstance(attempts, list) else 0
+        _note(f"step {data['step']}: {data['outcome']} ({count} attempts, {data['wall_s']:.1f} s)")
+
+
+def _closed_loop(args: argparse.Namespace, task: Task, world: World, runner: RolloutRunner) -> CommandResult:
+    from binomap_core.runtime.compose.closed_loop import run
+    from binomap_core.runtime.compose.log import LogWriter, record_log, summary_table
+
+    recovery = not args.no_recovery
+    writer = (
+        None
+        if args.record is None
+        else LogWriter(args.record, task.name, task.robot, args.seed, recovery, force=args.force)
+    )
+
+    def listen(event: Event) -> None:
+        _progress(event)
+        if writer is not None:
+            writer(event)
+
+    try:
+        record = run(task, world, runner, recovery=recovery, listener=listen)
+        if writer is not None:
+            writer.end(record)
+    finally:
+        if writer is not None:
+            writer.close()
+    data = {
+        "task": record.task,
+        "robot": record.robot,
+        "seed": args.seed,
+        "recovery": recovery,
+        "success": record.success,
+        "wall_s": record.wall_s,
+        "steps": [s.to_dict() for s in record.steps],
+        "record": None if args.record is None else str(args.record),
+    }
+    files = [] if args.record is None else [str(args.record)]
+    return CommandResult(
+        data, summary_table(record_log(record, args.seed)), exit_code=0 if record.success else 1, files=files
+    )
+
+
+def _run(args: argparse.Namespace) -> CommandResult:
+    from binomap_core import plugins
+    from binomap_core.runtime.compose.placement import placed_anew
+    from binomap_core.runtime.execution.runner import RolloutRunner
+    from binomap_core.runtime.world import WorldLayout
+
+    _check_outputs(args)
+    task = load_runnable(args.task, args.robot)
+    if args.seed is not None:
+        task = placed_anew(task, args.seed)
+    runner = RolloutRunner(plugins.get("robot", task.robot))
+    try:
+        world = runner.world(WorldLayout.from_scene(task.scene), args.seed or 0)
+        return (_dry_run if args.dry_run else _closed_loop)(args, task, world, runner)
+    finally:
+        runner.close()
+
+
+def _report(args: argparse.Namespace) -> CommandResult:
+    from binomap_core.runtime.compose.log import read_log, summary_table
+
+    log = read_log(args.record)
+    return CommandResult(log.model_dump(mode="json"), summary_table(log), exit_code=0 if log.success else 1)
+
+
 def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    """Add ``run``."""
+    """Add ``run`` and ``report``."""
     p = sub.add_parser(
         "run",
-        help="run a task file; --dry-run plans every motion (IK, timing, safety) and moves nothing",
+        help="run a task file closed loop with recovery; --dry-run plans every motion and moves nothing",
     )
     p.add_argument("task", type=Path, help="a task file (kind: task)")
     p.add_argument("--robot", help="robot embodiment (default: the task's, else its scene's)")
@@ -80,6 +156,19 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         type=Path,
         help="with --dry-run: write each planned motion here as a joint_trajectory file",
     )
+    p.add_argument("--no-recovery", action="store_true", help="switch the recovery ladder off")
+    p.add_argument("--record", type=Path, help="write the run's JSONL event log here")
+    p.add_argument(
+        "--seed",
+        type=int,
+        help="place every object anew by this seed inside the scene's placement region "
+        "(default: the scene as written)",
+    )
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON on stdout")
     p.set_defaults(handler=_run)
+
+    p = sub.add_parser("report", help="print the summary table of a task run from its JSONL record")
+    p.add_argument("record", type=Path, help="a record written by 'binomap run --record'")
+    p.add_argument("--json", action="store_true", help="print machine-readable JSON on stdout")
+    p.set_defaults(handler=_report)

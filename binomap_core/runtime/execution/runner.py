@@ -169,30 +169,11 @@ class RolloutRunner:
         with their reason, never exceptions."""
         tic = time.perf_counter()
         world.settle(INITIAL_REST_S, self.settings.initial_settle_s)
-        T_task_world = np.linalg.inv(self.adapter.task_to_world())
         initial = world.pose(name)
         recorder = FrameRecorder(world.backend, self.video) if video_path is not None else None
         refused, peak = self._execute(world, name, motion, recorder)
-        if refused is not None:
-            verdict = refused
-            final = world.pose(name)
-        else:
-            done = world.settle(REST_DURATION_S, self.settings.final_settle_s)
-            final = world.pose(name)
-            status = world.status(name)
-            companions = world.companions(name)
-            state = SettledState(
-                initial_pose=T_task_world @ initial,
-                final_pose=T_task_world @ final,
-                at_rest=done.at_rest,
-                on_table=status.on_table,
-                body_centre=_body_centre(world, name),
-                touching_grippers=status.touching_arms,
-                peak_force_n=peak,
-                companions_final=tuple(T_task_world @ world.pose(c) for c in companions),
-                companions_supported=tuple(name in world.status(c).supported_by for c in companions),
-            )
-            verdict = pair.judge(state)
+        verdict = refused if refused is not None else self.settle_and_judge(world, pair, name, initial, peak)
+        final = world.pose(name)
         if recorder is not None and video_path is not None:
             recorder.capture()
             recorder.write(video_path)
@@ -207,6 +188,30 @@ class RolloutRunner:
             final_object_pose=ObjectPose.from_matrix(final),
             peak_force_n=peak,
         )
+
+    def settle_and_judge(
+        self, world: World, pair: TaskPair, name: str, initial: np.ndarray, peak_force_n: float
+    ) -> Verdict:
+        """Settle ``world`` after a motion (until the objects rest, at most
+        :attr:`RunnerSettings.final_settle_s`) and judge object ``name`` with ``pair``'s predicate,
+        ``initial`` being its 4x4 link pose before the motion [m] and ``peak_force_n`` the largest
+        object-arm contact force during it [N]."""
+        T_task_world = np.linalg.inv(self.adapter.task_to_world())
+        done = world.settle(REST_DURATION_S, self.settings.final_settle_s)
+        status = world.status(name)
+        companions = world.companions(name)
+        state = SettledState(
+            initial_pose=T_task_world @ initial,
+            final_pose=T_task_world @ world.pose(name),
+            at_rest=done.at_rest,
+            on_table=status.on_table,
+            body_centre=_body_centre(world, name),
+            touching_grippers=status.touching_arms,
+            peak_force_n=peak_force_n,
+            companions_final=tuple(T_task_world @ world.pose(c) for c in companions),
+            companions_supported=tuple(name in world.status(c).supported_by for c in companions),
+        )
+        return pair.judge(state)
 
     def _execute(
         self, world: World, name: str, motion: BimanualPrimitive, recorder: FrameRecorder | None

@@ -29,6 +29,7 @@ from binomap_core.runtime.compose.steps.flow import ForEach, Include
 from binomap_core.runtime.compose.steps.skill import SkillRun
 from binomap_core.runtime.compose.steps.world import Move, Perception
 from binomap_core.runtime.compose.task import Condition, Step, Task
+from binomap_core.runtime.compose.text import text_table
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.world import World
 
@@ -76,8 +77,7 @@ class TaskPlan:
                     "yes" if m.feasible else m.verdict.outcome.value,
                 )
             )
-        widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-        lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+        lines = text_table(rows)
         verdict = "feasible" if self.feasible else "NOT feasible"
         lines.append(
             f"{self.task} on {self.robot}: {len(self.motions)} motions, {self.duration_s:.2f} s, {verdict} "
@@ -132,7 +132,7 @@ class TaskPlan:
         return [path for path, _ in files]
 
 
-class _Predictor:
+class Predictor:
     """Walks a task's steps through the predicted state, planning each motion."""
 
     def __init__(self, planner: MotionPlanner) -> None:
@@ -221,7 +221,7 @@ def plan(
     own = runner is None
     runner = runner or RolloutRunner(world.adapter)
     try:
-        predictor = _Predictor(MotionPlanner(world, runner))
+        predictor = Predictor(MotionPlanner(world, runner))
         predictor.steps(task.steps, NO_NAMES, world.joint_positions())
     finally:
         if own:

@@ -1,0 +1,440 @@
+"""Closed-loop execution of a task on the persistent World.
+
+Each step runs from the world as it is: a ``skill`` step perceives its object, adapts its primitive
+(stage 3) to the pose and size seen, plans the motion from where the arms are, executes it by
+position control (the object moves by contact only), lets the world settle and judges its task
+pair's goal; then the step's ``post`` conditions are judged with the composer's predicates. A
+``pre`` condition that does not hold fails the attempt before anything moves. Every failure is a
+typed :class:`~binomap_core.models.outcome.Outcome` with its evidence.
+
+A failed step climbs its recovery ladder as far as its ``recovery`` allows:
+
+1. ``re_perceive``: after a judged motion, let the world settle, perceive again and judge again
+   (an object still rocking may come to rest upright);
+2. ``re_adapt``: before each retry of a skill step, its primitive is adapted anew to the object's
+   new pose and size and planned from the arms' current configuration; a motion that can no
+   longer be planned ends the retries (its refusal is the evidence). A re-adapted motion runs only
+   as a retry, so a step whose ``recovery`` stops at ``re_adapt`` (and so has no retries) goes no
+   further than re-perceiving;
+3. ``retry``: run the step again, up to its ``retry`` count, each time after rungs 1 and 2; a skill
+   runs its re-adapted motion, a step of another type runs again as it is;
+4. ``fallback``: the alternative steps in order; one that succeeds, with the step's ``post``
+   conditions holding after it, recovers the step;
+5. ``on_failure``: the last-resort steps; when they all succeed and the step's ``post`` conditions
+   hold after them, the step is recovered.
+
+After a step that needed a recovery, the remaining steps are planned again from the state it left
+(:class:`Record.replans`). The run stops at the first top-level step that fails.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+
+from binomap_core import plugins
+from binomap_core.errors import PerceptionError, UnsafeTrajectory
+from binomap_core.models.outcome import Evidence, Outcome
+from binomap_core.runtime.compose.bindings import NO_NAMES, Names, bind, object_of
+from binomap_core.runtime.compose.keys import Recovery
+from binomap_core.runtime.compose.motions import MotionPlan, MotionPlanner
+from binomap_core.runtime.compose.planning import Predictor, unsupported
+from binomap_core.runtime.compose.predicates import Predicate, PredicateArgs
+from binomap_core.runtime.compose.record import FIRST, Attempt, Poses, Record, StepRecord
+from binomap_core.runtime.compose.steps.flow import ForEach, Include
+from binomap_core.runtime.compose.steps.skill import SkillRun
+from binomap_core.runtime.compose.steps.world import Move, Perception
+from binomap_core.runtime.compose.task import Condition, Step, Task
+from binomap_core.runtime.execution.refusals import refusal_verdict
+from binomap_core.runtime.execution.results import ObjectPose
+from binomap_core.runtime.execution.runner import INITIAL_REST_S, RolloutRunner
+from binomap_core.runtime.world import World
+from binomap_core.tasks.model import REST_DURATION_S, TaskPair
+from binomap_core.verifiers import Verdict
+
+DONE = Verdict(True, "done")
+"""The verdict of a step that did what it does and has nothing to judge."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something a run reports as it goes: ``kind`` (``start`` with every object's initial pose,
+    then ``step_start``, ``step_end`` and ``replan``) and its JSON-ready ``data``."""
+
+    kind: str
+    data: dict[str, object]
+
+
+Listener = Callable[[Event], None]
+"""Told each :class:`Event` as it happens (a record writer, a progress display)."""
+
+
+@dataclass(frozen=True)
+class _Tried:
+    """An attempt's verdict, the motion it planned and, when a motion ran and was judged, how to
+    judge the world again without moving (the ``re_perceive`` rung)."""
+
+    verdict: Verdict
+    motion: MotionPlan | None = None
+    rejudge: Callable[[], Verdict] | None = None
+
+
+class _Executor:
+    """Runs steps on a World; see the module docstring."""
+
+    def __init__(
+        self, world: World, runner: RolloutRunner, recovery: bool, listener: Listener | None
+    ) -> None:
+        self.world = world
+        self.runner = runner
+        self.planner = MotionPlanner(world, runner)
+        self.recovery = recovery
+        self.listener = listener
+        self.replans: list[tuple[str, tuple[MotionPlan, ...]]] = []
+
+    # ------------------------------------------------------------------ state
+    def poses(self) -> Poses:
+        return {n: ObjectPose.from_matrix(self.world.pose(n)) for n in self.world.names}
+
+    def tell(self, kind: str, data: dict[str, object]) -> None:
+        if self.listener is not None:
+            self.listener(Event(kind, data))
+
+    def judge(self, conditions: Iterable[Condition], names: Names) -> Verdict:
+        """The first condition that does not hold now, or success."""
+        state = self.world.state()
+        for c in conditions:
+            name = object_of(c.object, names)
+            other = None if c.other is None else object_of(c.other, names)
+            if name is None or (c.other is not None and other is None):
+                return _unbound(c.object.text if name is None else str(c.other and c.other.text))
+            predicate: Predicate = plugins.get("composer_predicate", c.predicate)
+            verdict = predicate.judge(state, PredicateArgs(name, other))
+            if not verdict.success:
+                return verdict
+        return DONE
+
+    def settled_judge(self, conditions: Iterable[Condition], names: Names) -> Verdict:
+        """:meth:`judge` once the world has come to rest."""
+        self.settle()
+        return self.judge(conditions, names)
+
+    # ------------------------------------------------------------------ steps
+    def steps(self, steps: Sequence[Step], names: Names, top: bool = False) -> tuple[Names, list[StepRecord]]:
+        """Run ``steps`` in order until one fails; their records."""
+        records: list[StepRecord] = []
+        for i, step in enumerate(steps):
+            names, record = self.step(step, names)
+            records.append(record)
+            if not record.success:
+                break
+            if top and record.recovery is not None and i + 1 < len(steps):
+                self.replan(step, steps[i + 1 :], names)
+        return names, records
+
+    def replan(self, after: Step, remaining: Sequence[Step], names: Names) -> None:
+        """Plan the ``remaining`` steps again from the state now."""
+        predictor = Predictor(self.planner)
+        predictor.steps(remaining, names, self.world.joint_positions())
+        motions = tuple(predictor.motions)
+        self.replans.append((after.id, motions))
+        self.tell(
+            "replan",
+            {
+                "after": after.id,
+                "feasible": all(m.feasible for m in motions),
+                "motions": [
+                    {"step": m.step, "feasible": m.feasible, "duration_s": m.duration_s} for m in motions
+                ],
+            },
+        )
+
+    def step(self, step: Step, names: Names) -> tuple[Names, StepRecord]:
+        """Run one step with its recovery ladder."""
+        tic = time.perf_counter()
+        self.tell("step_start", {"step": step.id, "type": step.type, "location": str(step.location)})
+        attempts: list[Attempt] = []
+        children: list[StepRecord] = []
+        bound: list[Names] = [names]
+
+        def attempt(rung: str, run: Callable[[], _Tried]) -> _Tried:
+            t0 = time.perf_counter()
+            tried = run()
+            attempts.append(Attempt(rung, tried.verdict, tried.motion, time.perf_counter() - t0))
+            return tried
+
+        def act(motion: MotionPlan | None) -> Callable[[], _Tried]:
+            def go() -> _Tried:
+                tried, after, inner = self.act(step, names, motion)
+                children.extend(inner)
+                bound.append(after)
+                return tried
+
+            return go
+
+        tried = attempt(FIRST, act(None))
+        recovery = None if tried.verdict.success else self.recover(step, names, tried, attempt, act, children)
+        verdict = attempts[-1].verdict if recovery is None else Verdict(True, f"recovered by {recovery}")
+        record = StepRecord(
+            step.id,
+            step.type,
+            step.location,
+            verdict,
+            tuple(attempts),
+            recovery,
+            tuple(children),
+            self.poses(),
+            time.perf_counter() - tic,
+        )
+        self.tell("step_end", record.to_dict())
+        return (bound[-1] if record.success else names), record
+
+    def recover(
+        self,
+        step: Step,
+        names: Names,
+        tried: _Tried,
+        attempt: Callable[[str, Callable[[], _Tried]], _Tried],
+        act: Callable[[MotionPlan | None], Callable[[], _Tried]],
+        children: list[StepRecord],
+    ) -> str | None:
+        """Climb ``step``'s ladder after the failed ``tried``; the rung that recovered it, or None."""
+        ladder = step.recovery if self.recovery else Recovery.NONE
+        retries = step.retry if ladder.reaches(Recovery.RETRY) else 0
+        while True:
+            rejudge = tried.rejudge
+            if (
+                ladder.reaches(Recovery.RE_PERCEIVE)
+                and rejudge is not None
+                and attempt(Recovery.RE_PERCEIVE.value, _judged(rejudge)).verdict.success
+            ):
+                return Recovery.RE_PERCEIVE.value
+            if retries == 0:
+                break
+            retries -= 1
+            motion: MotionPlan | None = None
+            run = step.args
+            if isinstance(run, SkillRun):
+                planned = attempt(Recovery.RE_ADAPT.value, self.replanner(step, run, names))
+                if not planned.verdict.success:
+                    break
+                motion = planned.motion
+            tried = attempt(Recovery.RETRY.value, act(motion))
+            if tried.verdict.success:
+                return Recovery.RETRY.value
+        if ladder.reaches(Recovery.FALLBACK):
+            for alt in step.fallback:
+                if self.alternative(step, (alt,), names, attempt, children, Recovery.FALLBACK):
+                    return Recovery.FALLBACK.value
+        if (
+            ladder.reaches(Recovery.ON_FAILURE)
+            and step.on_failure
+            and self.alternative(step, step.on_failure, names, attempt, children, Recovery.ON_FAILURE)
+        ):
+            return Recovery.ON_FAILURE.value
+        return None
+
+    def alternative(
+        self,
+        step: Step,
+        steps: Sequence[Step],
+        names: Names,
+        attempt: Callable[[str, Callable[[], _Tried]], _Tried],
+        children: list[StepRecord],
+        rung: Recovery,
+    ) -> bool:
+        """Run ``steps`` in place of ``step``; whether they succeeded and ``step``'s post conditions
+        (and a ``check`` step's own condition) hold after them."""
+
+        def run() -> _Tried:
+            _, inner = self.steps(steps, names)
+            children.extend(inner)
+            failed = [r for r in inner if not r.success]
+            if failed or len(inner) < len(steps):
+                return _Tried(failed[0].verdict if failed else _unbound(step.id))
+            own = (step.args,) if isinstance(step.args, Condition) else ()
+            return _Tried(self.judge((*own, *step.post), names))
+
+        return attempt(rung.value, run).verdict.success
+
+    # ------------------------------------------------------------------ one attempt
+    def act(
+        self, step: Step, names: Names, motion: MotionPlan | None
+    ) -> tuple[_Tried, Names, list[StepRecord]]:
+        """One attempt of ``step``: its pre conditions, what its type does, its post conditions.
+        ``motion`` is a skill's motion planned already (by the ``re_adapt`` rung)."""
+        pre = self.judge(step.pre, names)
+        if not pre.success:
+            return _Tried(pre), names, []
+        args = step.args
+        inner: list[StepRecord] = []
+        if isinstance(args, SkillRun):
+            tried = self.skill(step, args, names, motion)
+        elif isinstance(args, Move):
+            tried = self.move(step, args)
+        elif isinstance(args, Perception):
+            tried, names = self.perceive(args, names)
+        elif isinstance(args, Condition):
+            tried = _Tried(self.judge((args,), names), rejudge=lambda: self.settled_judge((args,), names))
+        elif isinstance(args, ForEach):
+            tried = _Tried(DONE)
+            for obj in names.get(args.over.name, ()):
+                _, records = self.steps(step.children, bind(names, args.item, (obj,)))
+                inner.extend(records)
+                if not records or not records[-1].success:
+                    tried = _Tried(records[-1].verdict if records else _unbound(args.over.name))
+                    break
+        elif args is None or isinstance(args, Include):
+            _, records = self.steps(step.children, names)
+            inner.extend(records)
+            failed = [r for r in records if not r.success]
+            tried = _Tried(failed[0].verdict if failed else DONE)
+        else:
+            raise unsupported(step)
+        verdict = self.judge(step.post, names) if tried.verdict.success and step.post else tried.verdict
+        if tried.rejudge is None and not tried.verdict.success:
+            return _Tried(verdict, tried.motion), names, inner
+        own = tried.rejudge
+
+        def rejudge() -> Verdict:
+            """Settle, then judge the step's own judgement and its post conditions again."""
+            if own is None:
+                self.settle()
+            else:
+                again = own()
+                if not again.success:
+                    return again
+            return self.judge(step.post, names)
+
+        return _Tried(verdict, tried.motion, rejudge), names, inner
+
+    def settle(self) -> None:
+        """Let the world come to rest (at most the runner's final settling time)."""
+        self.world.settle(REST_DURATION_S, self.runner.settings.final_settle_s)
+
+    def replanner(self, step: Step, run: SkillRun, names: Names) -> Callable[[], _Tried]:
+        """:meth:`replan_skill` of these arguments, to be called as an attempt."""
+        return lambda: self.replan_skill(step, run, names)
+
+    def replan_skill(self, step: Step, run: SkillRun, names: Names) -> _Tried:
+        """The ``re_adapt`` rung: ``run``'s motion adapted to its object as seen now and planned from
+        the arms' configuration now."""
+        name = object_of(run.object, names)
+        if name is None:
+            return _Tried(_unbound(run.object.text))
+        motion = self.planner.skill(step, run, name, self.world.joint_positions(), None)
+        return _Tried(motion.verdict, motion)
+
+    def skill(self, step: Step, run: SkillRun, names: Names, motion: MotionPlan | None) -> _Tried:
+        """Perceive, adapt and plan (unless ``motion`` is given), execute, settle, judge the pair's goal."""
+        if motion is None:
+            planned = self.replan_skill(step, run, names)
+            if planned.motion is None or not planned.verdict.success:
+                return planned
+            motion = planned.motion
+        name = object_of(run.object, names)
+        if name is None or motion.trajectory is None:
+            return _Tried(_unbound(run.object.text))
+        pair: TaskPair = plugins.get("task_pair", run.pair)
+        initial = self.world.pose(name)
+        try:
+            result = self.world.execute(motion.trajectory)
+        except UnsafeTrajectory as exc:
+            return _Tried(refusal_verdict(exc), motion)
+        peak = result.peak_arm_force_n(name)
+
+        def judge_goal() -> Verdict:
+            return self.runner.settle_and_judge(self.world, pair, name, initial, peak)
+
+        return _Tried(judge_goal(), motion, judge_goal)
+
+    def move(self, step: Step, move: Move) -> _Tried:
+        """Plan the move from the arms' configuration now and execute it."""
+        motion = self.planner.move(step, move, self.world.joint_positions())
+        if motion.trajectory is None:
+            return _Tried(motion.verdict, motion)
+        try:
+            self.world.execute(motion.trajectory)
+        except UnsafeTrajectory as exc:
+            return _Tried(refusal_verdict(exc), motion)
+        return _Tried(DONE, motion)
+
+    def perceive(self, perception: Perception, names: Names) -> tuple[_Tried, Names]:
+        """Bind the candidates the backend sees now (the first one seen for a single name)."""
+        seen: list[str] = []
+        problems: list[str] = []
+        for name in perception.binding.candidates:
+            try:
+                self.world.perceive(name, perception.backend)
+            except PerceptionError as exc:
+                problems.append(f"{name}: {exc}")
+                continue
+            seen.append(name)
+            if not perception.binding.many:
+                break
+        if not seen:
+            message = "; ".join(problems) or "no candidate"
+            return _Tried(
+                Verdict.failed(
+                    Outcome.PERCEPTION_FAILED, f"'{perception.query}' not seen", Evidence(message=message)
+                )
+            ), names
+        return _Tried(Verdict(True, f"{perception.binding.name} = {', '.join(seen)}")), bind(
+            names, perception.binding, tuple(seen)
+        )
+
+
+def _judged(judge: Callable[[], Verdict]) -> Callable[[], _Tried]:
+    """An attempt that only judges again (the ``re_perceive`` rung)."""
+    return lambda: _Tried(judge())
+
+
+def _unbound(text: str) -> Verdict:
+    return Verdict.failed(
+        Outcome.PERCEPTION_FAILED, f"{text} stands for no object here", Evidence(message=f"{text} unbound")
+    )
+
+
+def run(
+    task: Task,
+    world: World,
+    runner: RolloutRunner | None = None,
+    *,
+    recovery: bool = True,
+    listener: Listener | None = None,
+) -> Record:
+    """Run ``task`` closed loop in ``world`` (module docstring): settle the world, then each
+    top-level step with its recovery ladder until one fails.
+
+    Args:
+        task: a loaded task whose primitives are all learned.
+        world: the World of the task's scene on its robot.
+        runner: the rollout runner of that robot (default: a new one).
+        recovery: climb the recovery ladder (``False``: ``--no-recovery``, every failure is final).
+        listener: told each step's start and end and each re-plan as they happen.
+
+    Raises:
+        InputError: a primitive file is missing or malformed, or a step cannot be run.
+    """
+    tic = time.perf_counter()
+    own = runner is None
+    runner = runner or RolloutRunner(world.adapter)
+    try:
+        world.settle(INITIAL_REST_S, runner.settings.initial_settle_s)
+        executor = _Executor(world, runner, recovery, listener)
+        initial = executor.poses()
+        executor.tell("start", {"initial_poses": {n: p.to_dict() for n, p in initial.items()}})
+        _, records = executor.steps(task.steps, NO_NAMES, top=True)
+    finally:
+        if own:
+            runner.close()
+    return Record(
+        task.name,
+        world.adapter.name,
+        recovery,
+        initial,
+        tuple(records),
+        tuple(executor.replans),
+        time.perf_counter() - tic,
+    )
