@@ -255,3 +255,17 @@ def test_on_failure_steps_recover_only_when_the_post_conditions_then_hold(
     record = run(load_task(upright), *bench)
     assert not record.success and record.steps[0].attempts[-1].rung == "on_failure"
     assert record.steps[0].verdict.outcome is Outcome.NOT_UPRIGHT
+
+
+def test_a_seeded_run_places_the_cup_anew(poked: tuple[int, dict[str, Any], Path], folder: Path) -> None:
+    _, _, as_written = poked
+    record = folder / "seeded.jsonl"
+    code, data = _cli(["run", str(folder / "poke.yaml"), "--seed", "5", "--record", str(record)])
+    assert data["seed"] == 5 and code == (0 if data["success"] else 1)
+    header = json.loads(record.read_text().splitlines()[0])
+    written = json.loads(as_written.read_text().splitlines()[0])
+    assert header["seed"] == 5
+    moved = np.subtract(
+        header["initial_poses"]["cup"]["position"], written["initial_poses"]["cup"]["position"]
+    )
+    assert 0.005 < float(np.linalg.norm(moved[:2])) < 0.2

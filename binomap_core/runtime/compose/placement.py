@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from binomap_core.errors import BinomapError, InputError
 from binomap_core.runtime.compose.task import Task
 from binomap_core.scenes.world import sample_placements
 
@@ -16,10 +17,15 @@ def placed_anew(task: Task, seed: int) -> Task:
     and everything else stay as written.
 
     Raises:
-        BinomapError: the region holds no collision-free placement of every object.
+        InputError: the region holds no collision-free placement of every object (naming the
+            scene file).
     """
     scene = task.scene
-    placements = {p.name: p for p in sample_placements(scene.objects, scene.placement_region, seed)}
+    try:
+        placed = sample_placements(scene.objects, scene.placement_region, seed)
+    except BinomapError as exc:
+        raise InputError(str(exc), path=task.scene_path, field="placement_region") from None
+    placements = {p.name: p for p in placed}
     objects = [
         o.model_copy(
             update={
