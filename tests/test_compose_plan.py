@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from binomap_core import plugins
+from binomap_core.errors import InputError
 from binomap_core.io import load_model, save_model
 from binomap_core.models import ARMS, BimanualPrimitive, JointTrajectory
 from binomap_core.models.outcome import Outcome
@@ -200,3 +201,18 @@ def test_bad_input_exits_2_before_anything_is_planned(
     assert main(["run", str(bad), "--dry-run"]) == 2
     err = capsys.readouterr().err
     assert f"{bad}:10:13" in err and "did you mean 'bowl_b'" in err and "Traceback" not in err
+
+
+def test_a_plugin_step_type_validates_but_is_refused_before_anything_moves(tmp_path: Path) -> None:
+    from binomap_core.runtime.compose.planning import check_runnable
+    from tests.test_task_plugins import PLUGIN, TASK
+
+    shutil.copy(EXAMPLES / "two_bowls.yaml", tmp_path)
+    path = tmp_path / "t.yaml"
+    path.write_text(TASK)
+    task = load_task(path, plugins=plugins.build_plugin_manager((PLUGIN,), load_entry_points=False))
+    with pytest.raises(
+        InputError, match="step 'steps\\[0\\]' of type 'wait' cannot be planned or run"
+    ) as info:
+        check_runnable(task)
+    assert f"{path}:6:5" in str(info.value)

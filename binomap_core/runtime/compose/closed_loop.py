@@ -39,7 +39,7 @@ from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.runtime.compose.bindings import NO_NAMES, Names, bind, object_of
 from binomap_core.runtime.compose.keys import Recovery
 from binomap_core.runtime.compose.motions import MotionPlan, MotionPlanner
-from binomap_core.runtime.compose.planning import Predictor, unsupported
+from binomap_core.runtime.compose.planning import Predictor, check_runnable, unsupported
 from binomap_core.runtime.compose.predicates import Predicate, PredicateArgs
 from binomap_core.runtime.compose.record import FIRST, Attempt, Poses, Record, StepRecord
 from binomap_core.runtime.compose.steps.flow import ForEach, Include
@@ -415,8 +415,11 @@ def run(
         listener: told each step's start and end and each re-plan as they happen.
 
     Raises:
-        InputError: a primitive file is missing or malformed, or a step cannot be run.
+        InputError: a primitive file is missing or malformed, or a step cannot be run (a plugin's
+            step type: :func:`~binomap_core.runtime.compose.planning.check_runnable`, before anything
+            moves).
     """
+    check_runnable(task)
     tic = time.perf_counter()
     own = runner is None
     runner = runner or RolloutRunner(world.adapter)

@@ -187,6 +187,23 @@ def _one(step: Step, run: SkillRun, names: Names) -> str:
     return name
 
 
+RUNNABLE = (SkillRun, Move, Perception, ForEach, Condition, Include, type(None))
+"""The resolved arguments of the step types the composer plans and runs: the built-ins (``None``
+is a ``sequence``'s)."""
+
+
+def check_runnable(task: Task) -> None:
+    """Refuse, before anything moves, a task holding a step the composer cannot plan or run (a
+    plugin's step type, which only validates).
+
+    Raises:
+        InputError: the first such step, located.
+    """
+    for step in task.walk():
+        if not isinstance(step.args, RUNNABLE):
+            raise unsupported(step)
+
+
 def unsupported(step: Step) -> InputError:
     """The error for a step the composer cannot plan or run (a plugin's step type without
     execution, or an object name bound to nothing)."""
@@ -215,8 +232,10 @@ def plan(
         clock: the wall clock [s].
 
     Raises:
-        InputError: a primitive file is missing or malformed, or a step cannot be planned.
+        InputError: a primitive file is missing or malformed, or a step cannot be planned (a
+            plugin's step type: :func:`check_runnable`).
     """
+    check_runnable(task)
     tic = clock()
     own = runner is None
     runner = runner or RolloutRunner(world.adapter)

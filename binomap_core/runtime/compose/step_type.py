@@ -22,9 +22,10 @@ class StepType(ABC, Generic[K]):
     has a field (or alias) called :attr:`name`. :meth:`resolve` then checks the values against the
     task: object and skill names, bound ``{name}`` variables, files.
 
-    So far a step type validates; it does not act. Planning a step from the predicted state
-    (the dry-run) and running it on the persistent World are the composer's next stage and will be
-    added to this interface then.
+    A step type validates; the composer plans and runs the built-in step types only
+    (:func:`~binomap_core.runtime.compose.planning.plan`,
+    :func:`~binomap_core.runtime.compose.closed_loop.run`), and refuses a task holding a plugin's
+    step type before anything moves.
 
     Attributes:
         name: the key that names the type in a task file.
