@@ -10,6 +10,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import imageio.v3 as iio
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -131,7 +132,8 @@ def test_the_record_refuses_to_overwrite_without_force(
 
 
 def test_a_failed_check_is_recovered_by_its_fallback(folder: Path) -> None:
-    code, data = _cli(["run", str(folder / "fallback.yaml")])
+    video = folder / "fallback.mp4"
+    code, data = _cli(["run", str(folder / "fallback.yaml"), "--video", str(video)])
     assert code == 0, data
     step = data["steps"][0]
     assert step["recovery"] == "fallback"
@@ -143,6 +145,11 @@ def test_a_failed_check_is_recovered_by_its_fallback(folder: Path) -> None:
     assert step["attempts"][0]["evidence"]["angle_deg"] > 60.0
     assert [c["step"] for c in step["children"]] == ["steps[0].fallback[0]"]
     assert _tilt_deg(step["poses"]["cup"]) < 20.0
+    # The video: 320x240, 12 frames for each second of motion, a frame at the start and after each step.
+    frames = iio.imread(video)
+    motion = step["children"][0]["attempts"][0]["motion"]
+    assert frames.shape[1:] == (240, 320, 3)
+    assert abs(len(frames) - (12 * motion["duration_s"] + 3)) <= 3
 
 
 def test_no_recovery_fails_at_the_first_failure(folder: Path) -> None:

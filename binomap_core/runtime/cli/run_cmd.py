@@ -44,13 +44,16 @@ def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse before anything runs: options that do not go together, outputs that exist."""
     if args.plan_out is not None and not args.dry_run:
         raise ConfigError("--plan-out goes with --dry-run", field="--plan-out")
-    if args.dry_run and (args.record is not None or args.no_recovery):
-        raise ConfigError("--record and --no-recovery go with a run, not with --dry-run", field="--dry-run")
+    if args.dry_run and (args.record is not None or args.video is not None or args.no_recovery):
+        raise ConfigError(
+            "--record, --video and --no-recovery go with a run, not with --dry-run", field="--dry-run"
+        )
     out: Path | None = args.plan_out
     if out is not None and out.is_dir() and any(out.iterdir()) and not args.force:
         raise OutputExistsError(out)
-    if args.record is not None and args.record.exists() and not args.force:
-        raise OutputExistsError(args.record)
+    for out_file in (args.record, args.video):
+        if out_file is not None and out_file.exists() and not args.force:
+            raise OutputExistsError(out_file)
 
 
 def _dry_run(args: argparse.Namespace, task: Task, world: World, runner: RolloutRunner) -> CommandResult:
@@ -91,7 +94,7 @@ def _closed_loop(args: argparse.Namespace, task: Task, world: World, runner: Rol
             writer(event)
 
     try:
-        record = run(task, world, runner, recovery=recovery, listener=listen)
+        record = run(task, world, runner, recovery=recovery, listener=listen, video=args.video)
         if writer is not None:
             writer.end(record)
     finally:
@@ -106,8 +109,9 @@ def _closed_loop(args: argparse.Namespace, task: Task, world: World, runner: Rol
         "wall_s": record.wall_s,
         "steps": [s.to_dict() for s in record.steps],
         "record": None if args.record is None else str(args.record),
+        "video": None if args.video is None else str(args.video),
     }
-    files = [] if args.record is None else [str(args.record)]
+    files = [str(f) for f in (args.record, args.video) if f is not None]
     return CommandResult(
         data, summary_table(record_log(record, args.seed)), exit_code=0 if record.success else 1, files=files
     )
@@ -158,6 +162,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     )
     p.add_argument("--no-recovery", action="store_true", help="switch the recovery ladder off")
     p.add_argument("--record", type=Path, help="write the run's JSONL event log here")
+    p.add_argument("--video", type=Path, help="write an MP4 of the run here (320x240, 12 frames a second)")
     p.add_argument(
         "--seed",
         type=int,

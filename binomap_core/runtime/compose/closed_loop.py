@@ -31,10 +31,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
 
 from binomap_core import plugins
 from binomap_core.errors import PerceptionError, UnsafeTrajectory
+from binomap_core.models import JointTrajectory
 from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.runtime.compose.bindings import NO_NAMES, Names, bind, object_of
 from binomap_core.runtime.compose.keys import Recovery
@@ -49,10 +52,14 @@ from binomap_core.runtime.compose.task import Condition, Step, Task
 from binomap_core.runtime.execution.refusals import refusal_verdict
 from binomap_core.runtime.execution.results import ObjectPose
 from binomap_core.runtime.execution.runner import INITIAL_REST_S, RolloutRunner
+from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
 from binomap_core.runtime.world import World
+from binomap_core.runtime.world.world import StepResult
 from binomap_core.tasks.model import REST_DURATION_S, TaskPair
 from binomap_core.verifiers import Verdict
 
+VIDEO: dict[str, Any] = {"width": 320, "height": 240, "frame_period_s": 1.0 / 12.0}
+"""A run's video frames: 320x240 [px], 12 a second [s] (TinyRenderer takes about 86 ms a frame)."""
 DONE = Verdict(True, "done")
 """The verdict of a step that did what it does and has nothing to judge."""
 
@@ -84,10 +91,16 @@ class _Executor:
     """Runs steps on a World; see the module docstring."""
 
     def __init__(
-        self, world: World, runner: RolloutRunner, recovery: bool, listener: Listener | None
+        self,
+        world: World,
+        runner: RolloutRunner,
+        recovery: bool,
+        listener: Listener | None,
+        video: FrameRecorder | None,
     ) -> None:
         self.world = world
         self.runner = runner
+        self.video = video
         self.planner = MotionPlanner(world, runner)
         self.recovery = recovery
         self.listener = listener
@@ -187,6 +200,8 @@ class _Executor:
             self.poses(),
             time.perf_counter() - tic,
         )
+        if self.video is not None:
+            self.video.capture()
         self.tell("step_end", record.to_dict())
         return (bound[-1] if record.success else names), record
 
@@ -309,6 +324,12 @@ class _Executor:
 
         return _Tried(verdict, tried.motion, rejudge), names, inner
 
+    def execute(self, trajectory: JointTrajectory) -> StepResult:
+        """Execute ``trajectory`` in the world, with the video's frames if there is one."""
+        if self.video is None:
+            return self.world.execute(trajectory)
+        return self.world.execute(trajectory, self.video.settings.frame_period_s, self.video)
+
     def settle(self) -> None:
         """Let the world come to rest (at most the runner's final settling time)."""
         self.world.settle(REST_DURATION_S, self.runner.settings.final_settle_s)
@@ -339,7 +360,7 @@ class _Executor:
         pair: TaskPair = plugins.get("task_pair", run.pair)
         initial = self.world.pose(name)
         try:
-            result = self.world.execute(motion.trajectory)
+            result = self.execute(motion.trajectory)
         except UnsafeTrajectory as exc:
             return _Tried(refusal_verdict(exc), motion)
         peak = result.peak_arm_force_n(name)
@@ -355,7 +376,7 @@ class _Executor:
         if motion.trajectory is None:
             return _Tried(motion.verdict, motion)
         try:
-            self.world.execute(motion.trajectory)
+            self.execute(motion.trajectory)
         except UnsafeTrajectory as exc:
             return _Tried(refusal_verdict(exc), motion)
         return _Tried(DONE, motion)
@@ -403,6 +424,7 @@ def run(
     *,
     recovery: bool = True,
     listener: Listener | None = None,
+    video: Path | None = None,
 ) -> Record:
     """Run ``task`` closed loop in ``world`` (module docstring): settle the world, then each
     top-level step with its recovery ladder until one fails.
@@ -413,6 +435,9 @@ def run(
         runner: the rollout runner of that robot (default: a new one).
         recovery: climb the recovery ladder (``False``: ``--no-recovery``, every failure is final).
         listener: told each step's start and end and each re-plan as they happen.
+        video: write an MP4 here (:data:`VIDEO`: 320x240 at 12 frames a second of motion from the
+            robot's video camera, and a frame after each step; settling is not filmed), also when
+            the run stops on an error.
 
     Raises:
         InputError: a primitive file is missing or malformed, or a step cannot be run (a plugin's
@@ -423,13 +448,21 @@ def run(
     tic = time.perf_counter()
     own = runner is None
     runner = runner or RolloutRunner(world.adapter)
+    recorder: FrameRecorder | None = None
     try:
         world.settle(INITIAL_REST_S, runner.settings.initial_settle_s)
-        executor = _Executor(world, runner, recovery, listener)
+        settings = replace(VideoSettings.for_robot(world.adapter.name), **VIDEO)
+        if video is not None:
+            recorder = FrameRecorder(world.backend, settings)
+        executor = _Executor(world, runner, recovery, listener, recorder)
         initial = executor.poses()
         executor.tell("start", {"initial_poses": {n: p.to_dict() for n, p in initial.items()}})
+        if recorder is not None:
+            recorder.capture()
         _, records = executor.steps(task.steps, NO_NAMES, top=True)
     finally:
+        if recorder is not None and video is not None:
+            recorder.write(video)
         if own:
             runner.close()
     return Record(
