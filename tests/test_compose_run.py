@@ -276,3 +276,54 @@ def test_a_seeded_run_places_the_cup_anew(poked: tuple[int, dict[str, Any], Path
         header["initial_poses"]["cup"]["position"], written["initial_poses"]["cup"]["position"]
     )
     assert 0.005 < float(np.linalg.norm(moved[:2])) < 0.2
+
+
+# ---------------------------------------------------------------------- disturb
+KNOCK = """\
+  - id: knock
+    disturb: cup
+    height_m: {height}
+    speed_m_s: 1.0
+  - check: upright
+    object: cup
+    recovery: none
+"""
+
+
+def _knock(folder: Path, height: float) -> Path:
+    scene = folder / "upright_cup.yaml"
+    scene.write_text((EXAMPLES / "toppled_cup.yaml").read_text().replace("state: toppled", "state: upright"))
+    path = folder / f"knock-{height}.yaml"
+    path.write_text(
+        (HEAD.format(name="knock") + KNOCK.format(height=height)).replace("scene.yaml", "upright_cup.yaml")
+    )
+    return path
+
+
+def test_a_disturbance_knocks_the_cup_over_by_contact_and_leaves_no_rod(folder: Path) -> None:
+    task = load_task(_knock(folder, 0.09))
+    runner = RolloutRunner(plugins.get("robot", "dual_panda"))
+    try:
+        world = runner.world(WorldLayout.from_scene(task.scene))
+        bodies = world.backend.client.getNumBodies()
+        record = run(task, world, runner)
+        assert world.backend.client.getNumBodies() == bodies
+        assert "rod" not in world.backend.labels.values()
+    finally:
+        runner.close()
+    knock, check = record.steps
+    assert knock.success and knock.verdict.reason.startswith("knocked cup")
+    evidence = knock.attempts[0].verdict.evidence
+    assert evidence.force_n is not None and evidence.force_n > 1.0
+    assert evidence.distance_m is not None and evidence.distance_m < 0.05  # the rod kept to its path
+    assert _tilt_deg(record.initial_poses["cup"].to_dict()) < 5.0
+    assert not check.success and check.verdict.outcome is Outcome.NOT_UPRIGHT
+    assert _tilt_deg(check.poses["cup"].to_dict()) > 60.0
+
+
+def test_a_rod_that_misses_fails_the_step(folder: Path) -> None:
+    code, data = _cli(["run", str(_knock(folder, 0.3))])  # above the 9.5 cm cup
+    assert code == 1
+    knock = data["steps"][0]
+    assert knock["outcome"] == Outcome.GOAL_MISSED.value and knock["reason"] == "the rod missed cup"
+    assert _tilt_deg(knock["poses"]["cup"]) < 5.0

@@ -1,5 +1,7 @@
 # Poke a toppled cup upright: find it, poke it while it lies on the table, and insist that it ends
-# upright and still, retrying the poke up to twice before giving up.
+# upright and still, retrying the poke up to twice before giving up. Then a rod knocks it over
+# again (a `disturb`, by contact only), and the check that it stands falls back to poking it
+# upright once more, from wherever it landed.
 kind: task
 schema_version: 1
 name: poke-cup
@@ -19,5 +21,21 @@ steps:
       - {predicate: upright, object: "{cup}"}
       - {predicate: at_rest, object: "{cup}"}
     retry: 2
-  - check: upright
+  - id: knock
+    disturb: "{cup}"
+    heading_deg: 0        # along +x, away from the demonstrator
+    height_m: 0.09        # just below the rim of a 9.5 cm cup: it tips rather than slides
+    speed_m_s: 1.0
+    travel_m: 0.05
+  - id: upright_again
+    check: upright
     object: "{cup}"
+    fallback:
+      - id: re_poke
+        skill: poking
+        object: "{cup}"
+        primitive: ../../out/primitives/{robot}/poking-cup.json
+        post:
+          - {predicate: upright, object: "{cup}"}
+          - {predicate: at_rest, object: "{cup}"}
+        retry: 2

@@ -4,8 +4,9 @@ Each step runs from the world as it is: a ``skill`` step perceives its object, a
 (stage 3) to the pose and size seen, plans the motion from where the arms are, executes it by
 position control (the object moves by contact only), lets the world settle and judges its task
 pair's goal; then the step's ``post`` conditions are judged with the composer's predicates. A
-``pre`` condition that does not hold fails the attempt before anything moves. Every failure is a
-typed :class:`~binomap_core.models.outcome.Outcome` with its evidence.
+``disturb`` step sweeps a rod through its object (:meth:`World.push_with_rod`) and lets the world
+come to rest. A ``pre`` condition that does not hold fails the attempt before anything moves.
+Every failure is a typed :class:`~binomap_core.models.outcome.Outcome` with its evidence.
 
 A failed step climbs its recovery ladder as far as its ``recovery`` allows:
 
@@ -45,6 +46,7 @@ from binomap_core.runtime.compose.motions import MotionPlan, MotionPlanner
 from binomap_core.runtime.compose.planning import Predictor, check_runnable, unsupported
 from binomap_core.runtime.compose.predicates import Predicate, PredicateArgs
 from binomap_core.runtime.compose.record import FIRST, Attempt, Poses, Record, StepRecord
+from binomap_core.runtime.compose.steps.disturb import Disturbance
 from binomap_core.runtime.compose.steps.flow import ForEach, Include
 from binomap_core.runtime.compose.steps.skill import SkillRun
 from binomap_core.runtime.compose.steps.world import Move, Perception
@@ -290,6 +292,8 @@ class _Executor:
             tried = self.move(step, args)
         elif isinstance(args, Perception):
             tried, names = self.perceive(args, names)
+        elif isinstance(args, Disturbance):
+            tried = self.disturb(args, names)
         elif isinstance(args, Condition):
             tried = _Tried(self.judge((args,), names), rejudge=lambda: self.settled_judge((args,), names))
         elif isinstance(args, ForEach):
@@ -380,6 +384,29 @@ class _Executor:
         except UnsafeTrajectory as exc:
             return _Tried(refusal_verdict(exc), motion)
         return _Tried(DONE, motion)
+
+    def disturb(self, disturbance: Disturbance, names: Names) -> _Tried:
+        """Sweep the rod through the object; a rod that never touched it fails the step."""
+        name = object_of(disturbance.object, names)
+        if name is None:
+            return _Tried(_unbound(disturbance.object.text))
+        period = None if self.video is None else self.video.settings.frame_period_s
+        push = self.world.push_with_rod(
+            name,
+            disturbance.heading_rad,
+            disturbance.height_m,
+            disturbance.speed_m_s,
+            disturbance.travel_m,
+            period,
+            self.video,
+        )
+        evidence = Evidence(
+            force_n=push.peak_force_n, time_s=push.duration_s, distance_m=push.max_deviation_m
+        )
+        if not push.touched:
+            return _Tried(Verdict.failed(Outcome.GOAL_MISSED, f"the rod missed {name}", evidence))
+        self.settle()
+        return _Tried(Verdict(True, f"knocked {name} ({push.peak_force_n:.0f} N)", evidence=evidence))
 
     def perceive(self, perception: Perception, names: Names) -> tuple[_Tried, Names]:
         """Bind the candidates the backend sees now (the first one seen for a single name)."""

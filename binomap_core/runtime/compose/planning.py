@@ -6,8 +6,8 @@ goal) holds afterwards, a ``perceive`` finds what it may (a single name stands f
 candidate, a list for all of them), and the arms end each motion where its trajectory ends. Every
 skill step's primitive is adapted (stage 3) to its object as the World's cameras see it at its
 scene pose, and planned from where the previous motion left the arms; nothing steps the physics.
-Checks, ``fallback`` and ``on_failure`` steps hold no motion of the predicted path: the latter two
-are planned when a run needs them.
+Checks, disturbances (a rod, not the arms), ``fallback`` and ``on_failure`` steps hold no motion of
+the predicted path: the latter two are planned when a run needs them.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from binomap_core.errors import InputError, OutputExistsError, PerceptionError
 from binomap_core.io import save_model
 from binomap_core.runtime.compose.bindings import NO_NAMES, Names, bind, object_of
 from binomap_core.runtime.compose.motions import JointState, MotionPlan, MotionPlanner
+from binomap_core.runtime.compose.steps.disturb import Disturbance
 from binomap_core.runtime.compose.steps.flow import ForEach, Include
 from binomap_core.runtime.compose.steps.skill import SkillRun
 from binomap_core.runtime.compose.steps.world import Move, Perception
@@ -173,7 +174,7 @@ class Predictor:
             for obj in names.get(args.over.name, ()):
                 q = self.steps(step.children, bind(names, args.item, (obj,)), q)
             return names, q
-        if isinstance(args, Condition):
+        if isinstance(args, Condition | Disturbance):
             return names, q
         if args is None or isinstance(args, Include):
             return names, self.steps(step.children, names, q)
@@ -187,7 +188,7 @@ def _one(step: Step, run: SkillRun, names: Names) -> str:
     return name
 
 
-RUNNABLE = (SkillRun, Move, Perception, ForEach, Condition, Include, type(None))
+RUNNABLE = (SkillRun, Move, Perception, ForEach, Condition, Include, Disturbance, type(None))
 """The resolved arguments of the step types the composer plans and runs: the built-ins (``None``
 is a ``sequence``'s)."""
 

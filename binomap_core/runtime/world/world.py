@@ -4,8 +4,9 @@ layout and its cameras, in which every step of a task happens.
 Building a World resets its backend and creates the objects in the layout's order, each at its
 task-frame placement mapped into the robot's world; :meth:`World.reset` does the same again, so a
 World rebuilt with the same seed starts bit for bit where the first one did. Nothing steps the
-physics but :meth:`World.settle`, :meth:`World.execute` and the gripper commands; reading the state,
-rendering and perceiving leave it untouched.
+physics but :meth:`World.settle`, :meth:`World.execute`, :meth:`World.push_with_rod` and the gripper
+commands (the rod's push drives a rod, never an object, by velocity); reading the state, rendering
+and perceiving leave it untouched.
 """
 
 from __future__ import annotations
@@ -23,11 +24,14 @@ from binomap_core.objects import SpawnedObject, get_category, link_pose
 from binomap_core.perception.scene import SceneCloud, segment_object
 from binomap_core.robot.description import RobotAdapter
 from binomap_core.runtime.world.layout import WorldLayout, moved_camera
+from binomap_core.runtime.world.rod import ROD_RADIUS_M, RodPush, drive_rod
 from binomap_core.runtime.world.stepping import Recorder, execute_recorded
 from binomap_core.scenes.predicates import SettleResult, settle
 from binomap_core.scenes.state import ObjectStatus, WorldState, arm_label, read_body
 from binomap_core.sensing import render_all
 
+ROD_CLEARANCE_M = 0.02
+"""Gap between a disturbing rod's start and the object's bounding box [m]."""
 SLEEP_THRESHOLD = 1e-8
 """Bullet lets a body sleep once the sum of its squared base velocities [m^2/s^2 + rad^2/s^2]
 stays below this for 2 s. Bullet's default, 0.05 (0.2 m/s or rad/s), froze a slowly rocking
@@ -226,6 +230,36 @@ class World:
             InputError: a width outside the jaws' range or a force that is not positive.
         """
         return self.backend.close_gripper(arm, width_m, force_n)
+
+    def push_with_rod(
+        self,
+        name: str,
+        heading_rad: float,
+        bottom_m: float,
+        speed_m_s: float,
+        travel_m: float,
+        frame_period_s: float | None = None,
+        recorder: Recorder | None = None,
+    ) -> RodPush:
+        """Knock object ``name`` with a rod driven by velocity (:func:`drive_rod`): the rod's bottom
+        end, ``bottom_m`` [m] above the table top, runs horizontally along ``heading_rad`` [rad]
+        (task frame: 0 is +x, away from the demonstrator) from just outside the object's bounding
+        box to ``travel_m`` [m] past its centre, at ``speed_m_s`` [m/s], then rises and is removed.
+
+        Raises:
+            InputError: no such object.
+        """
+        body = self._body_id(name)
+        lower, upper = (np.asarray(v) for v in self.backend.client.getAABB(body))
+        centre = 0.5 * (lower + upper)
+        R = self.adapter.task_to_world()[:3, :3]
+        heading = R @ np.array([np.cos(heading_rad), np.sin(heading_rad), 0.0])
+        reach = 0.5 * float(np.abs(upper - lower)[:2] @ np.abs(heading[:2]))
+        z = self.adapter.embodiment.table.top_height_m + bottom_m
+        start = centre - (reach + ROD_RADIUS_M + ROD_CLEARANCE_M) * heading
+        end = centre + travel_m * heading
+        start[2] = end[2] = z
+        return drive_rod(self.backend, body, start, end, speed_m_s, frame_period_s, recorder)
 
     # ------------------------------------------------------------------ perception
     def perceive(self, name: str, backend: str = "sim", seed: int = 0) -> SceneCloud:

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from binomap_core.runtime.compose.step_type import StepType
+from binomap_core.runtime.compose.steps.disturb import DisturbStep
 from binomap_core.runtime.compose.steps.flow import ForEachStep, IncludeStep, SequenceStep
 from binomap_core.runtime.compose.steps.skill import SkillStep
 from binomap_core.runtime.compose.steps.world import CheckStep, MoveStep, PerceiveStep
@@ -18,5 +19,6 @@ BUILTIN_STEP_TYPES: tuple[StepType[Any], ...] = (
     SequenceStep(),
     ForEachStep(),
     IncludeStep(),
+    DisturbStep(),
 )
 """One instance of each built-in step type."""
