@@ -327,3 +327,21 @@ def test_a_rod_that_misses_fails_the_step(folder: Path) -> None:
     knock = data["steps"][0]
     assert knock["outcome"] == Outcome.GOAL_MISSED.value and knock["reason"] == "the rod missed cup"
     assert _tilt_deg(knock["poses"]["cup"]) < 5.0
+
+
+def test_ctrl_c_stops_and_leaves_a_closed_record_and_video(
+    folder: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def interrupted(self: _Executor, *args: object) -> _Tried:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(_Executor, "disturb", interrupted)
+    record, video = folder / "interrupted.jsonl", folder / "interrupted.mp4"
+    task = _knock(folder, 0.09)
+    assert main(["run", str(task), "--record", str(record), "--video", str(video)]) == 130
+    lines = [json.loads(line) for line in record.read_text().splitlines()]
+    assert lines[0]["kind"] == "task_record" and [line["event"] for line in lines[1:]] == ["step_start"]
+    assert len(iio.imread(video)) >= 1
+    capsys.readouterr()
+    assert main(["report", str(record)]) == 1
+    assert "knock on dual_panda (recovery on): did not finish" in capsys.readouterr().out

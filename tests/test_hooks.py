@@ -69,7 +69,16 @@ def test_hook_binomap_contact_verifiers() -> None:
 def test_hook_binomap_composer_steps() -> None:
     _roundtrip("binomap_composer_steps")
     builtin = plugins.collect("composer_step", plugins.build_plugin_manager(load_entry_points=False))
-    assert builtin.names() == ["check", "disturb", "for_each", "include", "move", "perceive", "sequence", "skill"]
+    assert builtin.names() == [
+        "check",
+        "disturb",
+        "for_each",
+        "include",
+        "move",
+        "perceive",
+        "sequence",
+        "skill",
+    ]
 
 
 def test_hook_binomap_composer_predicates() -> None:

@@ -119,6 +119,7 @@ def _closed_loop(args: argparse.Namespace, task: Task, world: World, runner: Rol
 
 def _run(args: argparse.Namespace) -> CommandResult:
     from binomap_core import plugins
+    from binomap_core.runtime.benchmark.gui import GuiRunner
     from binomap_core.runtime.compose.placement import placed_anew
     from binomap_core.runtime.execution.runner import RolloutRunner
     from binomap_core.runtime.world import WorldLayout
@@ -127,7 +128,8 @@ def _run(args: argparse.Namespace) -> CommandResult:
     task = load_runnable(args.task, args.robot)
     if args.seed is not None:
         task = placed_anew(task, args.seed)
-    runner = RolloutRunner(plugins.get("robot", task.robot))
+    adapter = plugins.get("robot", task.robot)
+    runner = GuiRunner(adapter) if args.gui else RolloutRunner(adapter)
     try:
         world = runner.world(WorldLayout.from_scene(task.scene), args.seed or 0)
         return (_dry_run if args.dry_run else _closed_loop)(args, task, world, runner)
@@ -169,6 +171,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         help="place every object anew by this seed inside the scene's placement region "
         "(default: the scene as written)",
     )
+    p.add_argument("--gui", action="store_true", help="show the run in a PyBullet window")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON on stdout")
     p.set_defaults(handler=_run)

@@ -466,6 +466,9 @@ def run(
             robot's video camera, and a frame after each step; settling is not filmed), also when
             the run stops on an error.
 
+    On Ctrl-C (``KeyboardInterrupt``) the backend is told to stop the arms, the video so far is
+    written and the interrupt goes on (the listener has had every event until then).
+
     Raises:
         InputError: a primitive file is missing or malformed, or a step cannot be run (a plugin's
             step type: :func:`~binomap_core.runtime.compose.planning.check_runnable`, before anything
@@ -486,7 +489,11 @@ def run(
         executor.tell("start", {"initial_poses": {n: p.to_dict() for n, p in initial.items()}})
         if recorder is not None:
             recorder.capture()
-        _, records = executor.steps(task.steps, NO_NAMES, top=True)
+        try:
+            _, records = executor.steps(task.steps, NO_NAMES, top=True)
+        except KeyboardInterrupt:
+            world.backend.stop()
+            raise
     finally:
         if recorder is not None and video is not None:
             recorder.write(video)
