@@ -43,6 +43,7 @@ POKE = """\
       - {predicate: at_rest, object: "{cup}"}
   - check: upright
     object: "{cup}"
+  - move: home
 """
 CHECK_THEN_FALL_BACK = """\
   - id: upright
@@ -89,7 +90,9 @@ def test_a_run_judges_every_step_by_physics(poked: tuple[int, dict[str, Any], Pa
     code, data, _ = poked
     assert code == 0 and data["success"] is True
     steps = {s["step"]: s for s in data["steps"]}
-    assert list(steps) == ["steps[0]", "poke", "steps[2]"]
+    assert list(steps) == ["steps[0]", "poke", "steps[2]", "steps[3]"]
+    home = steps["steps[3]"]
+    assert home["type"] == "move" and home["success"] and home["attempts"][0]["motion"]["duration_s"] > 0.5
     poke = steps["poke"]
     assert poke["outcome"] == "success" and poke["recovery"] is None
     assert [a["rung"] for a in poke["attempts"]] == ["first"]
@@ -110,7 +113,7 @@ def test_the_record_is_a_versioned_event_log_that_report_reads(
     assert header["task"] == "poke" and header["recovery"] is True and header["seed"] is None
     assert _tilt_deg(header["initial_poses"]["cup"]) > 60.0
     events = [line["event"] for line in lines[1:]]
-    assert events == ["step_start", "step_end"] * 3 + ["end"]
+    assert events == ["step_start", "step_end"] * 4 + ["end"]
     assert lines[-1]["data"]["success"] is True
     ends = [line["data"] for line in lines[1:] if line["event"] == "step_end"]
     assert ends == data["steps"]
