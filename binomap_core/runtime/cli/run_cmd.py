@@ -5,15 +5,15 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from binomap_core.errors import ConfigError, OutputExistsError
-from binomap_core.runtime.cli.common import CommandResult
+from binomap_core.runtime.cli.common import CommandResult, progress
 
 if TYPE_CHECKING:
-    from binomap_core.runtime.compose import Task
-    from binomap_core.runtime.compose.closed_loop import Event
+    from binomap_core.runtime.compose import Step, Task
     from binomap_core.runtime.execution.runner import RolloutRunner
     from binomap_core.runtime.world import World
 
@@ -68,13 +68,14 @@ def _dry_run(args: argparse.Namespace, task: Task, world: World, runner: Rollout
     return CommandResult(data, task_plan.table(), exit_code=0 if task_plan.feasible else 1, files=files)
 
 
-def _progress(event: Event) -> None:
-    """One line on stderr per finished step, when stderr is a terminal."""
-    if event.kind == "step_end" and sys.stderr.isatty():
-        data = event.data
-        attempts = data["attempts"]
-        count = len(attempts) if isinstance(attempts, list) else 0
-        _note(f"step {data['step']}: {data['outcome']} ({count} attempts, {data['wall_s']:.1f} s)")
+def _shown(task: Task) -> Callable[[Sequence[Step]], Iterable[Step]]:
+    """The task's top-level steps through the project's progress bar on stderr (on a terminal): the
+    count done, the last step's id, the elapsed time."""
+
+    def shown(steps: Sequence[Step]) -> Iterable[Step]:
+        return progress(steps, total=len(steps), desc=task.name, postfix=lambda step: step.id)
+
+    return shown
 
 
 def _closed_loop(args: argparse.Namespace, task: Task, world: World, runner: RolloutRunner) -> CommandResult:
@@ -88,13 +89,10 @@ def _closed_loop(args: argparse.Namespace, task: Task, world: World, runner: Rol
         else LogWriter(args.record, task.name, task.robot, args.seed, recovery, force=args.force)
     )
 
-    def listen(event: Event) -> None:
-        _progress(event)
-        if writer is not None:
-            writer(event)
-
     try:
-        record = run(task, world, runner, recovery=recovery, listener=listen, video=args.video)
+        record = run(
+            task, world, runner, recovery=recovery, listener=writer, video=args.video, shown=_shown(task)
+        )
         if writer is not None:
             writer.end(record)
     finally:

@@ -76,7 +76,10 @@ class Event:
 
 
 Listener = Callable[[Event], None]
-"""Told each :class:`Event` as it happens (a record writer, a progress display)."""
+"""Told each :class:`Event` as it happens (a record writer)."""
+Shown = Callable[[Sequence[Step]], Iterable[Step]]
+"""Iterates the task's top-level steps while showing them (a progress bar); each is yielded as it
+starts."""
 
 
 @dataclass(frozen=True)
@@ -110,9 +113,11 @@ class _Executor:
 
     # ------------------------------------------------------------------ state
     def poses(self) -> Poses:
+        """Every object's pose now."""
         return {n: ObjectPose.from_matrix(self.world.pose(n)) for n in self.world.names}
 
     def tell(self, kind: str, data: dict[str, object]) -> None:
+        """Tell the listener, if there is one."""
         if self.listener is not None:
             self.listener(Event(kind, data))
 
@@ -121,9 +126,13 @@ class _Executor:
         state = self.world.state()
         for c in conditions:
             name = object_of(c.object, names)
-            other = None if c.other is None else object_of(c.other, names)
-            if name is None or (c.other is not None and other is None):
-                return _unbound(c.object.text if name is None else str(c.other and c.other.text))
+            if name is None:
+                return _unbound(c.object.text)
+            other = None
+            if c.other is not None:
+                other = object_of(c.other, names)
+                if other is None:
+                    return _unbound(c.other.text)
             predicate: Predicate = plugins.get("composer_predicate", c.predicate)
             verdict = predicate.judge(state, PredicateArgs(name, other))
             if not verdict.success:
@@ -136,15 +145,18 @@ class _Executor:
         return self.judge(conditions, names)
 
     # ------------------------------------------------------------------ steps
-    def steps(self, steps: Sequence[Step], names: Names, top: bool = False) -> tuple[Names, list[StepRecord]]:
-        """Run ``steps`` in order until one fails; their records."""
+    def steps(
+        self, steps: Sequence[Step], names: Names, top: Shown | None = None
+    ) -> tuple[Names, list[StepRecord]]:
+        """Run ``steps`` in order until one fails; their records. ``top``: they are the task's
+        top-level steps, iterated through this display."""
         records: list[StepRecord] = []
-        for i, step in enumerate(steps):
+        for i, step in enumerate(steps if top is None else top(steps)):
             names, record = self.step(step, names)
             records.append(record)
             if not record.success:
                 break
-            if top and record.recovery is not None and i + 1 < len(steps):
+            if top is not None and record.recovery is not None and i + 1 < len(steps):
                 self.replan(step, steps[i + 1 :], names)
         return names, records
 
@@ -433,6 +445,10 @@ class _Executor:
         )
 
 
+def _unshown(steps: Sequence[Step]) -> Iterable[Step]:
+    return steps
+
+
 def _judged(judge: Callable[[], Verdict]) -> Callable[[], _Tried]:
     """An attempt that only judges again (the ``re_perceive`` rung)."""
     return lambda: _Tried(judge())
@@ -452,6 +468,7 @@ def run(
     recovery: bool = True,
     listener: Listener | None = None,
     video: Path | None = None,
+    shown: Shown | None = None,
 ) -> Record:
     """Run ``task`` closed loop in ``world`` (module docstring): settle the world, then each
     top-level step with its recovery ladder until one fails.
@@ -465,6 +482,8 @@ def run(
         video: write an MP4 here (:data:`VIDEO`: 320x240 at 12 frames a second of motion from the
             robot's video camera, and a frame after each step; settling is not filmed), also when
             the run stops on an error.
+        shown: iterates the top-level steps while showing the run's progress (default: nothing
+            shown).
 
     On Ctrl-C (``KeyboardInterrupt``) the backend is told to stop the arms, the video so far is
     written and the interrupt goes on (the listener has had every event until then).
@@ -490,7 +509,7 @@ def run(
         if recorder is not None:
             recorder.capture()
         try:
-            _, records = executor.steps(task.steps, NO_NAMES, top=True)
+            _, records = executor.steps(task.steps, NO_NAMES, top=shown or _unshown)
         except KeyboardInterrupt:
             world.backend.stop()
             raise
