@@ -20,6 +20,7 @@ from binomap_core.models import ARMS, BimanualPrimitive, JointTrajectory
 from binomap_core.models.outcome import Outcome
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.compose import load_task
+from binomap_core.runtime.compose.motions import MotionPlan
 from binomap_core.runtime.compose.planning import TaskPlan, plan
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.world import WorldLayout
@@ -216,3 +217,69 @@ def test_a_plugin_step_type_validates_but_is_refused_before_anything_moves(tmp_p
     ) as info:
         check_runnable(task)
     assert f"{path}:6:5" in str(info.value)
+
+
+WALK = """\
+kind: task
+schema_version: 1
+name: walk
+scene: scene.yaml
+steps:
+  - perceive: the bowls
+    category: bowl
+    as: bowls
+    all: true
+  - for_each: bowls
+    as: bowl
+    steps:
+      - skill: pivoting
+        object: "{bowl}"
+        primitive: pivoting-bowl.json
+        fallback:
+          - move: home
+  - perceive: a bowl
+    category: bowl
+    as: one
+  - sequence:
+      - skill: pivoting
+        object: "{one}"
+        primitive: pivoting-bowl.json
+      - move: home
+        arms: left
+"""
+
+
+def test_the_prediction_walks_lists_bindings_and_sequences_in_order(
+    two_bowls: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from binomap_core.runtime.compose.motions import MotionPlanner
+    from binomap_core.verifiers import Verdict
+
+    planned: list[tuple[str, str]] = []
+
+    def skill(self: MotionPlanner, step: Any, run: Any, name: str, start: Any, cloud: Any) -> Any:
+        planned.append((step.id, name))
+        return MotionPlan.refused(step, f"{run.skill} {name}", Verdict(True, "not planned here"))
+
+    def move(self: MotionPlanner, step: Any, move: Any, start: Any) -> Any:
+        planned.append((step.id, "+".join(move.arms)))
+        return MotionPlan.refused(step, "move", Verdict(True, "not planned here"))
+
+    monkeypatch.setattr(MotionPlanner, "skill", skill)
+    monkeypatch.setattr(MotionPlanner, "move", move)
+    path = two_bowls.with_name("walk.yaml")
+    path.write_text(WALK)
+    task = load_task(path)
+    runner = RolloutRunner(plugins.get("robot", task.robot))
+    try:
+        result = plan(task, runner.world(WorldLayout.from_scene(task.scene)), runner)
+    finally:
+        runner.close()
+    # for_each goes over every bowl, a single perceive stands for the first; fallbacks hold no motion
+    assert planned == [
+        ("steps[1].steps[0]", "bowl_a"),
+        ("steps[1].steps[0]", "bowl_b"),
+        ("steps[3].sequence[0]", "bowl_a"),
+        ("steps[3].sequence[1]", "left"),
+    ]
+    assert len(result.motions) == 4
