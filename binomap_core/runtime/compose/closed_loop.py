@@ -280,8 +280,8 @@ class _Executor:
             _, inner = self.steps(steps, names)
             children.extend(inner)
             failed = [r for r in inner if not r.success]
-            if failed or len(inner) < len(steps):
-                return _Tried(failed[0].verdict if failed else _unbound(step.id))
+            if failed:
+                return _Tried(failed[0].verdict)
             own = (step.args,) if isinstance(step.args, Condition) else ()
             return _Tried(self.judge((*own, *step.post), names))
 
