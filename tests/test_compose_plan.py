@@ -147,7 +147,9 @@ def test_the_plan_moves_nothing(two_bowls: Path) -> None:
         world = runner.world(WorldLayout.from_scene(task.scene))
         poses = {n: world.pose(n) for n in world.names}
         q = world.joint_positions()
+        clock = world.backend.time_s
         result = plan(task, world, runner)
+        assert world.backend.time_s == clock  # the backend executed nothing
         assert isinstance(result, TaskPlan) and result.feasible and len(result.motions) == 3
         for n in world.names:
             np.testing.assert_array_equal(world.pose(n), poses[n])
