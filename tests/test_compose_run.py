@@ -348,3 +348,15 @@ def test_ctrl_c_stops_and_leaves_a_closed_record_and_video(
     capsys.readouterr()
     assert main(["report", str(record)]) == 1
     assert "knock on dual_panda (recovery on): did not finish" in capsys.readouterr().out
+
+
+def test_a_plugins_predicate_judges_a_run_of_a_task_loaded_with_it(
+    folder: Path, bench: tuple[World, RolloutRunner]
+) -> None:
+    from tests.test_task_plugins import PLUGIN
+
+    pm = plugins.build_plugin_manager((PLUGIN,), load_entry_points=False)
+    path = folder / "lying.yaml"
+    path.write_text(HEAD.format(name="lying") + "  - check: lying\n    object: cup\n")
+    record = run(load_task(path, plugins=pm), *bench, plugins=pm)
+    assert record.success and record.steps[0].verdict.success  # the toppled cup lies on its side

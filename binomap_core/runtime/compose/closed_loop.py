@@ -36,11 +36,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from binomap_core import plugins
+import pluggy
+
 from binomap_core.errors import PerceptionError, UnsafeTrajectory
 from binomap_core.models import JointTrajectory
 from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.runtime.compose.bindings import NO_NAMES, Names, bind, object_of
+from binomap_core.runtime.compose.catalog import Catalog
 from binomap_core.runtime.compose.keys import Recovery
 from binomap_core.runtime.compose.motions import MotionPlan, MotionPlanner
 from binomap_core.runtime.compose.planning import Predictor, check_runnable, unsupported
@@ -102,8 +104,10 @@ class _Executor:
         recovery: bool,
         listener: Listener | None,
         video: FrameRecorder | None,
+        catalog: Catalog,
     ) -> None:
         self.world = world
+        self.catalog = catalog
         self.runner = runner
         self.video = video
         self.planner = MotionPlanner(world, runner)
@@ -133,7 +137,7 @@ class _Executor:
                 other = object_of(c.other, names)
                 if other is None:
                     return _unbound(c.other.text)
-            predicate: Predicate = plugins.get("composer_predicate", c.predicate)
+            predicate: Predicate = self.catalog.predicates.get(c.predicate)
             verdict = predicate.judge(state, PredicateArgs(name, other))
             if not verdict.success:
                 return verdict
@@ -373,7 +377,7 @@ class _Executor:
         name = object_of(run.object, names)
         if name is None or motion.trajectory is None:
             return _Tried(_unbound(run.object.text))
-        pair: TaskPair = plugins.get("task_pair", run.pair)
+        pair: TaskPair = self.catalog.task_pairs.get(run.pair)
         initial = self.world.pose(name)
         try:
             result = self.execute(motion.trajectory)
@@ -469,6 +473,7 @@ def run(
     listener: Listener | None = None,
     video: Path | None = None,
     shown: Shown | None = None,
+    plugins: pluggy.PluginManager | None = None,
 ) -> Record:
     """Run ``task`` closed loop in ``world`` (module docstring): settle the world, then each
     top-level step with its recovery ladder until one fails.
@@ -484,6 +489,8 @@ def run(
             the run stops on an error.
         shown: iterates the top-level steps while showing the run's progress (default: nothing
             shown).
+        plugins: the plugin manager whose predicates and task pairs judge the steps (the one the
+            task was loaded with; default: the process-wide one).
 
     On Ctrl-C (``KeyboardInterrupt``) the backend is told to stop the arms, the video so far is
     written and the interrupt goes on (the listener has had every event until then).
@@ -503,7 +510,7 @@ def run(
         settings = replace(VideoSettings.for_robot(world.adapter.name), **VIDEO)
         if video is not None:
             recorder = FrameRecorder(world.backend, settings)
-        executor = _Executor(world, runner, recovery, listener, recorder)
+        executor = _Executor(world, runner, recovery, listener, recorder, Catalog.build(plugins))
         initial = executor.poses()
         executor.tell("start", {"initial_poses": {n: p.to_dict() for n, p in initial.items()}})
         if recorder is not None:
