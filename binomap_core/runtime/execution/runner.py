@@ -169,30 +169,11 @@ class RolloutRunner:
         with their reason, never exceptions."""
         tic = time.perf_counter()
         world.settle(INITIAL_REST_S, self.settings.initial_settle_s)
-        T_task_world = np.linalg.inv(self.adapter.task_to_world())
         initial = world.pose(name)
         recorder = FrameRecorder(world.backend, self.video) if video_path is not None else None
         refused, peak = self._execute(world, name, motion, recorder)
-        if refused is not None:
-            verdict = refused
-            final = world.pose(name)
-        else:
-            done = world.settle(REST_DURATION_S, self.settings.final_settle_s)
-            final = world.pose(name)
-            status = world.status(name)
-            companions = world.companions(name)
-            state = SettledState(
-                initial_pose=T_task_world @ initial,
-                final_pose=T_task_world @ final,
-                at_rest=done.at_rest,
-                on_table=status.on_table,
-                body_centre=_body_centre(world, name),
-                touching_grippers=status.touching_arms,
-                peak_force_n=peak,
-                companions_final=tuple(T_task_world @ world.pose(c) for c in companions),
-                companions_supported=tuple(name in world.status(c).supported_by for c in companions),
-            )
-            verdict = pair.judge(state)
+        verdict = refused if refused is not None else self.settle_and_judge(world, pair, name, initial, peak)
+        final = world.pose(name)
         if recorder is not None and video_path is not None:
             recorder.capture()
             recorder.write(video_path)
@@ -207,6 +188,30 @@ class RolloutRunner:
             final_object_pose=ObjectPose.from_matrix(final),
             peak_force_n=peak,
         )
+
+    def settle_and_judge(
+        self, world: World, pair: TaskPair, name: str, initial: np.ndarray, peak_force_n: float
+    ) -> Verdict:
+        """Settle ``world`` after a motion (until the objects rest, at most
+        :attr:`RunnerSettings.final_settle_s`) and judge object ``name`` with ``pair``'s predicate,
+        ``initial`` being its 4x4 link pose before the motion [m] and ``peak_force_n`` the largest
+        object-arm contact force during it [N]."""
+        T_task_world = np.linalg.inv(self.adapter.task_to_world())
+        done = world.settle(REST_DURATION_S, self.settings.final_settle_s)
+        status = world.status(name)
+        companions = world.companions(name)
+        state = SettledState(
+            initial_pose=T_task_world @ initial,
+            final_pose=T_task_world @ world.pose(name),
+            at_rest=done.at_rest,
+            on_table=status.on_table,
+            body_centre=_body_centre(world, name),
+            touching_grippers=status.touching_arms,
+            peak_force_n=peak_force_n,
+            companions_final=tuple(T_task_world @ world.pose(c) for c in companions),
+            companions_supported=tuple(name in world.status(c).supported_by for c in companions),
+        )
+        return pair.judge(state)
 
     def _execute(
         self, world: World, name: str, motion: BimanualPrimitive, recorder: FrameRecorder | None
@@ -226,7 +231,11 @@ class RolloutRunner:
         return None, step.peak_arm_force_n(name)
 
     def plan(
-        self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, safety: SafetySettings | None = None
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        safety: SafetySettings | None = None,
+        seed_from_start: bool = False,
     ) -> PlannedMotion:
         """Approach from ``start_q`` (arm -> (n,) [rad]), ``motion`` and the retreat, timed and
         checked, the approach kept inside the workspace boxes of ``safety`` (the backend's safety
@@ -236,12 +245,16 @@ class RolloutRunner:
         has a primary arm, the other (support) hand is turned about its contact point away from the
         primary by each of :attr:`RunnerSettings.gap_tilts_deg` in turn (:func:`tilt_away`).
 
+        With ``seed_from_start`` the IK of the first waypoint is seeded from ``start_q``, so that
+        the trajectory starts exactly there (a task's later motions, which start where the last one
+        left the arms); otherwise from the home configuration, as a trial from home is planned.
+
         Raises:
             UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory` (when
                 no turn helps, the untouched motion's refusal).
         """
         try:
-            return self._plan_motion(start_q, motion, safety)
+            return self._plan_motion(start_q, motion, safety, seed_from_start)
         except UnsafeTrajectory as exc:
             if exc.check != "inter_arm_gap" or motion.primary_arm is None:
                 raise
@@ -253,7 +266,7 @@ class RolloutRunner:
             except ValueError:
                 break
             try:
-                return self._plan_motion(start_q, turned, safety)
+                return self._plan_motion(start_q, turned, safety, seed_from_start)
             except UnsafeTrajectory as exc:
                 if exc.check != "inter_arm_gap":
                     break
@@ -262,25 +275,33 @@ class RolloutRunner:
         raise refused
 
     def _plan_motion(
-        self, start_q: dict[Arm, np.ndarray], motion: BimanualPrimitive, safety: SafetySettings | None
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        safety: SafetySettings | None,
+        seed_from_start: bool,
     ) -> PlannedMotion:
         approach = self.settings.approach
         boxes = {a: safety_box(self.adapter, a, safety or SafetySettings()) for a in ARMS}
         entry = plan_entry(self.adapter, self.ik, start_q, motion, approach, boxes)
+        seed = entry.start_q if seed_from_start else None
         try:
-            return self._plan(entry, approach)
+            return self._plan(entry, approach, seed)
         except UnsafeTrajectory as exc:
             if approach.one_arm_at_a_time or exc.check not in ARM_ARM_CHECKS:
                 raise
-        return self._plan(entry, replace(approach, one_arm_at_a_time=True))
+        return self._plan(entry, replace(approach, one_arm_at_a_time=True), seed)
 
-    def _plan(self, entry: Entry, approach: ApproachSettings) -> PlannedMotion:
+    def _plan(
+        self, entry: Entry, approach: ApproachSettings, seed: dict[Arm, np.ndarray] | None
+    ) -> PlannedMotion:
         return plan_joint_trajectory(
             self.adapter,
             assemble(self.ik, entry, approach),
             ik=self.ik,
             collisions=self.settings.collision,
             check=self.settings.check_collisions,
+            seed_q=seed,
         )
 
 
