@@ -88,12 +88,12 @@ def test_the_arms_approach_together_and_one_at_a_time_when_together_they_meet(
 
     entries = []
 
-    def meeting(entry, approach):  # type: ignore[no-untyped-def]
+    def meeting(entry, approach, seed):  # type: ignore[no-untyped-def]
         orders.append(approach.one_arm_at_a_time)
         entries.append(entry)
         if not approach.one_arm_at_a_time:
             raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.001, 0.005)
-        return real_plan(entry, approach)
+        return real_plan(entry, approach, seed)
 
     monkeypatch.setattr(runner, "_plan", meeting)
     planned = runner.plan(start, motion)
@@ -266,7 +266,7 @@ def test_a_support_hand_within_the_inter_arm_gap_is_turned_away_and_the_primary_
     tried: list[float] = []
     planned = object()
 
-    def within_gap_below_6_deg(start, motion, safety):  # type: ignore[no-untyped-def]
+    def within_gap_below_6_deg(start, motion, safety, seed_from_start):  # type: ignore[no-untyped-def]
         assert motion.right is base.right
         turn = float(_turn_deg(base.left, motion.left).max())
         tried.append(round(turn, 6))
@@ -286,7 +286,7 @@ def test_a_support_hand_within_the_inter_arm_gap_is_turned_away_and_the_primary_
         runner.plan({}, cooperative)
     assert tried == [0.0]
 
-    def gap_then_unreachable(start, motion, safety):  # type: ignore[no-untyped-def]
+    def gap_then_unreachable(start, motion, safety, seed_from_start):  # type: ignore[no-untyped-def]
         if motion is base:
             raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.0046, 0.005)
         raise UnreachablePose("left", 3, np.eye(4), 0.01, 0.0)

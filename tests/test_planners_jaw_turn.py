@@ -48,11 +48,11 @@ def test_failing_arm_is_retried_turned(setup: tuple, monkeypatch: pytest.MonkeyP
     seen: list[np.ndarray] = []
     solve = ik.solve
 
-    def flaky(targets: dict) -> dict:
+    def flaky(targets: dict, seed_q: dict | None = None) -> dict:
         seen.append(targets["right"].copy())
         if len(seen) == 1:
             raise UnreachablePose("right", 2, targets["right"][2], 0.01, 0.0)
-        return solve(targets)
+        return solve(targets, seed_q)
 
     monkeypatch.setattr(ik, "solve", flaky)
     planned = plan_joint_trajectory(adapter, motion, ik=ik, check=False)
@@ -64,7 +64,7 @@ def test_failing_arm_is_retried_turned(setup: tuple, monkeypatch: pytest.MonkeyP
 def test_an_arm_is_turned_only_once(setup: tuple, monkeypatch: pytest.MonkeyPatch) -> None:
     adapter, ik, motion = setup
 
-    def never(targets: dict) -> dict:
+    def never(targets: dict, seed_q: dict | None = None) -> dict:
         raise UnreachablePose("left", 1, targets["left"][1], 0.01, 0.0)
 
     monkeypatch.setattr(ik, "solve", never)
