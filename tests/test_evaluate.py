@@ -14,7 +14,7 @@ from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.evaluate.engine import PrimitiveCache
 from binomap_core.runtime.evaluate.plan import Protocol, derived_seeds, plan_row
 from binomap_core.runtime.evaluate.store import RunStore
-from binomap_core.runtime.evaluate.suites import SUITES, Method, get_suite
+from binomap_core.runtime.evaluate.suites import HELD_OUT_SIZES, SUITES, Method, get_suite
 from binomap_core.runtime.evaluate.tables import markdown_text, tally
 from binomap_core.runtime.evaluate.trial import not_learned
 from binomap_core.scenes.region import TrialPlacement
@@ -162,3 +162,19 @@ def test_killed_run_resumes_to_the_same_tables_and_ray_gives_the_same_trials(tmp
         shutil.copytree(full / learned, on_ray / learned)
     assert main([*argv, "--out", str(on_ray), "--executor", "ray", "--workers", "1"]) == 0
     assert _tables(on_ray) == reference
+
+
+@pytest.mark.parametrize("suite_name", ["table-a", "table-b", "table-d", "cross-embodiment"])
+def test_the_committed_tables_are_what_their_trial_records_give(suite_name: str):
+    """The run records behind the README's tables: every committed table (and its failures) is the
+    tally of the committed trials, and every row has all its trials."""
+    folder = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "evaluate" / suite_name
+    args = json.loads((folder / "run.json").read_text())["arguments"]
+    suite = get_suite(suite_name, args["baselines"], args["only"])
+    records = [json.loads(line) for line in (folder / "trials.jsonl").read_text().splitlines()]
+    results = tally(suite, records)
+    for row in suite.rows:
+        assert results[row.key].trials == (args["trials"] or row.trials) * (
+            HELD_OUT_SIZES if row.level == "category" else 1
+        )
+    assert (folder / "table.md").read_text().startswith(markdown_text(suite, results))
