@@ -164,7 +164,7 @@ def test_killed_run_resumes_to_the_same_tables_and_ray_gives_the_same_trials(tmp
     assert _tables(on_ray) == reference
 
 
-@pytest.mark.parametrize("suite_name", ["table-a", "table-b", "table-d", "cross-embodiment"])
+@pytest.mark.parametrize("suite_name", ["table-a", "table-b", "table-c", "table-d", "cross-embodiment"])
 def test_the_committed_tables_are_what_their_trial_records_give(suite_name: str):
     """The run records behind the README's tables: every committed table (and its failures) is the
     tally of the committed trials, and every row has all its trials."""
