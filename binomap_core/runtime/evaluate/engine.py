@@ -244,8 +244,9 @@ class PrimitiveCache:
         if key in self._loaded:
             return self._loaded[key]
         self.learn_missing([(variant, pair_name)], LocalExecutor())
-        if self.refusal(variant, pair_name):
-            self._refused[key] = self.refusal(variant, pair_name)
+        error = self.refusal(variant, pair_name)
+        if error:
+            self._refused[key] = error
             return None
         primitive = load_model(BimanualPrimitive, self._path(variant, pair_name))
         verified = any(step.success for step in primitive.provenance.contact_adjustment)
@@ -348,7 +349,7 @@ def evaluate(
                 if trial_key(row, t.index) in store.records:
                     continue
                 if learned is None:  # nothing to run: every trial fails as not learned
-                    done = not_learned(row, t, cache.refusal(row.variant, row.pair))
+                    done = not_learned(row, t, cache.refused[f"{row.variant.name}/{row.pair}"])
                     store.add(done.key, done.record, done.wall_s)
                 else:
                     tasks.append(TrialTask(row, t, learned.primitive, learned.sha256, settings.perception))
