@@ -168,3 +168,33 @@ def test_usage_error_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as info:
         main(["no-such-command"])
     assert info.value.code == 2
+
+
+def test_each_command_module_adds_exactly_the_commands_main_lists_for_it() -> None:
+    import argparse
+    import importlib
+
+    from binomap_core.runtime.cli.main import COMMAND_MODULES
+
+    for module, commands in COMMAND_MODULES.items():
+        sub = argparse.ArgumentParser().add_subparsers()
+        importlib.import_module(module).add_parsers(sub)
+        assert tuple(sub.choices) == commands, module
+
+
+def test_a_command_line_imports_only_its_commands_module() -> None:
+    probe = (
+        "import sys; from binomap_core.runtime.cli.main import build_parser; build_parser(['report', 'x']);"
+        "print(sorted(m for m in sys.modules if m.startswith('binomap_core.runtime.cli.') and m.endswith(('_cmd', '_cmds'))))"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "['binomap_core.runtime.cli.run_cmd']"
+
+
+def test_help_without_a_command_still_lists_every_command(capsys: pytest.CaptureFixture[str]) -> None:
+    from binomap_core.runtime.cli.main import COMMAND_MODULES
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    assert all(c in out for commands in COMMAND_MODULES.values() for c in commands)

@@ -112,26 +112,35 @@ def two_bowls() -> Task:
 
 
 def test_seeded_placements_are_new_deterministic_and_keep_their_clearance(two_bowls: Task) -> None:
-    wide = two_bowls.scene.placement_region.model_copy(
-        update={"x_min_m": 0.35, "x_max_m": 0.75, "y_min_m": -0.2, "y_max_m": 0.2}
-    )
-    task = replace(two_bowls, scene=two_bowls.scene.model_copy(update={"placement_region": wide}))
-    region = task.scene.placement_region
-    first, again, other = placed_anew(task, 3), placed_anew(task, 3), placed_anew(task, 4)
+    # Each bowl of the shipped scene is drawn from its own region, the pair kept apart.
+    first, again, other = placed_anew(two_bowls, 3), placed_anew(two_bowls, 3), placed_anew(two_bowls, 4)
     xy = {o.name: tuple(o.position_xy_m) for o in first.scene.objects}
     assert xy == {o.name: tuple(o.position_xy_m) for o in again.scene.objects}
     assert xy != {o.name: tuple(o.position_xy_m) for o in other.scene.objects}
-    assert xy != {o.name: tuple(o.position_xy_m) for o in task.scene.objects}
-    for o in first.scene.objects:
-        assert region.x_min_m <= o.position_xy_m[0] <= region.x_max_m
-        assert region.y_min_m <= o.position_xy_m[1] <= region.y_max_m
-        assert region.yaw_min_rad <= o.yaw_rad <= region.yaw_max_rad
+    assert xy != {o.name: tuple(o.position_xy_m) for o in two_bowls.scene.objects}
+    for o, written in zip(first.scene.objects, two_bowls.scene.objects, strict=True):
+        own = written.placement_region
+        assert own is not None
+        assert own.x_min_m <= o.position_xy_m[0] <= own.x_max_m
+        assert own.y_min_m <= o.position_xy_m[1] <= own.y_max_m
+        assert own.yaw_min_rad <= o.yaw_rad <= own.yaw_max_rad
     a, b = first.scene.objects
     gap = math.dist(a.position_xy_m, b.position_xy_m) - footprint_radius(a) - footprint_radius(b)
-    assert gap >= region.clearance_m
+    assert gap >= two_bowls.scene.placement_region.clearance_m
     assert [(o.name, o.size, o.state) for o in first.scene.objects] == [
-        (o.name, o.size, o.state) for o in task.scene.objects
+        (o.name, o.size, o.state) for o in two_bowls.scene.objects
     ]
+
+
+def test_an_object_without_a_region_of_its_own_is_drawn_from_the_scenes(two_bowls: Task) -> None:
+    wide = two_bowls.scene.placement_region.model_copy(
+        update={"x_min_m": 0.35, "x_max_m": 0.75, "y_min_m": -0.2, "y_max_m": 0.2}
+    )
+    objects = [o.model_copy(update={"placement_region": None}) for o in two_bowls.scene.objects]
+    task = replace(two_bowls, scene=two_bowls.scene.model_copy(update={"placement_region": wide, "objects": objects}))
+    for o in placed_anew(task, 3).scene.objects:
+        assert wide.x_min_m <= o.position_xy_m[0] <= wide.x_max_m
+        assert wide.y_min_m <= o.position_xy_m[1] <= wide.y_max_m
 
 
 def test_read_log_rejects_a_missing_file(tmp_path: Path) -> None:
@@ -140,7 +149,13 @@ def test_read_log_rejects_a_missing_file(tmp_path: Path) -> None:
 
 
 def test_a_region_too_small_for_its_objects_is_an_error_naming_the_scene(two_bowls: Task) -> None:
-    # Two inverted 16 cm bowls (footprint radius 11.3 cm) do not fit 2 cm apart in 24 x 12 cm.
+    # Two inverted 16 cm bowls (footprint radius 11.3 cm) do not fit 2 cm apart when bowl_b's
+    # region is a 4 x 4 cm square at bowl_a's.
+    a, b = two_bowls.scene.objects
+    assert a.placement_region is not None
+    cramped = b.model_copy(update={"placement_region": a.placement_region.model_copy(
+        update={"x_min_m": 0.65, "x_max_m": 0.69, "y_min_m": -0.02, "y_max_m": 0.02})})  # fmt: skip
+    task = replace(two_bowls, scene=two_bowls.scene.model_copy(update={"objects": [a, cramped]}))
     with pytest.raises(InputError, match="no collision-free placement for 'bowl_b'") as err:
-        placed_anew(two_bowls, 3)
+        placed_anew(task, 3)
     assert str(two_bowls.scene_path) in str(err.value) and "placement_region" in str(err.value)

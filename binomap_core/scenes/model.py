@@ -52,8 +52,10 @@ class PhysicsSettings(FrozenModel):
 
 class SceneObject(FrozenModel):
     """One object: a unique ``name``, its ``category``, an instance name or explicit ``size`` [m],
-    the initial ``state``, the position on the table (x, y) [m] and yaw [rad], and an optional
-    material overriding the category's."""
+    the initial ``state``, the position on the table (x, y) [m] and yaw [rad], an optional
+    material overriding the category's, and an optional ``placement_region`` of its own: where a
+    seeded placement (``binomap run --seed K``) draws this object instead of the scene's region
+    (the clearance between objects stays the scene region's)."""
 
     name: str = Field(min_length=1)
     category: str = Field(min_length=1)
@@ -62,6 +64,7 @@ class SceneObject(FrozenModel):
     position_xy_m: FloatArray
     yaw_rad: float = Field(default=0.0, allow_inf_nan=False)
     material: str | None = None
+    placement_region: PlacementRegion | None = None
 
     @field_validator("position_xy_m")
     @classmethod

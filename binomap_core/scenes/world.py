@@ -117,7 +117,9 @@ def sample_placements(
     """Seeded, collision-free placements of ``objects`` inside ``region``.
 
     Footprints are circles (:func:`footprint_radius`) kept ``region.clearance_m`` apart [m]; each
-    object's centre is drawn uniformly from the rectangle and its yaw from the yaw range [rad].
+    object's centre is drawn uniformly from the rectangle and its yaw from the yaw range [rad], of
+    the object's own ``placement_region`` where it has one, else of ``region``. Objects are placed
+    in their order, each clear of those before it.
 
     Raises:
         BinomapError: no free spot for an object within ``max_attempts`` draws.
@@ -126,10 +128,11 @@ def sample_placements(
     placed: list[tuple[Placement, float]] = []
     for obj in objects:
         r = footprint_radius(obj)
+        own = obj.placement_region or region
         for _ in range(max_attempts):
-            x = float(rng.uniform(region.x_min_m, region.x_max_m))
-            y = float(rng.uniform(region.y_min_m, region.y_max_m))
-            yaw = float(rng.uniform(region.yaw_min_rad, region.yaw_max_rad))
+            x = float(rng.uniform(own.x_min_m, own.x_max_m))
+            y = float(rng.uniform(own.y_min_m, own.y_max_m))
+            yaw = float(rng.uniform(own.yaw_min_rad, own.yaw_max_rad))
             if all(math.hypot(x - q.x, y - q.y) >= r + rq + region.clearance_m for q, rq in placed):
                 placed.append((Placement(obj.name, x, y, yaw), r))
                 break

@@ -20,7 +20,6 @@ from typing import Any
 
 import numpy as np
 from scipy.interpolate import splev, splprep
-from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation, Slerp
 
 from binomap_core.errors import ConfigError
@@ -167,6 +166,10 @@ def estimate_noise(values: np.ndarray, window: int = 9) -> float:
     residual at demo frame rates. Unlike a difference-based estimate it is not fooled by the
     noise-free stretches that gap-filling leaves.
     """
+    # scipy.signal is imported here, not at the top: it costs 0.4 s, and every command that loads
+    # the skills imports this module, while only learning calls this function.
+    from scipy.signal import savgol_filter
+
     if len(values) < window:
         return 0.0
     resid = values - savgol_filter(values, window, 2, axis=0)
