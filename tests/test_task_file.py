@@ -290,7 +290,11 @@ def test_an_unknown_object_category_in_the_scene(folder: Path, capsys: pytest.Ca
 def test_the_examples_validate_and_list_their_unlearned_primitives(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    for name, pair in (("flip_two_bowls", "pivoting-bowl"), ("poke_cup", "poking-cup")):
+    for name, pair in (
+        ("flip_two_bowls", "pivoting-bowl"),
+        ("flip_three_bowls", "pivoting-bowl"),
+        ("poke_cup", "poking-cup"),
+    ):
         path = EXAMPLES / f"{name}.yaml"
         assert main(["validate", str(path), "--json"]) == 0
         report = json.loads(capsys.readouterr().out)
@@ -381,7 +385,7 @@ def test_the_exported_schema_accepts_the_examples_and_rejects_two_type_keys(
     assert main(["schema", "task"]) == 0
     schema = json.loads(capsys.readouterr().out)
     assert schema["title"] == "TaskFile" and "TaskStep" in schema["$defs"]
-    for name in ("flip_two_bowls", "poke_cup"):
+    for name in ("flip_two_bowls", "flip_three_bowls", "poke_cup"):
         jsonschema.validate(yaml.safe_load((EXAMPLES / f"{name}.yaml").read_text()), schema)
     bad = yaml.safe_load(HEAD + "  - check: upright\n    skill: pivoting\n    object: bowl_a\n")
     with pytest.raises(jsonschema.ValidationError):
