@@ -137,7 +137,9 @@ def test_an_object_without_a_region_of_its_own_is_drawn_from_the_scenes(two_bowl
         update={"x_min_m": 0.35, "x_max_m": 0.75, "y_min_m": -0.2, "y_max_m": 0.2}
     )
     objects = [o.model_copy(update={"placement_region": None}) for o in two_bowls.scene.objects]
-    task = replace(two_bowls, scene=two_bowls.scene.model_copy(update={"placement_region": wide, "objects": objects}))
+    task = replace(
+        two_bowls, scene=two_bowls.scene.model_copy(update={"placement_region": wide, "objects": objects})
+    )
     for o in placed_anew(task, 3).scene.objects:
         assert wide.x_min_m <= o.position_xy_m[0] <= wide.x_max_m
         assert wide.y_min_m <= o.position_xy_m[1] <= wide.y_max_m

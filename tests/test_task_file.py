@@ -287,15 +287,23 @@ def test_an_unknown_object_category_in_the_scene(folder: Path, capsys: pytest.Ca
 
 
 # ------------------------------------------------------------------------------------- valid tasks
+@pytest.fixture
+def examples(tmp_path: Path) -> Path:
+    """A copy of ``examples/tasks`` at the same depth, so that its primitives resolve into an empty
+    ``out/`` (the checkout's own may hold learned ones)."""
+    shutil.copytree(EXAMPLES, tmp_path / "examples" / "tasks")
+    return tmp_path / "examples" / "tasks"
+
+
 def test_the_examples_validate_and_list_their_unlearned_primitives(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path
+    capsys: pytest.CaptureFixture[str], examples: Path
 ) -> None:
     for name, pair in (
         ("flip_two_bowls", "pivoting-bowl"),
         ("flip_three_bowls", "pivoting-bowl"),
         ("poke_cup", "poking-cup"),
     ):
-        path = EXAMPLES / f"{name}.yaml"
+        path = examples / f"{name}.yaml"
         assert main(["validate", str(path), "--json"]) == 0
         report = json.loads(capsys.readouterr().out)
         assert report["kind"] == "task" and report["valid"]
@@ -303,8 +311,8 @@ def test_the_examples_validate_and_list_their_unlearned_primitives(
         assert Path(report["missing_primitives"][0]).parent.name == "dual_panda"
 
 
-def test_the_flip_example_resolves_its_steps() -> None:
-    task = load_task(EXAMPLES / "flip_two_bowls.yaml", require_primitives=False)
+def test_the_flip_example_resolves_its_steps(examples: Path) -> None:
+    task = load_task(examples / "flip_two_bowls.yaml", require_primitives=False)
     assert isinstance(task, Task) and task.robot == "dual_panda"
     assert [o.name for o in task.scene.objects] == ["bowl_a", "bowl_b"]
     assert [(s.id, s.type) for s in task.steps] == [
@@ -317,12 +325,14 @@ def test_the_flip_example_resolves_its_steps() -> None:
     assert isinstance(first.args, SkillRun) and first.args.pair == "pivoting-bowl" and not first.args.learned
     assert first.retry == 2 and first.recovery is Recovery.ON_FAILURE
     assert (first.location.line, first.location.column) == (8, 5)
-    assert task.missing_primitives == (REPO / "out" / "primitives" / "dual_panda" / "pivoting-bowl.json",)
+    assert task.missing_primitives == (
+        examples.parents[1] / "out" / "primitives" / "dual_panda" / "pivoting-bowl.json",
+    )
 
 
-def test_the_examples_need_their_primitives_by_default() -> None:
+def test_the_examples_need_their_primitives_by_default(examples: Path) -> None:
     with pytest.raises(InputError, match="no primitive file"):
-        load_task(EXAMPLES / "flip_two_bowls.yaml")
+        load_task(examples / "flip_two_bowls.yaml")
 
 
 def test_the_robot_override_selects_the_primitive_folder() -> None:
