@@ -1,7 +1,8 @@
 # Poke a toppled cup upright: find it, poke it while it lies on the table, and insist that it ends
 # upright and still, retrying the poke up to twice before giving up. Then a rod knocks it over
-# again (a `disturb`, by contact only), and the check that it stands falls back to poking it
-# upright once more, from wherever it landed.
+# again (a `disturb`, by contact only): the rod sweeps along -y, so the cup falls the way it lay at
+# first, mouth to the right arm. The check that it stands falls back to poking it upright once more,
+# from wherever it landed.
 kind: task
 schema_version: 1
 name: poke-cup
@@ -23,9 +24,9 @@ steps:
     retry: 2
   - id: knock
     disturb: "{cup}"
-    heading_deg: 0        # along +x, away from the demonstrator
+    heading_deg: -90      # along -y: the cup falls with its mouth to -y, as it lay at first
     height_m: 0.09        # just below the rim of a 9.5 cm cup: it tips rather than slides
-    speed_m_s: 1.0
+    speed_m_s: 0.8
     travel_m: 0.05
   - id: upright_again
     check: upright
