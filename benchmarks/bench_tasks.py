@@ -8,9 +8,10 @@ Cases (``examples/tasks/``, on dual_panda unless ``--robot`` says otherwise):
   the skill reaches both bowls. Each scene then runs twice, each time in a fresh World: with the
   recovery ladder and with ``--no-recovery``. Success: the task succeeded, that is every bowl was
   judged upright by physics at the end.
-- ``cup``: ``poke_cup.yaml`` over N seeded scenes, with recovery: poke the toppled cup upright,
-  knock it over with the rod (by contact), and put it right again. The knock counts when the check
-  after it fails (the cup no longer upright); the run is recovered when the task then succeeds.
+- ``cup``: ``poke_cup.yaml`` over N seeded scenes, with and without recovery: poke the toppled
+  cup upright, knock it over with the rod (by contact), and put it right again. The knock counts
+  when the check after it fails (the cup no longer upright); the run is recovered when the task
+  then succeeds. Without recovery the fallback poke never runs, so a knock is a failure.
 - ``dry-run``: each example's ``binomap run TASK --dry-run``, one new process each, timed from its
   start to its exit as a user waits for it (imports, the World, the plan), three times; and the
   planning alone (``plan()``'s own clock, as the dry-run's table prints it).
@@ -249,7 +250,7 @@ def main() -> int:
         for case in only
         if case in CASES
         for i in range(args.scenes)
-        for recovery in ((True, False) if case == "bowls" else (True,))
+        for recovery in (True, False)
     ]
     todo = [t for t in trials if t.key not in store.records]
     print(f"bench_tasks: {len(todo)} of {len(trials)} runs to do", file=sys.stderr)
