@@ -36,6 +36,7 @@ import statistics
 import subprocess
 import sys
 import time
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -181,12 +182,12 @@ def tables(records: list[dict[str, Any]], dry: dict[str, Any] | None) -> tuple[s
                 ok = sum(r["success"] for r in rows)
                 label = "recovery on" if recovery else "--no-recovery"
                 entry: dict[str, Any] = {"runs": len(rows), "successes": ok}
-                failures = sorted(
-                    f"{r['failed_step']['step']}: {r['failed_step']['outcome']}"
+                failures = Counter(
+                    f"{r['failed_step']['step']} {r['failed_step']['outcome']}"
                     for r in rows
                     if r["failed_step"] is not None
                 )
-                entry["failures"] = failures
+                entry["failures"] = dict(sorted(failures.items()))
                 entry["rejected_draws"] = sum(r["rejected_draws"] for r in rows)
                 text = _rate(ok, len(rows))
                 if case == "cup":
@@ -195,7 +196,7 @@ def tables(records: list[dict[str, Any]], dry: dict[str, Any] | None) -> tuple[s
                     entry.update(knocked_over=len(knocked), recovered=recovered)
                     text += f"; knocked over {len(knocked)}, recovered {_rate(recovered, len(knocked))}"
                 if failures:
-                    text += f" (failed: {', '.join(failures)})"
+                    text += " (failed: " + ", ".join(f"{k} x{n}" for k, n in sorted(failures.items())) + ")"
                 summary[f"{case}/{robot}/{label}"] = entry
                 lines.append(f"| {case} | {robot} | {label} | {text} |")
     if dry:
