@@ -13,6 +13,7 @@ from binomap_core.errors import InputError, OutputExistsError
 from binomap_core.io import load_model, save_model, write_json
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.cli.common import CommandResult, add_output_options, progress
+from binomap_core.stages.arm_use import ARM_CHOICES, ArmChoice, ArmUse
 from binomap_core.stages.trajectories import CoarseTrajectory
 from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
@@ -61,13 +62,28 @@ def _import(args: argparse.Namespace) -> CommandResult:
     return _coarse_result(coarse, time.perf_counter() - start)
 
 
+def _arm_use(coarse: CoarseTrajectory, choice: ArmChoice) -> ArmUse:
+    from binomap_core.models import SkillCategory
+    from binomap_core.stages.arm_use import select_arms
+
+    if coarse.skill is None:
+        return select_arms(coarse, choice, bimanual=None)
+    skill = plugins.get("skill", coarse.skill)
+    return select_arms(
+        coarse, choice, bimanual=skill.category is not SkillCategory.SINGLE_ARM, primary_arm=skill.primary_arm
+    )
+
+
 def _refine(args: argparse.Namespace) -> CommandResult:
     from binomap_core.runtime.learn import skill_settings
     from binomap_core.stages.plots import plot_refinement
     from binomap_core.stages.refine import refine
+    from binomap_core.stages.tally import arm_tally
 
     start = time.perf_counter()
-    coarse = load_model(CoarseTrajectory, args.coarse)
+    loaded_coarse = load_model(CoarseTrajectory, args.coarse)
+    use = _arm_use(loaded_coarse, args.arms)
+    coarse = use.coarse
     loaded = time.perf_counter()
     declared = skill_settings(coarse.skill)
     settings = replace(
@@ -81,7 +97,11 @@ def _refine(args: argparse.Namespace) -> CommandResult:
     done = time.perf_counter()
     report = {
         "source": coarse.source,
-        "arms": {arm: rep.as_dict() for arm, rep in result.reports.items()},
+        "arms": {
+            arm: {**result.reports[arm].as_dict(), **arm_tally(coarse, arm).as_dict()}
+            for arm in result.refined.arms()
+        },
+        "idle_arms": {arm: {"tracked_span": seen, "frames": use.frames} for arm, seen in use.idle.items()},
         "samples": len(result.refined.times),
         "settings": settings.as_hyperparameters(),
         "timings_s": {"load": loaded - start, "stage2": done - loaded},
@@ -97,6 +117,10 @@ def _refine(args: argparse.Namespace) -> CommandResult:
         f"{arm}: max step {r['max_position_step_m'] * 1000:.1f} mm, {r['max_orientation_step_deg']:.2f} deg; "
         f"end deviation {r['end_deviation_m'] * 1000:.1f} mm"
         for arm, r in ((a, rep.as_dict()) for a, rep in result.reports.items())
+    ]
+    lines += [
+        f"{arm}: idle (tracked over {seen} of {use.frames} frames), not refined"
+        for arm, seen in use.idle.items()
     ]
     return CommandResult(report, "\n".join(lines), write_out=write_out)
 
@@ -225,6 +249,14 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         " learn also applies the task pair's: the face-down basket 22, the bowl flip 8)",
     )
     p.add_argument("--rate", type=float, default=0.0, help="output rate [Hz] (default: the recording's fps)")
+    p.add_argument(
+        "--arms",
+        choices=ARM_CHOICES,
+        default="auto",
+        help="arms to refine: auto (default: a hand whose poses span under 25%% of the frames is idle and left"
+        " out, unless the demonstrated skill uses both hands: then an error), both (both required),"
+        " left or right (a single-arm demonstration)",
+    )
     p.add_argument("--no-smooth-points", action="store_true", help="ablation: no plane fit / B-spline")
     p.add_argument("--no-smooth-pose", action="store_true", help="ablation: no anchors / SLERP")
     add_output_options(p, "write the refined trajectory (JSON) here, and its plot beside it (.png)")
