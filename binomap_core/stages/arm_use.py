@@ -50,9 +50,12 @@ def tracked_span(coarse: CoarseTrajectory) -> dict[Arm, int]:
     return spans
 
 
-def _idle_error(arm: Arm, seen: int, frames: int, why: str) -> InputError:
+def _idle_error(coarse: CoarseTrajectory, arm: Arm, span: int, why: str) -> InputError:
+    frames = len(coarse.frame_times)
+    missing = coarse.rejections.get(f"{arm}.missing")
+    seen = "" if missing is None else f"seen in {frames - missing} of {frames} frames, "
     return InputError(
-        f"the {arm} hand is idle: it is tracked over {seen} of {frames} frames "
+        f"the {arm} hand is idle (or lost): {seen}its kept poses span {span} of {frames} frames "
         f"(fewer than {MIN_TRACKED_FRACTION:.0%}), but {why}; pass --arms with the working hand "
         "for a single-arm demonstration",
         field="--arms",
@@ -94,7 +97,7 @@ def select_arms(
             why = "no hand is tracked for longer"
     for arm in keep:
         if arm in idle:
-            raise _idle_error(arm, seen[arm], frames, why)
+            raise _idle_error(coarse, arm, seen[arm], why)
     dropped = {arm: seen[arm] for arm in ARMS if arm not in keep}
     if not dropped:
         return ArmUse(coarse, {}, frames)

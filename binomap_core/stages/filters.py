@@ -80,6 +80,7 @@ class MotionLimits:
         max_turn_rate_deg_s: largest rotation rate of a hand [deg/s].
         turn_jitter_deg: the tracker's orientation noise allowed on top of it [deg].
         max_gap_s: longest stretch of missing time that may be bridged [s].
+        frame_period_s: the recording's frame period, the time between neighbouring frames [s].
     """
 
     max_speed_m_s: float
@@ -87,6 +88,7 @@ class MotionLimits:
     max_turn_rate_deg_s: float
     turn_jitter_deg: float
     max_gap_s: float
+    frame_period_s: float
 
 
 HALF_TURNS = Rotation.from_euler("xyz", [[0, 0, 0], [np.pi, 0, 0], [0, np.pi, 0], [0, 0, np.pi]])
@@ -128,7 +130,7 @@ def continuity_track(
     n, k = len(times), len(HALF_TURNS)
     if n == 0:
         return Track(np.zeros(0, dtype=bool), np.zeros(0, dtype=np.int64))
-    period = float(np.median(np.diff(times))) if n > 1 else 0.0
+    period = limits.frame_period_s
     hyp = np.stack([(rotations * h).as_quat() for h in HALF_TURNS], axis=1)  # (n,k,4)
     turn_rate, turn_jitter = np.deg2rad(limits.max_turn_rate_deg_s), np.deg2rad(limits.turn_jitter_deg)
     count = np.ones((n, k), dtype=np.int64)

@@ -13,12 +13,14 @@ Cleaning, per frame and hand, in this order (each rejection is counted by reason
 1. ``{arm}.swap_fixed``: frames where the two columns held each other's hand, exchanged back by
    position continuity (:func:`~binomap_core.stages.filters.hand_swaps`).
 2. ``{arm}.speed_outlier`` / ``{arm}.unbridged``: frames off the longest track a hand could
-   physically have followed (speed at most ``max_speed_m_s`` plus the tracker's jitter, gaps at
-   most ``max_gap_s``; :func:`~binomap_core.stages.filters.speed_chain`). Off-track frames inside
-   the track's span are outliers (a second object, a spike); those outside it lie beyond a gap
-   too long to bridge and are reported, not joined.
-3. ``{arm}.flip_undone``: orientations computed with the wrong handedness (half a turn about
-   v_y), undone by continuity; the column, not the ``side`` label, names the hand.
+   physically have followed (speed at most ``max_speed_m_s``, rotation rate at most
+   ``max_turn_rate_deg_s``, each plus the tracker's jitter; gaps at most ``max_gap_s``;
+   :func:`~binomap_core.stages.filters.continuity_track`). Off-track frames inside the track's
+   span are outliers (a second object, a spike); those outside it lie beyond a gap too long to
+   bridge and are reported, not joined.
+3. ``{arm}.flip_undone``: kept orientations whose axis signs the tracker got wrong (a half turn
+   about one hand axis, as a wrong handedness gives), undone along the same track by
+   continuity; the column, not the ``side`` label, names the hand.
 4. ``{arm}.orientation_jump`` and ``{arm}.position_spike``: frames far from their local medoid
    orientation or running-median position.
 """
@@ -99,10 +101,15 @@ class ImportSettings:
         if self.max_turn_rate_deg_s <= 0.0 or self.turn_jitter_deg < 0.0:
             raise ConfigError("max_turn_rate_deg_s > 0 and turn_jitter_deg >= 0 are required")
 
-    def limits(self) -> MotionLimits:
-        """The motion limits of :func:`continuity_track`."""
+    def limits(self, frame_period_s: float) -> MotionLimits:
+        """The motion limits of :func:`continuity_track` for a recording at ``frame_period_s`` [s]."""
         return MotionLimits(
-            self.max_speed_m_s, self.jitter_m, self.max_turn_rate_deg_s, self.turn_jitter_deg, self.max_gap_s
+            self.max_speed_m_s,
+            self.jitter_m,
+            self.max_turn_rate_deg_s,
+            self.turn_jitter_deg,
+            self.max_gap_s,
+            frame_period_s,
         )
 
 
@@ -153,6 +160,19 @@ def _detected(block: np.ndarray, settings: ImportSettings) -> np.ndarray:
     return detected
 
 
+def _longest_bridged(times: np.ndarray, keep: np.ndarray, max_gap_s: float, period: float) -> np.ndarray:
+    """The kept samples of the stretch with the most of them in which no two consecutive kept
+    samples are more than ``max_gap_s`` of missing time apart (times (n,), frame ``period`` [s])."""
+    idx = np.flatnonzero(keep)
+    out = np.zeros(len(keep), dtype=bool)
+    if idx.size == 0:
+        return out
+    breaks = np.flatnonzero(np.diff(times[idx]) - period > max_gap_s + 1e-6) + 1
+    parts = np.split(idx, breaks)
+    out[max(parts, key=len)] = True
+    return out
+
+
 @dataclass(frozen=True)
 class _ArmImport:
     trajectory: PoseTrajectory | None
@@ -166,6 +186,7 @@ def _import_arm(
 ) -> _ArmImport:
     """Clean one hand's detections (steps 2-4 of the module docstring)."""
     arm = ARMS[arm_id]
+    period = float(np.median(np.diff(times)))
     none = np.zeros(len(times), dtype=bool)
     rejections = {
         f"{arm}.missing": int((block[:, 0] != 1.0).sum()),
@@ -179,7 +200,7 @@ def _import_arm(
         times[idx],
         block[idx, 3:6],
         Rotation.from_quat(quats / np.linalg.norm(quats, axis=1)[:, None]),
-        settings.limits(),
+        settings.limits(period),
     )
     on_track = track.keep
     first, last = idx[on_track][[0, -1]]
@@ -189,7 +210,6 @@ def _import_arm(
     idx = idx[on_track]
     relabelled = int(np.sum(block[idx, 2] == 1 - arm_id))
     turns = track.turns[on_track]
-    rejections[f"{arm}.flip_undone"] = int(np.count_nonzero(turns))
     rotations = Rotation.from_quat(quats[on_track] / np.linalg.norm(quats[on_track], axis=1)[:, None])
     rotations = rotations * HALF_TURNS[turns]
     keep = orientation_inliers(
@@ -199,6 +219,11 @@ def _import_arm(
     pos_keep = position_inliers(block[idx, 3:6], floor_m=settings.position_floor_m)
     rejections[f"{arm}.position_spike"] = int((keep & ~pos_keep).sum())
     keep &= pos_keep
+    # The rejections above can widen a bridged gap past max_gap_s: keep the longest stretch.
+    within = _longest_bridged(times[idx], keep, settings.max_gap_s, period)
+    rejections[f"{arm}.unbridged"] += int((keep & ~within).sum())
+    keep &= within
+    rejections[f"{arm}.flip_undone"] = int(np.count_nonzero(turns[keep]))
     if keep.sum() < 2:
         return _ArmImport(None, none, rejections, relabelled)
     valid = none.copy()

@@ -55,10 +55,10 @@ def _extract(args: argparse.Namespace) -> CommandResult:
 
 
 def _import(args: argparse.Namespace) -> CommandResult:
-    from binomap_core.stages.real_import import import_trajectory_csv
+    from binomap_core.stages.real_import import ImportSettings, import_trajectory_csv
 
     start = time.perf_counter()
-    coarse = import_trajectory_csv(args.csv)
+    coarse = import_trajectory_csv(args.csv, ImportSettings(max_gap_s=args.max_gap))
     return _coarse_result(coarse, time.perf_counter() - start)
 
 
@@ -119,7 +119,7 @@ def _refine(args: argparse.Namespace) -> CommandResult:
         for arm, r in ((a, rep.as_dict()) for a, rep in result.reports.items())
     ]
     lines += [
-        f"{arm}: idle (tracked over {seen} of {use.frames} frames), not refined"
+        f"{arm}: idle or lost (poses span {seen} of {use.frames} frames), not refined"
         for arm, seen in use.idle.items()
     ]
     return CommandResult(report, "\n".join(lines), write_out=write_out)
@@ -236,6 +236,13 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         "import-trajectory", help="import a real 21-column trajectory CSV as a coarse trajectory"
     )
     p.add_argument("csv", type=Path)
+    p.add_argument(
+        "--max-gap",
+        type=float,
+        default=0.4,
+        help="longest run of missing time within a hand's track that refine may bridge [s]; detections"
+        " beyond a longer gap are dropped and reported as unbridged (default 0.4)",
+    )
     add_output_options(p, "write the coarse trajectory (JSON) here")
     p.set_defaults(handler=_import)
 
