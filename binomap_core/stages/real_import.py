@@ -150,11 +150,17 @@ def _arm_block(table: np.ndarray, arm: Arm) -> np.ndarray:
     return table[:, start : start + len(ARM_COLUMNS)]
 
 
-def _detected(block: np.ndarray, settings: ImportSettings) -> np.ndarray:
-    """Rows holding a detection: ``valid`` 1, a quaternion of about unit norm (a row far from it
-    is corrupt) and, unless ``recorder_fill``, not gap-filled by the recorder."""
+def _sound(block: np.ndarray) -> np.ndarray:
+    """Rows holding a pose: ``valid`` 1 and a quaternion of about unit norm (a row far from it is
+    corrupt and missing too)."""
     norms = np.linalg.norm(block[:, 6:10], axis=1)
-    detected: np.ndarray = (block[:, 0] == 1.0) & (np.abs(norms - 1.0) <= QUATERNION_NORM_SLACK)
+    sound: np.ndarray = (block[:, 0] == 1.0) & (np.abs(norms - 1.0) <= QUATERNION_NORM_SLACK)
+    return sound
+
+
+def _detected(block: np.ndarray, settings: ImportSettings) -> np.ndarray:
+    """Sound rows that are detections: unless ``recorder_fill``, not gap-filled by the recorder."""
+    detected = _sound(block)
     if not settings.recorder_fill:
         detected &= block[:, 1] != 1.0
     return detected
@@ -188,9 +194,10 @@ def _import_arm(
     arm = ARMS[arm_id]
     period = float(np.median(np.diff(times)))
     none = np.zeros(len(times), dtype=bool)
+    sound = _sound(block)
     rejections = {
-        f"{arm}.missing": int((block[:, 0] != 1.0).sum()),
-        f"{arm}.recorder_fill": int(((block[:, 0] == 1.0) & ~detected).sum()),
+        f"{arm}.missing": int((~sound).sum()),
+        f"{arm}.recorder_fill": int((sound & ~detected).sum()),
     }
     idx = np.flatnonzero(detected)
     if idx.size < 2:
