@@ -2,23 +2,34 @@
 
 - load + extract + refine (no verification) on a 200-frame synthetic demo; target < 1 s;
 - with ``--accuracy``: raw (stage 1) and refined (stage 2 smoothing) RMSE against the ground truth
-  of the synthetic demonstrator, per registered task pair with a nominal motion, over seeds;
+  of the synthetic demonstrator, per registered task pair with a nominal motion, over ``--seeds``
+  demonstrator seeds from ``--seed-base`` (20 from 1000 by default: seeds stage 2 was never tuned
+  on; its settings were chosen on seeds 0-2). Per pair: the median and the worst seed, raw and
+  refined, the seeds meeting the targets (position <= 3 mm, orientation <= 5 deg) and every seed
+  where refining made either error worse. The demonstrator's noise model is the default
+  :class:`~binomap_core.runtime.demo_synth.TrackerNoise`, recorded with the results
+  (``--out``, default ``benchmarks/results/stages/accuracy.json``);
 - with ``--learn PAIR``: one full ``binomap learn`` with simulated verification; target < 60 s
   (``--workers N``: the verifier's rollouts in N processes).
 
-Run: ``.venv/bin/python benchmarks/bench_stages.py [--width 640 --height 480] [--accuracy] [--learn wrapping-ball]``.
+Run: ``.venv/bin/python benchmarks/bench_stages.py [--width 640 --height 480] [--accuracy [--seeds 20]
+[--workers 2]] [--learn wrapping-ball]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import tempfile
 import time
+from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_core.demo.loader import load_demo
+from binomap_core.models import ARMS
 from binomap_core.runtime.demo_builder import build_demo
 from binomap_core.runtime.learn import skill_settings
 from binomap_core.stages.extract import extract
@@ -32,12 +43,16 @@ def main() -> None:
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--accuracy", action="store_true", help="raw vs refined RMSE per task pair")
-    parser.add_argument("--seeds", type=int, default=3, help="seeds per pair for --accuracy")
+    parser.add_argument("--seeds", type=int, default=20, help="seeds per pair for --accuracy")
+    parser.add_argument("--seed-base", type=int, default=1000, help="first seed for --accuracy")
+    parser.add_argument("--out", type=Path, default=ACCURACY_OUT, help="the --accuracy results file")
     parser.add_argument("--learn", metavar="PAIR", help="time one full learn with the sim verifier")
-    parser.add_argument("--workers", type=int, default=1, help="verifier processes for --learn")
+    parser.add_argument(
+        "--workers", type=int, default=1, help="processes for --accuracy, verifier ones for --learn"
+    )
     args = parser.parse_args()
     if args.accuracy:
-        accuracy(args.seeds)
+        accuracy(range(args.seed_base, args.seed_base + args.seeds), args.workers, args.out)
     if args.learn:
         time_learn(args.learn, args.workers)
     with tempfile.TemporaryDirectory() as tmp:
@@ -71,39 +86,114 @@ def main() -> None:
     )
 
 
-def accuracy(seeds: int) -> None:
-    """Print raw and refined RMSE against the synthetic ground truth per pair and seed (stage 2 with
-    the demonstrated skill's and task pair's smoothing settings, as ``learn`` runs it)."""
+POSITION_TARGET_M = 0.003
+ORIENTATION_TARGET_DEG = 5.0
+ACCURACY_OUT = Path(__file__).resolve().parent / "results" / "stages" / "accuracy.json"
+
+
+def accuracy_row(job: tuple[str, int]) -> dict[str, Any]:
+    """Raw and refined RMSE of one pair's demonstration at one seed against the demonstrator's
+    ground truth (stage 2 with the skill's and task pair's settings, as ``learn`` refines it)."""
     from binomap_core import plugins
     from binomap_core.demo.ground_truth import trajectory_errors
     from binomap_core.runtime.demo_synth import synthesize
 
+    pair, seed = job
     with tempfile.TemporaryDirectory() as tmp:
-        for pair in plugins.registry("nominal_motion").names():
-            for seed in range(seeds):
-                t0 = time.perf_counter()
-                synth = synthesize(pair, Path(tmp) / f"{pair}-{seed}", seed=seed)
-                t1 = time.perf_counter()
-                coarse = extract(load_demo(synth.folder))
-                task = plugins.get("task_pair", pair)
-                settings = skill_settings(task.skill, task.category)  # as learn refines it
-                refined = refine(coarse, settings).refined
-                arms = ("left", "right")
-                raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in arms})
-                ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in arms})
-                print(
-                    json.dumps(
-                        {
-                            "pair": pair,
-                            "seed": seed,
-                            "frames": len(coarse.frame_times),
-                            "n_anchors": settings.n_anchors,
-                            "synth_s": round(t1 - t0, 2),
-                            "raw": {k: round(v, 4) for k, v in raw.as_dict().items()},
-                            "refined": {k: round(v, 4) for k, v in ref.as_dict().items()},
-                        }
-                    )
-                )
+        t0 = time.perf_counter()
+        synth = synthesize(pair, Path(tmp) / f"{pair}-{seed}", seed=seed)
+        t1 = time.perf_counter()
+        coarse = extract(load_demo(synth.folder))
+        task = plugins.get("task_pair", pair)
+        settings = skill_settings(task.skill, task.category)
+        refined = refine(coarse, settings).refined
+        raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in ARMS})
+        ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in ARMS})
+    return {
+        "pair": pair,
+        "seed": seed,
+        "frames": len(coarse.frame_times),
+        "synth_s": round(t1 - t0, 2),
+        "raw": raw.as_dict(),
+        "refined": ref.as_dict(),
+    }
+
+
+def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """One pair's seeds: median and worst, raw and refined; targets met; seeds made worse."""
+    out: dict[str, Any] = {"seeds": len(rows)}
+    for stage in ("raw", "refined"):
+        for key in ("position_rmse_m", "orientation_rmse_deg"):
+            values = [r[stage][key] for r in rows]
+            out[f"{stage}_{key}"] = {"median": statistics.median(values), "worst": max(values)}
+    out["refined_meets_targets"] = sum(
+        r["refined"]["position_rmse_m"] <= POSITION_TARGET_M
+        and r["refined"]["orientation_rmse_deg"] <= ORIENTATION_TARGET_DEG
+        for r in rows
+    )
+    out["worse_than_raw"] = [
+        {"seed": r["seed"], "errors": [k for k in r["raw"] if r["refined"][k] > r["raw"][k]]}
+        for r in rows
+        if any(r["refined"][k] > r["raw"][k] for k in r["raw"])
+    ]
+    return out
+
+
+def accuracy_table(summary: dict[str, dict[str, Any]]) -> str:
+    """The per-pair Markdown table of :func:`accuracy`'s summary."""
+    lines = [
+        "| pair | raw position median / worst [mm] | refined position median / worst [mm] "
+        "| raw orientation median / worst [deg] | refined orientation median / worst [deg] "
+        "| refined within 3 mm and 5 deg | seeds refined worse than raw |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for pair, s in summary.items():
+        mm = {k: s[k] for k in s if k.endswith("position_rmse_m")}
+        worse = ", ".join(
+            f"{w['seed']} ({' and '.join(e.split('_')[0] for e in w['errors'])})" for w in s["worse_than_raw"]
+        )
+        lines.append(
+            f"| {pair} | {mm['raw_position_rmse_m']['median'] * 1000:.2f} / {mm['raw_position_rmse_m']['worst'] * 1000:.2f} "
+            f"| {mm['refined_position_rmse_m']['median'] * 1000:.2f} / {mm['refined_position_rmse_m']['worst'] * 1000:.2f} "
+            f"| {s['raw_orientation_rmse_deg']['median']:.2f} / {s['raw_orientation_rmse_deg']['worst']:.2f} "
+            f"| {s['refined_orientation_rmse_deg']['median']:.2f} / {s['refined_orientation_rmse_deg']['worst']:.2f} "
+            f"| {s['refined_meets_targets']}/{s['seeds']} | {worse or 'none'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def accuracy(seeds: range, workers: int, out: Path) -> None:
+    """Every pair with a nominal motion at every seed (:func:`accuracy_row`, ``workers``
+    processes); writes ``out`` (rows, per-pair summary, the noise model, the machine) and prints
+    the table."""
+    from binomap_core import plugins
+    from binomap_core.io import write_json, write_text
+    from binomap_core.runtime.benchmark import environment
+    from binomap_core.runtime.demo_synth import TrackerNoise
+    from binomap_core.runtime.evaluate.executors import LocalExecutor
+
+    jobs = [(pair, seed) for pair in plugins.registry("nominal_motion").names() for seed in seeds]
+    with LocalExecutor(workers) as executor:
+        rows = sorted(executor.map_unordered(accuracy_row, jobs), key=lambda r: (r["pair"], r["seed"]))
+    summary = {
+        pair: _summary([r for r in rows if r["pair"] == pair]) for pair in dict.fromkeys(p for p, _ in jobs)
+    }
+    noise = TrackerNoise()
+    write_json(
+        out,
+        {
+            "seeds": [seeds.start, seeds.stop - 1],
+            "targets": {"position_rmse_m": POSITION_TARGET_M, "orientation_rmse_deg": ORIENTATION_TARGET_DEG},
+            "noise": json.loads(json.dumps(asdict(noise), default=lambda o: o.model_dump(mode="json"))),
+            "environment": environment.describe(),
+            "summary": summary,
+            "rows": rows,
+        },
+        force=True,
+    )
+    table = accuracy_table(summary)
+    write_text(out.with_suffix(".md"), table, force=True)
+    print(table)
 
 
 def time_learn(pair: str, workers: int = 1) -> None:

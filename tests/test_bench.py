@@ -15,6 +15,7 @@ from binomap_core.errors import InputError
 from binomap_core.io import load_model, save_model
 from binomap_core.models import BimanualPrimitive
 from binomap_core.models.outcome import Outcome
+from binomap_core.models.primitive import ContactAdjustmentStep
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.runtime.benchmark import environment
@@ -302,3 +303,47 @@ def test_only_learned_primitives_get_the_verifiers_lead(bench_primitive: Bimanua
 def test_the_environment_names_a_missing_package_as_none() -> None:
     assert dist_version("no-such-distribution-binomap") is None
     assert set(environment.describe()["packages"]) == set(environment.OUTCOME_PACKAGES)
+
+
+def test_bench_refuses_an_unverified_primitive_unless_allowed(
+    bench_primitive: BimanualPrimitive, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    failed = [
+        ContactAdjustmentStep(
+            k=k, distance_m=0.03 - 0.005 * k, scale=1.0, success=False, reason="over-compression (300 N)"
+        )
+        for k in (1, 2)
+    ]
+    unverified = bench_primitive.model_copy(
+        update={"provenance": bench_primitive.provenance.model_copy(update={"contact_adjustment": failed})}
+    )
+    path = tmp_path / "unverified.json"
+    save_model(unverified, path)
+    argv = ["bench", "--skill", "wrapping", "--object", "ball", "--trials", "1", "--primitive", str(path)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "not verified" in err and "2 iteration(s)" in err and "over-compression (300 N)" in err
+    assert str(path) in err and "--allow-unverified" in err and "Traceback" not in err
+    out = tmp_path / "bench.json"
+    assert main([*argv, "--allow-unverified", "--out", str(out)]) in (0, 1)
+    data = json.loads(out.read_text())
+    assert data["ran_unverified"] is True and data["learn_verified"] is False and data["trials"] == 1
+
+
+def test_a_primitive_without_a_contact_adjustment_is_not_called_unverified(
+    primitive_file: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "bench.json"
+    argv = [
+        "bench",
+        "--skill",
+        "wrapping",
+        "--object",
+        "ball",
+        "--trials",
+        "1",
+        "--primitive",
+        str(primitive_file),
+    ]
+    assert main([*argv, "--out", str(out)]) in (0, 1)
+    assert json.loads(out.read_text())["ran_unverified"] is False

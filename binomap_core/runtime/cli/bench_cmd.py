@@ -12,7 +12,9 @@ The result (``--json``, ``--out``) holds the series (``skill``, ``object``, ``ro
   records it too (``[]``: the full method; left out for a primitive that records no learning);
 - ``learn_s`` when the run learned its primitive (synthesis, stages 1-2, Eq. 4), or ``load_s``
   when it read ``--primitive`` [s];
-- ``learn_verified`` and ``contact_adjustment``: the primitive's Eq. 4 history.
+- ``learn_verified`` and ``contact_adjustment``: the primitive's Eq. 4 history;
+- ``ran_unverified``: the primitive's contact adjustment ran and no iteration succeeded, and
+  ``--allow-unverified`` ran it anyway (without that flag such a primitive is refused, exit 2).
 """
 
 from __future__ import annotations
@@ -71,6 +73,19 @@ def _bench(args: argparse.Namespace) -> CommandResult:
             pair.skill, pair.category, args.robot, args.seed, args.ablate, args.workers
         )
     elapsed_s = time.perf_counter() - tic
+    history = primitive.provenance.contact_adjustment
+    unverified = bool(history) and not any(step.success for step in history)
+    if unverified and not args.allow_unverified:
+        if learned and kept is not None:
+            save_model(primitive, kept, force=args.force)  # minutes of learning are not thrown away
+        where = f" learned into {kept}" if learned and kept is not None else ""
+        raise InputError(
+            f"the primitive{where} is not verified: its contact adjustment did not succeed in "
+            f"{len(history)} iteration(s) (last: {history[-1].reason or 'failed'}); its trials would "
+            "measure an unverified motion. Give --allow-unverified to run it anyway",
+            path=args.primitive,
+            field="--allow-unverified",
+        )
     timing = "learn_s" if learned else "load_s"
     record = PrimitiveRecord.of(primitive, kept, learned)
     job = SeriesJob(primitive, pair.name, args.robot, args.level, args.perception, args.video)
@@ -88,6 +103,7 @@ def _bench(args: argparse.Namespace) -> CommandResult:
         timing: elapsed_s,
         "learn_verified": any(step.success for step in primitive.provenance.contact_adjustment),
         "contact_adjustment": [step.model_dump() for step in primitive.provenance.contact_adjustment],
+        "ran_unverified": unverified,
         "environment": environment.describe(),
     }
     n = len(series.results)
@@ -132,6 +148,11 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     )
     p.add_argument("--ablate", choices=ABLATIONS, help="switch one learning component off")
     p.add_argument("--primitive", type=Path, help="use this learned primitive instead of learning one")
+    p.add_argument(
+        "--allow-unverified",
+        action="store_true",
+        help="run a primitive whose contact adjustment never succeeded (refused by default; the result says so)",
+    )
     p.add_argument("--perception", default="sim", help="perception backend of stage 3 (default sim)")
     p.add_argument(
         "--workers",
