@@ -1,4 +1,5 @@
-"""The committed records of ``benchmarks/bench_tasks.py``, behind the README's task figures."""
+"""The committed records of ``benchmarks/bench_tasks.py`` and ``bench_stages.py --accuracy``, behind
+the README's figures: each committed table is what its records give."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "tasks"
 
 
-def _bench() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_tasks", ROOT / "benchmarks" / "bench_tasks.py")
+def _bench(name: str = "bench_tasks") -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # dataclasses look their module up
@@ -39,3 +40,17 @@ def test_the_committed_task_tables_are_what_their_run_records_give() -> None:
     # a run's success is its steps' (the tally cannot disagree with the records)
     for r in records:
         assert r["success"] == (r["failed_step"] is None)
+
+
+def test_the_committed_accuracy_table_is_what_its_rows_give() -> None:
+    bench = _bench("bench_stages")
+    path = ROOT / "benchmarks" / "results" / "stages" / "accuracy.json"
+    record = json.loads(path.read_text())
+    first, last = record["seeds"]
+    pairs = list(record["summary"])
+    assert len(record["rows"]) == len(pairs) * (last - first + 1)
+    for pair in pairs:
+        rows = [r for r in record["rows"] if r["pair"] == pair]
+        assert sorted(r["seed"] for r in rows) == list(range(first, last + 1))
+        assert bench._summary(rows) == record["summary"][pair]
+    assert path.with_suffix(".md").read_text() == bench.accuracy_table(record["summary"])
