@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from binomap_core.errors import ConfigError
 from binomap_core.models import BimanualPrimitive, ObjectGeometry, PoseTrajectory
+from binomap_core.models.outcome import Outcome
 from binomap_core.stages.contact import (
     ContactSettings,
     adjust_contact,
@@ -202,3 +204,61 @@ def test_symmetric_translates_both_hands_towards_an_object_in_front_of_them() ->
     starts = [cand.primitive.arm(a).positions[0] for a in ("left", "right")]
     gaps = [-np.sqrt(RADIUS**2 - p[1] ** 2) - p[0] for p in starts]  # along +x, to the ball's surface
     assert 0.5 * sum(gaps) == pytest.approx(0.004, abs=1e-3)
+
+
+class WindowVerifier(ContactVerifier):
+    """A candidate works inside a window of gaps: narrower over-compresses, wider misses the turn."""
+
+    name = "window"
+
+    def __init__(self, low: float, high: float) -> None:
+        self.low, self.high = low, high
+        self.seen: list[float] = []
+
+    def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
+        gap = float(np.linalg.norm(candidate.right.positions[0]) - RADIUS)
+        self.seen.append(context.distance_m)
+        if gap < self.low:
+            return Verdict.failed(Outcome.OVER_COMPRESSION, "over-compression (300 N)")
+        if gap > self.high:
+            return Verdict.failed(Outcome.NOT_UPRIGHT, "not upright (180 deg)")
+        return Verdict(True, "success")
+
+
+def test_the_bracket_schedule_widens_after_an_over_compression_and_then_bisects() -> None:
+    # The working window lies above d_1 = 5 mm: Eq. 4's schedule only narrows the gap, so it
+    # over-compresses ten times; the bracket widens by 1/gamma until a candidate misses, then
+    # bisects between the widest over-compression and the narrowest miss.
+    window = (0.0062, 0.0068)
+    monotone = adjust_contact(_primitive(), WindowVerifier(*window), task_pair="p", robot="fake")
+    assert not monotone.success and all("over-compression" in s.reason for s in monotone.steps)
+    verifier = WindowVerifier(*window)
+    settings = ContactSettings(schedule="bracket")
+    result = adjust_contact(_primitive(), verifier, task_pair="p", robot="fake", settings=settings)
+    assert result.success
+    d = [s.distance_m for s in result.steps]
+    assert d[:3] == pytest.approx([0.005, 0.005 / 0.85, 0.005 / 0.85**2])  # 5.0, 5.9, 6.9 mm
+    assert d[3] == pytest.approx(0.5 * (d[1] + d[2]))  # 5.9 over-compressed, 6.9 missed: 6.4 mm
+    assert window[0] - 5e-4 <= d[-1] <= window[1] + 5e-4
+    assert result.primitive.provenance.stage_settings["contact"]["schedule"] == "bracket"
+
+
+def test_until_a_candidate_over_compresses_the_bracket_is_eq4_to_the_bit() -> None:
+    runs = [
+        adjust_contact(
+            _primitive(),
+            GapVerifier(limit=0.0030),
+            task_pair="p",
+            robot="fake",
+            settings=ContactSettings(schedule=s),
+        )
+        for s in ("monotone", "bracket")
+    ]
+    assert [s.distance_m for s in runs[0].steps] == [s.distance_m for s in runs[1].steps]
+    assert np.array_equal(runs[0].primitive.right.positions, runs[1].primitive.right.positions)
+    assert "schedule" not in runs[0].primitive.provenance.stage_settings["contact"]
+
+
+def test_an_unknown_schedule_is_refused() -> None:
+    with pytest.raises(ConfigError, match="unknown contact schedule 'bisect'"):
+        ContactSettings(schedule="bisect")  # type: ignore[arg-type]

@@ -39,6 +39,7 @@ from binomap_core.runtime.demo_object import (
 )
 from binomap_core.stages.contact import (
     AdjustmentResult,
+    Schedule,
     adjust_contact,
 )
 from binomap_core.stages.embodiment import surface_offset
@@ -77,6 +78,9 @@ class LearnSettings:
         fit: the size and placement fit.
         first_frame: fit the object's view in frame 0 as well as at t_s (it stands still until the
             hands reach it, and there they cover none of it).
+        contact_schedule: the contact adjustment's schedule, ``monotone`` (Eq. 4, the default) or
+            ``bracket`` (each failed candidate's outcome sets the direction of the next; see
+            :mod:`binomap_core.stages.contact`).
     """
 
     extract: ExtractSettings = field(default_factory=ExtractSettings)
@@ -86,6 +90,7 @@ class LearnSettings:
     base_cloud: BaseCloud = "completed"
     fit: FitSettings = field(default_factory=FitSettings)
     first_frame: bool = False
+    contact_schedule: Schedule = "monotone"
 
     def __post_init__(self) -> None:
         if self.base_cloud not in BASE_CLOUDS:
@@ -233,7 +238,11 @@ def learn(
         ),
     ).model_copy(update={"hyperparameters": hyper, "base_cloud": as_float_array(cloud)})
     tic = time.perf_counter()
-    contact = replace(contact, surface_offset_m=surface_offset(base, rule, robot, cloud, contact))
+    contact = replace(
+        contact,
+        surface_offset_m=surface_offset(base, rule, robot, cloud, contact),
+        schedule=s.contact_schedule,
+    )
     adjustment = adjust_contact(
         base,
         verifier,

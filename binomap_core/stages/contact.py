@@ -1,7 +1,13 @@
 """Geometry-aware iterative contact adjustment (paper Sec. III-C-2, Eq. 4).
 
 In iteration k the target distance is d_k = d_1 * gamma^(k-1) (k <= k_max), measured from the
-gripper's contact surface to o_base along the inter-arm line. A rule turns d_k into a candidate:
+gripper's contact surface to o_base along the inter-arm line: the paper's monotone schedule, which
+reads every failure as "too far". The ``bracket`` schedule reads each failed candidate's outcome
+instead: an over-compression means the gap was too small, so the next one is wider (d / gamma, or
+halfway to the smallest gap that failed otherwise); any other failure (a slip, a missed turn)
+narrows it as the paper does (d * gamma, or halfway to the widest gap that over-compressed). Until a
+candidate over-compresses the two schedules try the same distances. A rule turns d_k into a
+candidate:
 
 - ``primary_support`` (Eq. 4): the primary arm's initial contact moves along the line to d_k;
   s_k = |p'_P - p_S| / |p_P - p_S| scales the whole primary trajectory relative to the support arm.
@@ -39,7 +45,11 @@ from binomap_core.models import (
     SkillCategory,
     other_arm,
 )
+from binomap_core.models.outcome import Outcome
 from binomap_core.verifiers import ContactVerifier, VerificationContext
+
+Schedule = Literal["monotone", "bracket"]
+SCHEDULES: tuple[Schedule, ...] = ("monotone", "bracket")
 
 Rule = Literal["primary_support", "symmetric", "single_arm"]
 RULES: tuple[Rule, ...] = ("primary_support", "symmetric", "single_arm")
@@ -72,6 +82,8 @@ class ContactSettings:
             contact that must carry the object by friction (the bottle's cap end, lifted round its
             base) needs a normal force, which the simulator's soft contacts give only when
             pressed; a task pair declares its press through its hyperparameters.
+        schedule: how d_k follows from the earlier candidates (module docstring): ``monotone``
+            (Eq. 4 as written) or ``bracket``.
     """
 
     d1_m: float = 0.005
@@ -83,6 +95,7 @@ class ContactSettings:
     max_scale_change: float = 0.5
     correct_support: bool = True
     press_m: float = 0.0
+    schedule: Schedule = "monotone"
 
     def __post_init__(self) -> None:
         if self.d1_m <= 0.0 or not 0.0 < self.gamma < 1.0 or self.max_iterations < 1:
@@ -93,10 +106,31 @@ class ContactSettings:
             raise ConfigError("press_m must be non-negative")
         if not 0.0 < self.max_scale_change < 1.0:
             raise ConfigError("max_scale_change must be in (0, 1)")
+        if self.schedule not in SCHEDULES:
+            raise ConfigError(
+                f"unknown contact schedule '{self.schedule}'", field="schedule", choices=SCHEDULES
+            )
 
     def distance(self, k: int) -> float:
         """d_k = d_1 * gamma^(k-1) [m]."""
         return self.d1_m * self.gamma ** (k - 1)
+
+    def next_distance(self, k: int, too_close: float | None, too_far: float | None) -> float:
+        """d_(k+1) after candidate k failed, under :attr:`schedule` [m].
+
+        Args:
+            k: the failed candidate's iteration [-].
+            too_close: the widest d that over-compressed so far, candidate k's included [m].
+            too_far: the smallest d that failed otherwise so far, candidate k's included [m].
+
+        Until a candidate over-compresses both schedules give Eq. 4's d_(k+1), computed the same
+        way, to the bit.
+        """
+        if self.schedule == "monotone" or too_close is None:
+            return self.distance(k + 1)
+        if too_far is not None and too_close < too_far:
+            return 0.5 * (too_close + too_far)
+        return too_close / self.gamma
 
 
 @dataclass(frozen=True)
@@ -332,8 +366,10 @@ def adjust_contact(
     steps: list[ContactAdjustmentStep] = []
     candidate = primitive
     success = False
+    d_k = s.distance(1)
+    too_close: float | None = None
+    too_far: float | None = None
     for k in range(1, s.max_iterations + 1):
-        d_k = s.distance(k)
         made = make_candidate(primitive, points, d_k - s.press_m, rule, s)
         verdict = verifier.verify(made.primitive, VerificationContext(task_pair, robot, k, d_k, seed))
         reason = verdict.reason + (" (scale clamped by the gap bounds)" if made.clamped else "")
@@ -346,6 +382,11 @@ def adjust_contact(
         if verdict.success:
             success = True
             break
+        if verdict.outcome is Outcome.OVER_COMPRESSION:
+            too_close = d_k if too_close is None else max(too_close, d_k)
+        else:
+            too_far = d_k if too_far is None else min(too_far, d_k)
+        d_k = s.next_distance(k, too_close, too_far)
     provenance = candidate.provenance.model_copy(
         update={
             "contact_adjustment": steps,
@@ -359,6 +400,7 @@ def adjust_contact(
                     "max_iterations": s.max_iterations,
                     "surface_offset_m": s.surface_offset_m,
                     "press_m": s.press_m,
+                    **({} if s.schedule == "monotone" else {"schedule": s.schedule}),
                 },
             },
         }

@@ -14,6 +14,7 @@ from binomap_core.io import load_model, save_model, write_json
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.cli.common import CommandResult, add_output_options, progress
 from binomap_core.stages.arm_use import ARM_CHOICES, ArmChoice, ArmUse
+from binomap_core.stages.contact import SCHEDULES
 from binomap_core.stages.trajectories import CoarseTrajectory
 from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
@@ -176,6 +177,7 @@ def _learn(args: argparse.Namespace) -> CommandResult:
                 seed=args.seed,
                 perception=args.perception,
                 base_cloud=args.base_cloud,
+                contact_schedule=args.contact_schedule,
             ),
         )
     finally:
@@ -292,6 +294,13 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         "--max-iterations", type=int, help="k_max of the contact adjustment (default: the skill's)"
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the verifier's trials (default: 0)")
+    p.add_argument(
+        "--contact-schedule",
+        choices=SCHEDULES,
+        default="monotone",
+        help="how the contact adjustment picks the next distance: monotone (Eq. 4, every failure narrows the gap;"
+        " default) or bracket (an over-compression widens it, other failures narrow it, then bisection)",
+    )
     p.add_argument(
         "--workers",
         type=int,
