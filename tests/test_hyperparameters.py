@@ -24,13 +24,16 @@ from tests.test_stage2_refine import _coarse
 
 ROBOT_KEYS = {"surface_offset_m"}
 """Settings fields that are the robot's, not hyperparameters (set by learning from the adapter)."""
+RUN_KEYS = {"schedule"}
+"""Settings fields that a learning run chooses (``LearnSettings.contact_schedule``), not a skill or a
+task pair: they are not stored among a primitive's hyperparameters."""
 
 
 def test_the_model_holds_every_setting_the_stages_read_with_their_defaults() -> None:
     model = Hyperparameters()
     for settings in (RefineSettings(), ContactSettings(), AdaptSettings()):
         for f in dataclasses.fields(settings):
-            if f.name not in ROBOT_KEYS:
+            if f.name not in ROBOT_KEYS | RUN_KEYS:
                 assert getattr(model, f.name) == getattr(settings, f.name), f.name
     assert model.refine_settings() == RefineSettings()
     assert model.contact_settings() == ContactSettings()
