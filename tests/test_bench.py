@@ -31,6 +31,21 @@ from tests.conftest import RESULT_KEYS, TRIAL_KEYS
 from tests.test_bench_support import FIXTURE_PAIR, fixture_primitive
 
 
+def _one_ball_trial(primitive: Path) -> list[str]:
+    """``binomap bench`` of one wrapping-ball trial with the given primitive file."""
+    return [
+        "bench",
+        "--skill",
+        "wrapping",
+        "--object",
+        "ball",
+        "--trials",
+        "1",
+        "--primitive",
+        str(primitive),
+    ]
+
+
 @pytest.fixture(scope="session")
 def bench_primitive() -> BimanualPrimitive:
     return fixture_primitive()
@@ -129,23 +144,7 @@ def test_a_series_gives_the_same_trials_in_one_process_or_two(bench_primitive: B
 
 def test_bench_cli_runs_a_given_primitive_and_writes_the_result(primitive_file: Path, tmp_path: Path) -> None:
     out = tmp_path / "bench.json"
-    code = main(
-        [
-            "bench",
-            "--skill",
-            "wrapping",
-            "--object",
-            "ball",
-            "--trials",
-            "1",
-            "--seed",
-            "5",
-            "--primitive",
-            str(primitive_file),
-            "--out",
-            str(out),
-        ]
-    )
+    code = main([*_one_ball_trial(primitive_file), "--seed", "5", "--out", str(out)])
     assert code == 0
     data = json.loads(out.read_text())
     assert set(data) >= RESULT_KEYS and data["trials"] == 1 and data["robot"] == "dual_panda"
@@ -236,20 +235,7 @@ def test_the_primitive_hash_is_its_contents_whatever_the_file(
 def test_bench_cli_refuses_bad_input_with_exit_2(
     primitive_file: Path, extra: list[str], message: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    code = main(
-        [
-            "bench",
-            "--skill",
-            "wrapping",
-            "--object",
-            "ball",
-            "--trials",
-            "1",
-            "--primitive",
-            str(primitive_file),
-            *extra,
-        ]
-    )
+    code = main([*_one_ball_trial(primitive_file), *extra])
     assert code == 2
     assert message in capsys.readouterr().err
 
@@ -319,7 +305,7 @@ def test_bench_refuses_an_unverified_primitive_unless_allowed(
     )
     path = tmp_path / "unverified.json"
     save_model(unverified, path)
-    argv = ["bench", "--skill", "wrapping", "--object", "ball", "--trials", "1", "--primitive", str(path)]
+    argv = _one_ball_trial(path)
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "not verified" in err and "2 iteration(s)" in err and "over-compression (300 N)" in err
@@ -334,16 +320,5 @@ def test_a_primitive_without_a_contact_adjustment_is_not_called_unverified(
     primitive_file: Path, tmp_path: Path
 ) -> None:
     out = tmp_path / "bench.json"
-    argv = [
-        "bench",
-        "--skill",
-        "wrapping",
-        "--object",
-        "ball",
-        "--trials",
-        "1",
-        "--primitive",
-        str(primitive_file),
-    ]
-    assert main([*argv, "--out", str(out)]) in (0, 1)
+    assert main([*_one_ball_trial(primitive_file), "--out", str(out)]) in (0, 1)
     assert json.loads(out.read_text())["ran_unverified"] is False
