@@ -50,7 +50,7 @@ from binomap_core.runtime.compose.closed_loop import run
 from binomap_core.runtime.compose.learning import learn_missing
 from binomap_core.runtime.compose.placement import placed_anew
 from binomap_core.runtime.compose.planning import plan
-from binomap_core.runtime.compose.record import Record, StepRecord
+from binomap_core.runtime.compose.record import Record, in_event_order
 from binomap_core.runtime.evaluate.executors import LocalExecutor
 from binomap_core.runtime.evaluate.store import RunStore
 from binomap_core.runtime.execution.runner import RolloutRunner
@@ -94,16 +94,8 @@ def _reachable(task: Task, seed: int, runner: RolloutRunner) -> tuple[Task, int,
     raise RuntimeError(f"no reachable placement for scene seed {seed} in {MAX_DRAWS} draws")
 
 
-def _walk(records: tuple[StepRecord, ...]) -> list[StepRecord]:
-    out: list[StepRecord] = []
-    for r in records:
-        out.append(r)
-        out.extend(_walk(r.children))
-    return out
-
-
 def _summary(record: Record) -> dict[str, Any]:
-    steps = _walk(record.steps)
+    steps = in_event_order(record.steps)
     failed = next((s for s in record.steps if not s.success), None)
     return {
         "success": record.success,

@@ -101,8 +101,8 @@ def _bench(args: argparse.Namespace) -> CommandResult:
         "sizes": {s.name: s.size for s in sizes},
         "primitive": record.to_dict(),
         timing: elapsed_s,
-        "learn_verified": any(step.success for step in primitive.provenance.contact_adjustment),
-        "contact_adjustment": [step.model_dump() for step in primitive.provenance.contact_adjustment],
+        "learn_verified": any(step.success for step in history),
+        "contact_adjustment": [step.model_dump() for step in history],
         "ran_unverified": unverified,
         "environment": environment.describe(),
     }

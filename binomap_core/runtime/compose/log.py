@@ -20,7 +20,7 @@ from pydantic import ValidationError
 from binomap_core.errors import InputError, OutputExistsError
 from binomap_core.models.base import FrozenModel
 from binomap_core.runtime.compose.closed_loop import Event
-from binomap_core.runtime.compose.record import Record, StepRecord
+from binomap_core.runtime.compose.record import Record, in_event_order
 from binomap_core.runtime.compose.text import text_table
 from binomap_core.runtime.evaluate.store import record_line
 
@@ -209,14 +209,5 @@ def record_log(record: Record, seed: int | None) -> TaskLog:
         recovery=record.recovery,
         initial_poses={n: p.to_dict() for n, p in record.initial_poses.items()},
     )
-    steps = [StepSummary.model_validate(s.to_dict()) for s in _post_order(record.steps)]
+    steps = [StepSummary.model_validate(s.to_dict()) for s in in_event_order(record.steps)]
     return TaskLog(header=header, steps=steps, success=record.success, wall_s=record.wall_s)
-
-
-def _post_order(records: tuple[StepRecord, ...]) -> list[StepRecord]:
-    """Every step record, each after the steps it holds: the order their ``step_end`` events come."""
-    out: list[StepRecord] = []
-    for r in records:
-        out.extend(_post_order(r.children))
-        out.append(r)
-    return out

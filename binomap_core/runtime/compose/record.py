@@ -141,3 +141,12 @@ class Record:
     def success(self) -> bool:
         """Every step ran and ended well."""
         return bool(self.steps) and all(s.success for s in self.steps)
+
+
+def in_event_order(records: tuple[StepRecord, ...]) -> list[StepRecord]:
+    """Every step record, each after the steps it holds: the order their ``step_end`` events come."""
+    out: list[StepRecord] = []
+    for r in records:
+        out.extend(in_event_order(r.children))
+        out.append(r)
+    return out
