@@ -14,6 +14,7 @@ from scipy.spatial.transform import Rotation
 
 from binomap_core.errors import ConfigError, InputError, SimulationError
 from binomap_core.models import Pose
+from binomap_core.objects.cavity import Cavity
 from binomap_core.objects.materials import Material, get_material
 from binomap_core.objects.pieces import Piece, aabb, mass_properties, support
 from binomap_core.objects.ranges import SizeRange, check_parameter_keys, check_size_ranges
@@ -86,6 +87,8 @@ class ObjectCategory(ABC):
     2 pi / ``yaw_symmetry`` (2: a cuboid box or a rectangular basket; 1: a bottle's cap or a mug's
     handle sets one direction) [-]."""
     contact_height_fraction: float = 0.5
+    companion_rgba: tuple[float, float, float, float] = (0.3, 0.3, 0.35, 1.0)
+    """Colour of the companion bodies."""
 
     def __init_subclass__(cls, **kwargs: object) -> None:
         super().__init_subclass__(**kwargs)
@@ -144,6 +147,11 @@ class ObjectCategory(ABC):
     def companion_material(self) -> Material:
         """Material of the companion bodies."""
         return get_material(self.material)
+
+    def cavity(self, size: Size) -> Cavity | None:
+        """The open inner space of an instance in its body frame, where other bodies can lie inside
+        it [m]; None (the default) for a closed or solid object."""
+        return None
 
     def height(self, size: Size) -> float:
         """Height of the upright instance [m]."""
@@ -207,7 +215,7 @@ class ObjectCategory(ABC):
         body = _load(client_id, f"{self.name}", self.pieces(size), mat, self.rgba, T)
         companions = tuple(
             _load(
-                client_id, f"{self.name}_load{i}", pieces, self.companion_material(), (0.3, 0.3, 0.35, 1.0), T
+                client_id, f"{self.name}_load{i}", pieces, self.companion_material(), self.companion_rgba, T
             )
             for i, pieces in enumerate(self.companion_pieces(size))
         )

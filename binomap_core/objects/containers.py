@@ -10,6 +10,7 @@ from scipy.optimize import brentq
 
 from binomap_core.errors import ConfigError
 from binomap_core.objects.category import ObjectCategory, Size
+from binomap_core.objects.cavity import Cavity
 from binomap_core.objects.materials import Material, get_material
 from binomap_core.objects.pieces import Piece, box_walls, ring_wall, spherical_shell
 from binomap_core.objects.ranges import SizeRange
@@ -62,6 +63,10 @@ class Cup(ObjectCategory):
     def characteristic_dimension(self, size: Size) -> float:
         """The outer diameter [m]."""
         return 2.0 * size["radius"]
+
+    def cavity(self, size: Size) -> Cavity:
+        """Inside the wall, from the floor's top to the rim [m] (a mug's handle is outside it)."""
+        return Cavity.cylinder(size["radius"] - size["wall"], size["wall"], size["height"])
 
 
 class Mug(Cup):
@@ -209,6 +214,13 @@ class Bowl(ObjectCategory):
         """Total height [m]."""
         return size["height"]
 
+    def cavity(self, size: Size) -> Cavity:
+        """The cylinder inside the rim, from the floor disc's top to the rim [m]. The dome narrows
+        below the rim, so the cylinder also takes in the space under its overhang, outside the
+        bowl: of a body lying on the table there, only points higher than the foot ring and floor
+        (9 mm for a 3 mm wall) count as inside."""
+        return Cavity.cylinder(size["radius"] - size["wall"], FOOT_HEIGHT_M + size["wall"], size["height"])
+
 
 RIM_WIDTH_M = 0.008
 RIM_HEIGHT_M = 0.012
@@ -265,6 +277,11 @@ class Basket(ObjectCategory):
     def characteristic_dimension(self, size: Size) -> float:
         """Outer width of the walls below the rim [m]."""
         return size["width"]
+
+    def cavity(self, size: Size) -> Cavity:
+        """The box inside the walls, from the floor's top to the rim's top [m]."""
+        t = size["wall"]
+        return Cavity("rectangular", 0.5 * size["length"] - t, 0.5 * size["width"] - t, t, size["height"])
 
     def height(self, size: Size) -> float:
         """Total height [m]."""

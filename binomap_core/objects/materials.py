@@ -67,6 +67,14 @@ BOWL_CONTACT = (3000.0, 30.0)
 fingertips pressing its dome there sink in by millimetres instead of jumping from nothing to
 100 N within a millimetre as on a rigid shell."""
 
+WATER_CONTACT = (0.3, 0.01, 0.005, 0.0)
+"""Lateral friction [-], rolling and spinning friction [m] and restitution [-] of the spheres that
+stand for water. They do not bounce, and they slide rather than roll: against the containers'
+polypropylene and stoneware (0.8) the friction is 0.24, so they slide down a floor tipped past
+14 deg and pour out of a container tipped 30 deg below the horizontal, and the rolling friction
+stops spilled spheres on the table (0.5) within tens of centimetres instead of rolling them off
+it."""
+
 MATERIALS: dict[str, Material] = {
     m.name: m
     for m in (
@@ -78,6 +86,7 @@ MATERIALS: dict[str, Material] = {
         Material("paperboard", 700.0, 0.6, 0.002, 0.002, 0.05, *PAPERBOARD_CONTACT),
         Material("rubber", 1150.0, 0.9, 0.005, 0.003, 0.6),
         Material("basket_plastic", 550.0, 0.45, 0.005, 0.002, 0.2, 1000.0, 60.0),
+        Material("water", 1000.0, *WATER_CONTACT),
     )
 }
 """The built-in materials by name (``polypropylene`` and ``stoneware``: see
