@@ -84,7 +84,7 @@ def test_hook_binomap_composer_steps() -> None:
 def test_hook_binomap_composer_predicates() -> None:
     _roundtrip("binomap_composer_predicates")
     builtin = plugins.collect("composer_predicate", plugins.build_plugin_manager(load_entry_points=False))
-    assert builtin.names() == ["at_rest", "held", "lifted", "on_table", "on_top", "upright"]
+    assert builtin.names() == ["at_rest", "contains", "held", "lifted", "on_table", "on_top", "upright"]
 
 
 def test_hook_binomap_task_pairs() -> None:

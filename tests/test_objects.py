@@ -30,7 +30,7 @@ def client():
 
 def test_categories_registered_with_paper_instance_counts():
     names = plugins.registry("object_category").names()
-    assert set(PAPER_COUNTS) | {"heavy_basket"} == set(names)
+    assert set(PAPER_COUNTS) | {"heavy_basket", "pitcher"} == set(names)
     for name, others in PAPER_COUNTS.items():
         cat = get_category(name)
         assert "base" in cat.instances
@@ -49,6 +49,7 @@ def test_materials_are_validated_and_named():
         "rubber",
         "basket_plastic",
         "bowl_polypropylene",
+        "water",
     }
     with pytest.raises(ValueError, match="restitution"):
         Material("x", 1000.0, 0.5, 0.0, 0.0, 1.5)

@@ -38,6 +38,9 @@ class Outcome(StrEnum):
     ``limit`` the clearance it needs [m], ``arms``)."""
     NOT_ON_TOP = "not_on_top"
     """The object does not rest on the other object named (evidence: ``message``)."""
+    NOT_CONTAINED = "not_contained"
+    """Too little of the other object's contents lies inside the object (evidence: ``value`` the
+    share inside, ``limit`` the share needed, ``message`` the counts)."""
     NOT_ON_NARROW_FACE = "not_on_narrow_face"
     """The object does not stand on a narrow face (evidence: ``angle_deg``)."""
     OFF_TARGET = "off_target"
@@ -102,6 +105,7 @@ _LABELS: dict[Outcome, str] = {
     Outcome.NOT_HELD: "not held",
     Outcome.NOT_LIFTED: "not lifted",
     Outcome.NOT_ON_TOP: "not on top",
+    Outcome.NOT_CONTAINED: "not contained",
     Outcome.NOT_ON_NARROW_FACE: "not on a narrow face",
     Outcome.OFF_TARGET: "off target",
     Outcome.YAWED: "yawed",

@@ -9,7 +9,7 @@ steps nothing, so it can be taken mid-task without changing what happens next.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as p
@@ -17,6 +17,7 @@ import pybullet as p
 from binomap_core.errors import InputError
 from binomap_core.models import ARMS, Arm
 from binomap_core.objects.category import link_pose
+from binomap_core.objects.cavity import Cavity
 from binomap_core.scenes.predicates import REST_ANGULAR_RAD_S, REST_LINEAR_M_S
 
 TABLE_LABEL = "table"
@@ -62,6 +63,8 @@ class BodyState:
             includes the collision margin, so a body resting on a surface reads up to about 2 mm
             below it.
         contacts: one record per body it touches, ordered by label.
+        com_local_m: (3,) centre of mass in the link frame [m] (a companion's link frame is its
+            object's, so a water sphere's centre lies away from its link origin).
     """
 
     label: str
@@ -70,6 +73,12 @@ class BodyState:
     angular_velocity_rad_s: np.ndarray
     bottom_z_m: float
     contacts: tuple[Contact, ...]
+    com_local_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def centre_of_mass_m(self) -> np.ndarray:
+        """(3,) centre of mass in the world [m]."""
+        return np.asarray(self.pose[:3, :3] @ self.com_local_m + self.pose[:3, 3])
 
     @property
     def moving(self) -> bool:
@@ -107,6 +116,7 @@ def read_body(client_id: int, body_id: int, labels: Mapping[int, str]) -> BodySt
     lin, ang = p.getBaseVelocity(body_id, physicsClientId=client_id)
     links = range(-1, p.getNumJoints(body_id, physicsClientId=client_id))
     bottom = min(p.getAABB(body_id, j, physicsClientId=client_id)[0][2] for j in links)
+    com_local = p.getDynamicsInfo(body_id, -1, physicsClientId=client_id)[3]
     return BodyState(
         label=labels.get(body_id) or f"body_{body_id}",
         pose=link_pose(client_id, body_id),
@@ -114,6 +124,7 @@ def read_body(client_id: int, body_id: int, labels: Mapping[int, str]) -> BodySt
         angular_velocity_rad_s=np.array(ang),
         bottom_z_m=float(bottom),
         contacts=tuple(Contact(o, forces[o], supports[o]) for o in sorted(forces)),
+        com_local_m=np.array(com_local),
     )
 
 
@@ -162,12 +173,30 @@ class ObjectStatus:
 
 
 @dataclass(frozen=True)
+class ObjectRecord:
+    """What a world knows of one of its objects besides its bodies' physics.
+
+    Fields:
+        category: the object's category name.
+        cavity: its open inner space in its body frame (:meth:`ObjectCategory.cavity
+            <binomap_core.objects.category.ObjectCategory.cavity>`), None if it has none.
+        companions: labels of its companion bodies (a basket's load, a pitcher's water), in order.
+    """
+
+    category: str
+    cavity: Cavity | None = None
+    companions: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class WorldState:
-    """Every labelled body of a world now, the table top's height [m] and each arm's jaw gap [m]."""
+    """Every labelled body of a world now, the table top's height [m], each arm's jaw gap [m] and
+    a record of each object (by name; a state built from bodies alone has none)."""
 
     bodies: Mapping[str, BodyState]
     table_top_m: float
     gripper_widths_m: Mapping[Arm, float]
+    objects: Mapping[str, ObjectRecord] = field(default_factory=dict)
 
     def body(self, name: str) -> BodyState:
         """The state of ``name``.
@@ -180,6 +209,19 @@ class WorldState:
                 f"the world has no body '{name}' (bodies: {', '.join(self.bodies)})", field="name"
             )
         return self.bodies[name]
+
+    def record(self, name: str) -> ObjectRecord:
+        """The record of object ``name``.
+
+        Raises:
+            InputError: no object of that name (the message lists them).
+        """
+        if name not in self.objects:
+            raise InputError(
+                f"the world has no object '{name}' (objects: {', '.join(self.objects) or 'none'})",
+                field="name",
+            )
+        return self.objects[name]
 
     def status(self, name: str) -> ObjectStatus:
         """:class:`ObjectStatus` of ``name``.

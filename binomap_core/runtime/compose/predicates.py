@@ -16,6 +16,7 @@ import numpy as np
 
 from binomap_core.errors import ConfigError
 from binomap_core.models.outcome import Evidence, Outcome
+from binomap_core.scenes.containment import containment
 from binomap_core.scenes.predicates import REST_ANGULAR_RAD_S, REST_LINEAR_M_S, tilt_deg
 from binomap_core.scenes.state import LIFT_CLEARANCE_M, WorldState
 from binomap_core.tasks.predicates import ORIENTATION_TOLERANCE_DEG
@@ -24,9 +25,13 @@ from binomap_core.verifiers import Verdict
 OBJECT = "object"
 """The argument every predicate takes: the object judged."""
 OTHER = "other"
-"""The argument of a relation: the other object (``on_top``: the one below)."""
+"""The argument of a relation: the other object (``on_top``: the one below; ``contains``: the one
+whose contents are judged)."""
 ARGUMENT_SETS: tuple[tuple[str, ...], ...] = ((OBJECT,), (OBJECT, OTHER))
 """The argument lists a predicate may take."""
+CONTAINS_FRACTION = 0.7
+"""Least share of the other object's contents (a pitcher's water spheres) that ``contains`` wants
+inside the object [-]: the error-recovery application's success (70 % of the water in the mug)."""
 
 
 @dataclass(frozen=True)
@@ -136,6 +141,22 @@ def _on_top(state: WorldState, args: PredicateArgs) -> Verdict:
     return Verdict(True, f"on {args.other}", evidence=evidence)
 
 
+def _contains(state: WorldState, args: PredicateArgs) -> Verdict:
+    if args.other is None:
+        raise ConfigError("predicate 'contains' needs the other object", field=OTHER)
+    share = containment(state, args.object, args.other)
+    tilt = tilt_deg(state.body(args.object).pose)
+    counts = f"{share.inside} of {args.other}'s {share.total} inside {args.object}"
+    evidence = Evidence(value=share.fraction, limit=CONTAINS_FRACTION, angle_deg=tilt, message=counts)
+    if tilt > ORIENTATION_TOLERANCE_DEG:
+        return Verdict.failed(
+            Outcome.NOT_UPRIGHT, f"{args.object} not upright ({tilt:.0f} deg; {counts})", evidence
+        )
+    if share.fraction < CONTAINS_FRACTION:
+        return Verdict.failed(Outcome.NOT_CONTAINED, f"not contained ({counts})", evidence)
+    return Verdict(True, f"contains {counts}", evidence=evidence)
+
+
 BUILTIN_PREDICATES: tuple[Predicate, ...] = (
     Predicate(
         "upright",
@@ -159,6 +180,13 @@ BUILTIN_PREDICATES: tuple[Predicate, ...] = (
         "on_top",
         _on_top,
         "resting on the other object (the other object supports it from below)",
+        arguments=(OBJECT, OTHER),
+    ),
+    Predicate(
+        "contains",
+        _contains,
+        f"upright, with at least {CONTAINS_FRACTION:.0%} of the other object's contents (its companion "
+        "bodies: a pitcher's water) inside its cavity, below its rim",
         arguments=(OBJECT, OTHER),
     ),
 )

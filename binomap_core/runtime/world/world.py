@@ -27,7 +27,7 @@ from binomap_core.runtime.world.layout import WorldLayout, moved_camera
 from binomap_core.runtime.world.rod import ROD_RADIUS_M, RodPush, drive_rod
 from binomap_core.runtime.world.stepping import Recorder, execute_recorded
 from binomap_core.scenes.predicates import SettleResult, settle
-from binomap_core.scenes.state import ObjectStatus, WorldState, arm_label, read_body
+from binomap_core.scenes.state import ObjectRecord, ObjectStatus, WorldState, arm_label, read_body
 from binomap_core.sensing import render_all
 
 ROD_CLEARANCE_M = 0.02
@@ -96,6 +96,7 @@ class World:
         self.allow_sleeping = allow_sleeping
         self._objects: dict[str, SpawnedObject] = {}
         self._bodies: dict[str, int] = {}
+        self._records: dict[str, ObjectRecord] = {}
         self.reset(seed)
 
     def reset(self, seed: int = 0) -> None:
@@ -104,12 +105,11 @@ class World:
         backend = self.backend
         backend.reset(seed)
         cid = backend.client_id
-        self._objects, self._bodies = {}, {}
+        self._objects, self._bodies, self._records = {}, {}, {}
         for obj in self.layout.objects:
             T = self.adapter.task_to_world(obj.placement.matrix())
-            spawned = get_category(obj.category).spawn_object(
-                cid, dict(obj.size), Pose.from_matrix(T), obj.material, obj.state
-            )
+            category = get_category(obj.category)
+            spawned = category.spawn_object(cid, dict(obj.size), Pose.from_matrix(T), obj.material, obj.state)
             backend.labels[spawned.body_id] = obj.name
             self._bodies[obj.name] = spawned.body_id
             for i, c in enumerate(spawned.companion_ids):
@@ -124,6 +124,9 @@ class World:
                         sleepThreshold=SLEEP_THRESHOLD,
                     )
             self._objects[obj.name] = spawned
+            self._records[obj.name] = ObjectRecord(
+                obj.category, category.cavity(dict(obj.size)), self.companions(obj.name)
+            )
 
     # ------------------------------------------------------------------ what is in it
     @property
@@ -176,7 +179,7 @@ class World:
         cid = b.client_id
         bodies = {label: read_body(cid, body, b.labels) for label, body in self._bodies.items()}
         widths = {a: b.gripper_width(a) for a in ARMS}
-        return WorldState(bodies, self.adapter.embodiment.table.top_height_m, widths)
+        return WorldState(bodies, self.adapter.embodiment.table.top_height_m, widths, dict(self._records))
 
     def status(self, label: str) -> ObjectStatus:
         """What the world says about object or companion ``label`` now (held, lifted, resting on
