@@ -150,6 +150,9 @@ def test_an_object_the_arms_carry_is_held_and_lifted_once_clear_of_the_table() -
 
 
 def test_a_predicate_takes_one_object_or_a_relation() -> None:
-    assert [p.name for p in plugins.registry("composer_predicate") if p.obj.relation] == ["contains", "on_top"]
+    assert [p.name for p in plugins.registry("composer_predicate") if p.obj.relation] == [
+        "contains",
+        "on_top",
+    ]
     with pytest.raises(ConfigError, match="arguments must be"):
         Predicate("between", _predicate("upright").judge, "three objects", ("object", "a", "b"))
