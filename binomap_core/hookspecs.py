@@ -104,6 +104,18 @@ def binomap_perception_backends() -> list[Any]:
 
 
 @hookspec
+def binomap_grasp_generators() -> list[Any]:
+    """Register grasp generators: (object cloud, gripper geometry, obstacle cloud) -> ranked grasps.
+
+    Returns:
+        :class:`~binomap_core.grasping.GraspGenerator` objects with a ``name`` (e.g. ``antipodal``)
+        whose ``generate(request)`` returns TCP poses [m] with their widths [m], contact points [m]
+        and scores in [0, 1], best first, and whose ``generate_pairs(request, limit)`` returns
+        bimanual pairs (left arm on the object's +y side).
+    """
+
+
+@hookspec
 def binomap_hand_trackers() -> list[Any]:
     """Register hand trackers that yield per-frame 21-joint hands (OpenPose/MediaPipe order).
 

@@ -58,6 +58,12 @@ def test_hook_binomap_perception_backends() -> None:
     _roundtrip("binomap_perception_backends")
 
 
+def test_hook_binomap_grasp_generators() -> None:
+    _roundtrip("binomap_grasp_generators")
+    builtin = plugins.collect("grasp_generator", plugins.build_plugin_manager(load_entry_points=False))
+    assert builtin.names() == ["antipodal"]
+
+
 def test_hook_binomap_hand_trackers() -> None:
     _roundtrip("binomap_hand_trackers")
 
