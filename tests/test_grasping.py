@@ -37,7 +37,9 @@ def _perceived(category: str, yaw_rad: float = 0.0) -> np.ndarray:
         name="grasping",
         robot="dual_panda",
         objects=[
-            SceneObject(name=category, category=category, position_xy_m=np.array([0.55, 0.0]), yaw_rad=yaw_rad)
+            SceneObject(
+                name=category, category=category, position_xy_m=np.array([0.55, 0.0]), yaw_rad=yaw_rad
+            )
         ],
         placement_region=PlacementRegion(x_min_m=0.48, x_max_m=0.62, y_min_m=-0.08, y_max_m=0.08),
     )
@@ -152,8 +154,14 @@ def test_the_same_seed_gives_the_same_grasps(clouds: dict[str, np.ndarray]) -> N
         return [g.tcp_pose for g in get_generator().generate(request)]
 
     first, again, other = poses(3), poses(3), poses(4)
-    assert first and len(first) == len(again) and all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
-    assert len(first) != len(other) or not all(np.array_equal(a, b) for a, b in zip(first, other, strict=True))
+    assert (
+        first
+        and len(first) == len(again)
+        and all(np.array_equal(a, b) for a, b in zip(first, again, strict=True))
+    )
+    assert len(first) != len(other) or not all(
+        np.array_equal(a, b) for a, b in zip(first, other, strict=True)
+    )
 
 
 def test_bad_clouds_and_settings_name_the_field() -> None:

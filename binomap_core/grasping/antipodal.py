@@ -26,10 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
-from scipy.spatial import cKDTree
 
 from binomap_core.grasping.generator import GraspGenerator
-from binomap_core.grasping.model import GraspCandidate, GraspRequest, box_corners
+from binomap_core.grasping.model import GraspCandidate, GraspRequest
 
 CONTACT_BAND_M = 0.002
 """Points within this of a pad's contact face along the closing axis touch the pad [m]."""
@@ -47,11 +46,14 @@ to the cloud's centroid in xy."""
 
 @dataclass(frozen=True, eq=False)
 class _Prepared:
-    """The request's clouds made ready: unoriented normals, KD-trees and the collision cloud."""
+    """The request's clouds made ready: unoriented normals, the collision cloud (the object's voxel
+    centroids, then the obstacles'), and each object voxel's points (``members[starts[k]:starts[k+1]]``
+    are voxel k's indices into ``points``)."""
 
     points: np.ndarray
     normals: np.ndarray
-    tree: cKDTree
+    members: np.ndarray
+    starts: np.ndarray
     collision: np.ndarray
     on_object: np.ndarray
     centroid: np.ndarray
@@ -64,21 +66,29 @@ def _normals(points: np.ndarray, radius_m: float) -> np.ndarray:
     return np.asarray(pcd.normals)
 
 
-def _voxels(points: np.ndarray) -> np.ndarray:
-    if len(points) == 0:
-        return np.empty((0, 3))
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(points, dtype=np.float64)))
-    return np.asarray(pcd.voxel_down_sample(COLLISION_VOXEL_M).points)
+def _voxels(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Voxels of :data:`COLLISION_VOXEL_M`: their centroids (K,3) [m], the point indices sorted by
+    voxel and the (K+1,) start of each voxel's run in them."""
+    cells = np.floor(points / COLLISION_VOXEL_M).astype(np.int64)
+    cells -= cells.min(axis=0)
+    span = cells.max(axis=0) + 1
+    keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    sums = np.stack([np.bincount(inverse, points[:, k], len(counts)) for k in range(3)], axis=1)
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    return sums / counts[:, None], np.argsort(inverse, kind="stable"), starts
 
 
 def _prepare(request: GraspRequest) -> _Prepared:
     points = np.asarray(request.cloud)
     centroid = points.mean(axis=0)
-    own, others = _voxels(points), _voxels(np.asarray(request.obstacles))
+    own, members, starts = _voxels(points)
+    others = _voxels(np.asarray(request.obstacles))[0] if len(request.obstacles) else np.empty((0, 3))
     return _Prepared(
         points=points,
         normals=_normals(points, request.settings.normal_radius_m),
-        tree=cKDTree(points),
+        members=members,
+        starts=starts,
         collision=np.concatenate([own, others]),
         on_object=np.arange(len(own) + len(others)) < len(own),
         centroid=centroid,
@@ -86,7 +96,9 @@ def _prepare(request: GraspRequest) -> _Prepared:
     )
 
 
-def grasp_frames(points: np.ndarray, normals: np.ndarray, axes: int, friction: float, max_tilt_deg: float) -> tuple[np.ndarray, np.ndarray]:
+def grasp_frames(
+    points: np.ndarray, normals: np.ndarray, axes: int, friction: float, max_tilt_deg: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The grasp frames tried at sampled points: (F,3) origins [m] and (F,3,3) rotations whose
     columns are the TCP's x, y (closing) and z (approach) axes [-].
 
@@ -162,10 +174,18 @@ class _Pad:
     angle: float
 
 
-def _pad(prep: _Prepared, near: list[int], origin: np.ndarray, rot: np.ndarray, box: np.ndarray, sign: float) -> _Pad | None:
-    """The pad closing along ``sign`` * y on the full-resolution cloud points ``near`` that lie in
+def _members(prep: _Prepared, voxels: np.ndarray) -> np.ndarray:
+    """The indices into ``prep.points`` of the points of object ``voxels``."""
+    lengths = prep.starts[voxels + 1] - prep.starts[voxels]
+    first = np.repeat(prep.starts[voxels] - np.cumsum(lengths) + lengths, lengths)
+    return prep.members[first + np.arange(int(lengths.sum()))]
+
+
+def _pad(
+    prep: _Prepared, idx: np.ndarray, origin: np.ndarray, rot: np.ndarray, box: np.ndarray, sign: float
+) -> _Pad | None:
+    """The pad closing along ``sign`` * y on the full-resolution cloud points ``idx`` that lie in
     ``box`` ((2,3) corners in the frame's coordinates) [m]; ``None`` if none does."""
-    idx = np.asarray(near, dtype=np.intp)
     q = (prep.points[idx] - origin) @ rot
     inside = np.all((q >= box[0]) & (q <= box[1]), axis=1)
     if not np.any(inside):
@@ -183,10 +203,28 @@ def _pad(prep: _Prepared, near: list[int], origin: np.ndarray, rot: np.ndarray, 
 
 
 def _local(points: np.ndarray, origins: np.ndarray, rots: np.ndarray) -> np.ndarray:
-    """(3,M,C) coordinates of ``points`` (M,3) in each of C frames, axis first [m] (one matrix
-    product per axis)."""
-    offset = np.einsum("cj,cjk->kc", origins, rots)
-    return np.stack([points @ rots[:, :, k].T - offset[k] for k in range(3)])
+    """(3,C,M) coordinates of ``points`` (M,3) in each of C frames, axis first [m]."""
+    offset = np.einsum("cj,cjk->ck", origins, rots)
+    return (np.matmul(rots.transpose(0, 2, 1), points.T) - offset[:, :, None]).transpose(1, 0, 2)
+
+
+def _lowest(boxes: np.ndarray, down: np.ndarray) -> np.ndarray:
+    """The lowest reach [m] of (B,2,3) boxes in the TCP frame along task z, for TCP frames whose
+    task-z direction is the rows of ``down`` (C,3) (row 2 of each rotation): (C,) the minimum over
+    the boxes' corners of ``down @ corner``."""
+    lo, hi = boxes[:, 0], boxes[:, 1]
+    per_box = np.minimum(down[:, None, :] * lo[None], down[:, None, :] * hi[None]).sum(axis=2)
+    return per_box.min(axis=1)
+
+
+def _clear(ys: np.ndarray, own: np.ndarray, mid: float, opening: float, thickness: float, pad: float) -> bool:
+    """Whether jaws ``opening`` [m] apart around ``mid`` [m] along the closing axis hold no point:
+    ``ys`` [m] are the closing-axis coordinates of the voxels level with the fingers, ``own``
+    marks the object's, ``pad`` [m] widens each finger. Object points may lie between the jaws,
+    an obstacle's may not."""
+    rel = np.abs(ys - mid)
+    in_finger = (rel >= 0.5 * opening - pad) & (rel <= 0.5 * opening + thickness + pad)
+    return not (np.any(in_finger) or np.any((rel < 0.5 * opening) & ~own))
 
 
 def _evaluate(
@@ -200,30 +238,33 @@ def _evaluate(
     d, hx, v = g.finger_depth_m, 0.5 * g.finger_width_m, COLLISION_VOXEL_M
     palm = g.palm_box()
     local = _local(prep.collision, origins, rots)
-    # Clear of every point under the palm wherever the span's middle puts it (within half the
-    # widest opening of the sample), the palm box needs no check of its own.
+    # A voxel's points lie within one voxel of its centroid along each axis: every region below is
+    # widened by that much. Clear of every point under the palm wherever the span's middle puts it
+    # (within half the widest opening of the sample), the palm needs no check of its own.
     lx, ly, lz = local
-    under = (np.abs(lx) <= palm[1, 0]) & (np.abs(ly) <= palm[1, 1] + 0.5 * g.max_opening_m)
-    top = np.minimum(np.where(under, lz, np.inf).min(axis=0, initial=np.inf), 0.0)
+    under = (np.abs(lx) <= palm[1, 0] + v) & (np.abs(ly) <= palm[1, 1] + 0.5 * g.max_opening_m + v)
+    top = np.minimum(np.where(under, lz, np.inf).min(axis=1, initial=np.inf), 0.0) - v
     depth = np.minimum(0.5 * d, top + d - 0.5 * s.width_margin_m)
-    widest = np.concatenate([box_corners(b) for b in (*g.finger_boxes(g.max_opening_m), palm)])
-    lowest = np.einsum("kj,cj->ck", widest, rots[:, 2, :]).min(axis=1)
+    lowest = _lowest(np.stack([*g.finger_boxes(g.max_opening_m), palm]), rots[:, 2, :])
     down = -rots[:, 2, 2]
     tilted = down > 1e-9
     depth[tilted] = np.minimum(
         depth[tilted], (origins[tilted, 2] + lowest[tilted] - s.table_clearance_m) / down[tilted]
     )
-    qz = lz - depth[None, :]
+    qz = lz - depth[:, None]
     # The closing region and the fingers beside it, as far as the widest opening can shift them.
     slab = (
-        (np.abs(lx) <= hx) & (qz >= -d) & (qz <= 0.0) & (np.abs(ly) <= 1.5 * g.max_opening_m + g.finger_thickness_m)
+        (np.abs(lx) <= hx + v)
+        & (qz >= -d - v)
+        & (qz <= v)
+        & (np.abs(ly) <= 1.5 * g.max_opening_m + g.finger_thickness_m + v)
     )
+    loose = slab & prep.on_object[None, :]
     gap = g.finger_thickness_m + 0.5 * s.width_margin_m
-    reach = math.sqrt(hx**2 + (0.5 * d) ** 2 + (2.0 * v) ** 2)
     cone = math.atan(s.friction)
     out = []
-    for i in np.flatnonzero((slab & prep.on_object[:, None]).any(axis=0)):
-        ys, own = ly[slab[:, i], i], prep.on_object[slab[:, i]]
+    for i in np.flatnonzero(loose.any(axis=1)):
+        ys, own = ly[i, slab[i]], prep.on_object[slab[i]]
         near = own & (np.abs(ys) <= g.max_opening_m)
         if not np.any(near):
             continue
@@ -231,28 +272,30 @@ def _evaluate(
         opening = min(hi - lo + 2.0 * v + s.width_margin_m, g.max_opening_m)
         if hi - lo + s.width_margin_m > g.max_opening_m + 2.0 * v:
             continue
-        mid = 0.5 * (lo + hi)
-        rel = np.abs(ys - mid)
-        in_finger = (rel >= 0.5 * opening) & (rel <= 0.5 * opening + g.finger_thickness_m)
-        if np.any(in_finger) or np.any((rel < 0.5 * opening) & ~own):
-            continue
-        shift = np.array([0.0, mid, depth[i]])
-        boxes = np.stack([*g.finger_boxes(opening), palm])
-        tcp = origins[i] + rots[i] @ shift
-        corners = np.concatenate([box_corners(b) for b in boxes]) @ rots[i].T + tcp
-        if float(corners[:, 2].min()) < s.table_clearance_m - 1e-9:
+        if not _clear(ys, own, 0.5 * (lo + hi), opening, g.finger_thickness_m, v):
             continue
         z_lo, z_hi = depth[i] - d, depth[i]
         pads = []
-        for face, sign in ((hi, 1.0), (lo, -1.0)):
-            centre = origins[i] + rots[i] @ np.array([0.0, face, 0.5 * (z_lo + z_hi)])
-            window = np.sort([face - sign * 2.0 * v, face + sign * 2.0 * v])
-            box = np.array([[-hx, window[0], z_lo], [hx, window[1], z_hi]])
-            pads.append(_pad(prep, prep.tree.query_ball_point(centre, reach), origins[i], rots[i], box, sign))
+        for face in (hi, lo):
+            box = np.array([[-hx, face - 2.0 * v, z_lo], [hx, face + 2.0 * v, z_hi]])
+            voxels = np.flatnonzero(loose[i] & (np.abs(ly[i] - face) <= 3.0 * v))
+            pads.append(
+                _pad(prep, _members(prep, voxels), origins[i], rots[i], box, 1.0 if face == hi else -1.0)
+            )
         if any(p is None or p.count < s.min_contact_points or p.angle > cone for p in pads):
             continue
         plus, minus = (p for p in pads if p is not None)
-        if plus.y - minus.y + s.width_margin_m > g.max_opening_m:
+        opening = plus.y - minus.y + s.width_margin_m
+        mid = 0.5 * (plus.y + minus.y)
+        if (
+            opening > g.max_opening_m
+            or abs(mid) > 0.5 * g.max_opening_m  # beyond the palm's clearance computed above
+            or not _clear(ys, own, mid, opening, g.finger_thickness_m, v)
+        ):
+            continue
+        tcp_z = origins[i, 2] + rots[i, 2] @ np.array([0.0, mid, depth[i]])
+        reach = _lowest(np.stack([*g.finger_boxes(opening), palm]), rots[i, 2][None])[0]
+        if tcp_z + reach < s.table_clearance_m - 1e-9:
             continue
         out.append(_candidate(prep, request, origins[i], rots[i], depth[i], plus, minus))
     return out
@@ -283,4 +326,6 @@ def _candidate(
     terms = {k: float(np.clip(v, 0.0, 1.0)) for k, v in raw.items()}
     pose = np.eye(4)
     pose[:3, :3], pose[:3, 3] = rot, tcp
-    return GraspCandidate(pose, plus.y - minus.y, contacts, sum(WEIGHTS[k] * v for k, v in terms.items()), terms)
+    return GraspCandidate(
+        pose, plus.y - minus.y, contacts, sum(WEIGHTS[k] * v for k, v in terms.items()), terms
+    )

@@ -66,7 +66,9 @@ class GripperGeometry:
             _positive(float(getattr(self, name)), name)
         palm = np.array(self.palm_half_extents_m, dtype=np.float64)
         if palm.shape != (3,) or not np.all(np.isfinite(palm)) or np.any(palm <= 0.0):
-            raise ConfigError("palm_half_extents_m must be 3 positive half extents", field="palm_half_extents_m")
+            raise ConfigError(
+                "palm_half_extents_m must be 3 positive half extents", field="palm_half_extents_m"
+            )
         palm.setflags(write=False)
         object.__setattr__(self, "palm_half_extents_m", palm)
 
@@ -134,7 +136,9 @@ class GraspSettings:
             if int(getattr(self, name)) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}", field=name)
         if not 0.0 < self.max_tilt_deg <= 90.0:
-            raise ConfigError(f"max_tilt_deg must be in (0, 90], got {self.max_tilt_deg}", field="max_tilt_deg")
+            raise ConfigError(
+                f"max_tilt_deg must be in (0, 90], got {self.max_tilt_deg}", field="max_tilt_deg"
+            )
         for name in ("table_clearance_m", "width_margin_m"):
             value = float(getattr(self, name))
             if not (np.isfinite(value) and value >= 0.0):
