@@ -103,10 +103,8 @@ def speed(instances: list[Instance], gripper: GripperGeometry, args: argparse.Na
             )
             print(f"{inst.category}/{inst.size} seed {seed}: {len(found)} candidates in {wall:.2f} s",
                   file=sys.stderr)  # fmt: skip
-    summary: dict[str, Any] = {}
-    for category in sorted({r["category"] for r in rows}, key=list(CATEGORIES).index):
-        mine = [r for r in rows if r["category"] == category]
-        summary[category] = _summary(mine)
+    categories = list(dict.fromkeys(str(r["category"]) for r in rows))
+    summary = {c: _summary([r for r in rows if r["category"] == c]) for c in categories}
     summary["all"] = _summary(rows)
     return {"rows": rows, "summary": summary}
 
@@ -143,6 +141,12 @@ MODES: dict[str, tuple[Callable[[list[Instance], GripperGeometry, argparse.Names
 """Mode name -> (the rows and summary of the mode, their Markdown table)."""
 
 
+def _shown(path: Path) -> str:
+    """``path`` relative to the repository when it lies inside it."""
+    resolved = path.resolve()
+    return str(resolved.relative_to(ROOT)) if resolved.is_relative_to(ROOT) else str(path)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     for mode in MODES:
@@ -159,7 +163,7 @@ def main() -> int:
     categories = tuple(c for c in args.categories.split(",") if c)
     gripper = GripperGeometry.of_arm(plugins.get("robot", args.robot).embodiment.arms["left"])
     instances = perceived_instances(categories, args.robot)
-    arguments = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
+    arguments = {k: (_shown(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
     for mode in modes:
         run, table = MODES[mode]
         result = run(instances, gripper, args)

@@ -3,7 +3,11 @@ backend's view of a robot-less scene), its checks, its bimanual mode and its plu
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import math
+import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -21,6 +25,7 @@ from binomap_core.grasping import (
     get_generator,
 )
 from binomap_core.grasping.model import box_corners
+from binomap_core.objects import get_category
 from binomap_core.perception.scene import perceive_scene_object
 from binomap_core.plugins import hookimpl
 from binomap_core.runtime.cli.main import main
@@ -145,7 +150,8 @@ def test_an_upright_basket_gives_pairs_on_opposite_walls(clouds: dict[str, np.nd
         assert abs(pair.left.closing[1]) > 0.85 and abs(pair.right.closing[1]) > 0.85
         assert 0.0 <= pair.score <= 1.0
     assert [p.score for p in pairs] == sorted((p.score for p in pairs), reverse=True)
-    assert pairs[0].to_dict()["left"]["tcp_pose"] == pairs[0].left.tcp_pose.tolist()
+    assert pairs[0].to_dict()["left"] == pairs[0].left.to_dict()
+    assert pairs[0].left.to_dict()["tcp_pose"] == pairs[0].left.tcp_pose.tolist()
 
 
 def test_the_same_seed_gives_the_same_grasps(clouds: dict[str, np.ndarray]) -> None:
@@ -212,3 +218,20 @@ def test_a_generator_registered_through_the_hook_is_found() -> None:
     assert registry.names() == ["antipodal", "centre"]
     found = registry.get("centre")
     assert found.generate(GraspRequest(np.ones((5, 3)), GRIPPER))[0].position.tolist() == [1.0, 1.0, 1.0]
+
+
+def test_the_committed_speed_table_is_what_its_records_give() -> None:
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("bench_grasps", root / "benchmarks" / "bench_grasps.py")
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = bench  # dataclasses look their module up
+    spec.loader.exec_module(bench)
+    results = root / "benchmarks" / "results" / "grasps"
+    record = json.loads((results / "speed.json").read_text())
+    assert (results / "speed.md").read_text() == bench.speed_table(record)
+    rows = record["rows"]
+    assert {r["category"] for r in rows} == {"cup", "mug", "bottle", "bowl"}
+    assert len(rows) == record["arguments"]["repeats"] * sum(
+        len(get_category(c).instances) for c in ("cup", "mug", "bottle", "bowl")
+    )

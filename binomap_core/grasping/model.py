@@ -23,8 +23,8 @@ Panda's hand body starts 37 mm above its TCP and the xArm's inner knuckles 47 mm
 (their URDF collision meshes)."""
 PALM_HALF_EXTENTS_M = (0.04, 0.105, 0.056)
 """Half extents of the hand body box along TCP x, y, z [m]: large enough for both built-in hands
-(the Panda hand's collision mesh: 32 x 104 x 46 mm; the xArm gripper base: 38 x 51 x 56 mm, its
-knuckles reaching 89 mm along y). The robot description does not declare the hand's size, so
+(half extents of the Panda hand's collision mesh: 32, 104 and 46 mm; of the xArm gripper base: 38,
+51 and 56 mm, its knuckles reaching 89 mm out along y). The robot description does not declare the hand's size, so
 :meth:`GripperGeometry.of_arm` uses this conservative box for every arm."""
 
 
