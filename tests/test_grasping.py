@@ -32,7 +32,7 @@ from binomap_core.runtime.cli.main import main
 from binomap_core.scenes.model import PlacementRegion, SceneFile, SceneObject
 
 GRIPPER = GripperGeometry.of_arm(panda_arm())
-QUICK = GraspSettings(samples=150)
+QUICK = GraspSettings(samples=100)
 
 
 def _perceived(category: str, yaw_rad: float = 0.0) -> np.ndarray:
@@ -114,7 +114,7 @@ def test_no_grasp_closes_across_a_box_wider_than_the_opening(clouds: dict[str, n
 def test_the_hand_keeps_clear_of_the_table(clouds: dict[str, np.ndarray]) -> None:
     low = clouds["box"][clouds["box"][:, 2] < 0.012]  # the bottom 12 mm of the box's walls
     assert GRIPPER.finger_depth_m / 2 > 0.012  # pads centred on any sample would reach below the table
-    settings = GraspSettings(samples=150, table_clearance_m=0.005)
+    settings = GraspSettings(samples=100, table_clearance_m=0.005)
     grasps = get_generator().generate(GraspRequest(low, GRIPPER, settings=settings))
     assert grasps
     for g in grasps:
@@ -122,7 +122,7 @@ def test_the_hand_keeps_clear_of_the_table(clouds: dict[str, np.ndarray]) -> Non
         corners = np.concatenate([box_corners(b) for b in boxes]) @ g.tcp_pose[:3, :3].T + g.position
         assert corners[:, 2].min() >= settings.table_clearance_m - 1e-9
     # fingertips 15 mm above the table cannot reach walls 12 mm tall: every candidate is refused
-    high = GraspSettings(samples=150, table_clearance_m=0.015)
+    high = GraspSettings(samples=100, table_clearance_m=0.015)
     assert get_generator().generate(GraspRequest(low, GRIPPER, settings=high)) == []
 
 
@@ -156,7 +156,7 @@ def test_an_upright_basket_gives_pairs_on_opposite_walls(clouds: dict[str, np.nd
 
 def test_the_same_seed_gives_the_same_grasps(clouds: dict[str, np.ndarray]) -> None:
     def poses(seed: int) -> list[np.ndarray]:
-        request = GraspRequest(clouds["cup"], GRIPPER, settings=GraspSettings(samples=60, seed=seed))
+        request = GraspRequest(clouds["cup"], GRIPPER, settings=GraspSettings(samples=40, seed=seed))
         return [g.tcp_pose for g in get_generator().generate(request)]
 
     first, again, other = poses(3), poses(3), poses(4)

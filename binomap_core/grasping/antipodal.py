@@ -106,7 +106,8 @@ def grasp_frames(
     friction cone's angle, the first tilted towards the horizontal, the others spread around the
     normal. The approach axis is straight down (-z) projected perpendicular to the closing axis;
     frames whose approach is more than ``max_tilt_deg`` from straight down are left out."""
-    n = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    n = normals / np.maximum(length, 1e-12)
     up = np.array([0.0, 0.0, 1.0])
     towards = up[None, :] - n[:, 2:3] * n
     flat = np.linalg.norm(towards, axis=1) < 1e-6
@@ -123,6 +124,7 @@ def grasp_frames(
     origins = np.repeat(points, len(y), axis=0)
     keep = np.abs(ys[:, 2]) <= math.sin(math.radians(max_tilt_deg)) + 1e-12
     keep &= np.abs(ys[:, 2]) < 1.0 - 1e-9
+    keep &= np.repeat(length[:, 0] > 0.5, len(y))  # a point without neighbours has no normal
     ys, origins = ys[keep], origins[keep]
     zs = -up[None, :] + ys[:, 2:3] * ys
     zs /= np.linalg.norm(zs, axis=1, keepdims=True)
