@@ -3,8 +3,8 @@
 For each sampled surface point the generator tries closing axes along and around the point's
 normal, with the approach axis perpendicular to the closing axis and as close to straight down as
 it can be. It places the TCP so that the pads' centre is at the sample's height, raised where the
-palm would otherwise come within half the width margin of the object's points below the palm's
-footprint, or the hand within ``table_clearance_m`` of the table. The cloud points between the jaws
+palm would otherwise come within half the width margin of the object's or the obstacles' points
+under the palm's footprint, or the hand within ``table_clearance_m`` of the table. The cloud points between the jaws
 (the closing region: ``finger_width_m`` along x, ``finger_depth_m`` along z) give the span: the
 run of points along the closing axis that holds the sample's nearest point, bounded by gaps an
 opened finger fits in. A candidate is kept when the span plus the width margin fits the opening,
@@ -278,12 +278,10 @@ def _evaluate(
             continue
         z_lo, z_hi = depth[i] - d, depth[i]
         pads = []
-        for face in (hi, lo):
+        for face, sign in ((hi, 1.0), (lo, -1.0)):
             box = np.array([[-hx, face - 2.0 * v, z_lo], [hx, face + 2.0 * v, z_hi]])
             voxels = np.flatnonzero(loose[i] & (np.abs(ly[i] - face) <= 3.0 * v))
-            pads.append(
-                _pad(prep, _members(prep, voxels), origins[i], rots[i], box, 1.0 if face == hi else -1.0)
-            )
+            pads.append(_pad(prep, _members(prep, voxels), origins[i], rots[i], box, sign))
         if any(p is None or p.count < s.min_contact_points or p.angle > cone for p in pads):
             continue
         plus, minus = (p for p in pads if p is not None)
