@@ -33,6 +33,9 @@ class Outcome(StrEnum):
     NOT_HELD = "not_held"
     """The hands do not carry the object: no arm touches it, or something else holds it up
     (evidence: ``arms``, ``message``)."""
+    NO_GRASP = "no_grasp"
+    """No grasp of the object could be planned, or the jaws closed on nothing (evidence:
+    ``message``, ``value`` the jaw gap reached [m])."""
     NOT_LIFTED = "not_lifted"
     """The object is not held clear of the table (evidence: ``value`` its height [m] and
     ``limit`` the clearance it needs [m], ``arms``)."""
@@ -103,6 +106,7 @@ _LABELS: dict[Outcome, str] = {
     Outcome.NOT_RELEASED: "not released",
     Outcome.NOT_UPRIGHT: "not upright",
     Outcome.NOT_HELD: "not held",
+    Outcome.NO_GRASP: "no grasp",
     Outcome.NOT_LIFTED: "not lifted",
     Outcome.NOT_ON_TOP: "not on top",
     Outcome.NOT_CONTAINED: "not contained",

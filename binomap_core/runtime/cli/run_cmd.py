@@ -60,6 +60,7 @@ def _dry_run(args: argparse.Namespace, task: Task, world: World, runner: Rollout
     from binomap_core.runtime.compose.planning import plan
 
     task_plan = plan(task, world, runner)
+    task_plan.check_graspable()
     data = task_plan.to_dict()
     files: list[str] = []
     if args.plan_out is not None:

@@ -1,5 +1,5 @@
 """The registries a task is checked against: step types, predicates, skills, task pairs, robots,
-object categories and perception backends, all from one plugin manager."""
+object categories, perception backends and grasp generators, all from one plugin manager."""
 
 from __future__ import annotations
 
@@ -26,6 +26,7 @@ class Catalog:
     robots: Registry[Any]
     categories: Registry[Any]
     perception: Registry[Any]
+    grasp_generators: Registry[Any]
 
     @classmethod
     def build(cls, pm: pluggy.PluginManager | None = None) -> Catalog:
@@ -47,6 +48,7 @@ class Catalog:
             get("robot"),
             get("object_category"),
             get("perception_backend"),
+            get("grasp_generator"),
         )
         for entry in catalog.steps:
             _check_step_type(entry)

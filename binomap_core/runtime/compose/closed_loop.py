@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pluggy
 
 from binomap_core.errors import PerceptionError, UnsafeTrajectory
@@ -43,13 +44,29 @@ from binomap_core.models import JointTrajectory
 from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.runtime.compose.bindings import NO_NAMES, Names, bind, object_of
 from binomap_core.runtime.compose.catalog import Catalog
+from binomap_core.runtime.compose.handling import (
+    Footprint,
+    HandlingPlanner,
+    Hold,
+    lift_legs,
+    place_legs,
+    pour_legs,
+    release_legs,
+)
 from binomap_core.runtime.compose.keys import Recovery
 from binomap_core.runtime.compose.motions import MotionPlan, MotionPlanner
-from binomap_core.runtime.compose.planning import Predictor, check_runnable, unsupported
+from binomap_core.runtime.compose.planning import (
+    HANDLING,
+    HandlingArgs,
+    Predictor,
+    check_runnable,
+    unsupported,
+)
 from binomap_core.runtime.compose.predicates import Predicate, PredicateArgs
 from binomap_core.runtime.compose.record import FIRST, Attempt, Poses, Record, StepRecord
 from binomap_core.runtime.compose.steps.disturb import Disturbance
 from binomap_core.runtime.compose.steps.flow import ForEach, Include
+from binomap_core.runtime.compose.steps.handling import Grasp, Lift, Place, Pour, Release
 from binomap_core.runtime.compose.steps.skill import SkillRun
 from binomap_core.runtime.compose.steps.world import Move, Perception
 from binomap_core.runtime.compose.task import Condition, Step, Task
@@ -59,6 +76,7 @@ from binomap_core.runtime.execution.runner import INITIAL_REST_S, RolloutRunner
 from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
 from binomap_core.runtime.world import World
 from binomap_core.runtime.world.world import StepResult
+from binomap_core.scenes.model import SceneFile
 from binomap_core.tasks.model import REST_DURATION_S, TaskPair
 from binomap_core.verifiers import Verdict
 
@@ -105,8 +123,10 @@ class _Executor:
         listener: Listener | None,
         video: FrameRecorder | None,
         catalog: Catalog,
+        scene: SceneFile,
     ) -> None:
         self.world = world
+        self.scene = scene
         self.catalog = catalog
         self.runner = runner
         self.video = video
@@ -114,6 +134,8 @@ class _Executor:
         self.recovery = recovery
         self.listener = listener
         self.replans: list[tuple[str, tuple[MotionPlan, ...]]] = []
+        self.handling = HandlingPlanner(world, runner)
+        self.holds: dict[str, Hold] = {}
 
     # ------------------------------------------------------------------ state
     def poses(self) -> Poses:
@@ -166,7 +188,7 @@ class _Executor:
 
     def replan(self, after: Step, remaining: Sequence[Step], names: Names) -> None:
         """Plan the ``remaining`` steps again from the state now."""
-        predictor = Predictor(self.planner)
+        predictor = Predictor(self.planner, self.scene, self.holds)
         predictor.steps(remaining, names, self.world.joint_positions())
         motions = tuple(predictor.motions)
         self.replans.append((after.id, motions))
@@ -306,6 +328,8 @@ class _Executor:
             tried = self.skill(step, args, names, motion)
         elif isinstance(args, Move):
             tried = self.move(step, args)
+        elif isinstance(args, HANDLING):
+            tried = self.handle(step, args, names)
         elif isinstance(args, Perception):
             tried, names = self.perceive(args, names)
         elif isinstance(args, Disturbance):
@@ -344,11 +368,154 @@ class _Executor:
 
         return _Tried(verdict, tried.motion, rejudge), names, inner
 
-    def execute(self, trajectory: JointTrajectory) -> StepResult:
-        """Execute ``trajectory`` in the world, with the video's frames if there is one."""
+    def execute(self, trajectory: JointTrajectory, until: Callable[[], bool] | None = None) -> StepResult:
+        """Execute ``trajectory`` in the world, with the video's frames if there is one, stopping
+        early once ``until()`` holds (a guarded move)."""
         if self.video is None:
-            return self.world.execute(trajectory)
-        return self.world.execute(trajectory, self.video.settings.frame_period_s, self.video)
+            return self.world.execute(trajectory, until=until)
+        return self.world.execute(trajectory, self.video.settings.frame_period_s, self.video, until)
+
+    # ------------------------------------------------------------------ grasping steps
+    def seen(self, name: str) -> np.ndarray:
+        """Object ``name``'s cloud as the cameras see it now, task frame [m].
+
+        Raises:
+            PerceptionError: it is not seen.
+        """
+        return self.world.perceive(name).cloud
+
+    def handle(self, step: Step, args: HandlingArgs, names: Names) -> _Tried:
+        """Perceive, plan from the arms' configuration now and execute a grasping step."""
+        ref = args.container if isinstance(args, Pour) else args.object
+        name = object_of(ref, names)
+        if name is None:
+            return _Tried(_unbound(ref.text))
+        try:
+            if isinstance(args, Grasp):
+                return self.grasp(step, args, name)
+            hold = self.holds.get(name)
+            if hold is None:
+                why = f"{name} is not held (its grasp failed or it was released)"
+                return _Tried(Verdict.failed(Outcome.NOT_HELD, why, Evidence(message=why)))
+            return self.move_held(step, args, names, hold)
+        except PerceptionError as exc:
+            return _Tried(
+                Verdict.failed(
+                    Outcome.PERCEPTION_FAILED, f"perception failed ({exc})", Evidence(message=str(exc))
+                )
+            )
+
+    def grasp(self, step: Step, grasp: Grasp, name: str) -> _Tried:
+        """Perceive the object and its neighbours, choose and plan a grasp, open the jaws, approach,
+        close them by force and judge: every grasping arm's jaws stopped on the object."""
+        cloud = self.seen(name)
+        others = []
+        for other in self.world.names:
+            if other != name and other not in self.holds:
+                try:
+                    others.append(self.seen(other))
+                except PerceptionError:
+                    continue
+        obstacles = np.concatenate(others) if others else np.empty((0, 3))
+        estimate = np.eye(4)
+        estimate[:3, 3] = np.mean(cloud, axis=0)
+        motion, hold, choice = self.handling.grasp(
+            step, grasp, name, cloud, obstacles, estimate, self.world.joint_positions()
+        )
+        if hold is None or choice is None or motion.trajectory is None:
+            return _Tried(motion.verdict, motion)
+        for arm in hold.arms:
+            self.world.open_gripper(arm)
+        try:
+            self.execute(motion.trajectory)
+        except UnsafeTrajectory as exc:
+            return _Tried(refusal_verdict(exc), motion)
+        jaws = {arm: self.world.close_gripper(arm, 0.0, grasp.force_n) for arm in hold.arms}
+        touching = self.world.status(name).touching_arms
+        missed = [a for a in hold.arms if not jaws[a].blocked or a not in touching]
+        evidence = choice.evidence()
+        if missed:
+            for arm in hold.arms:
+                self.world.open_gripper(arm)
+            gap = min(jaws[a].width_m for a in missed)
+            why = f"the {'+'.join(missed)} jaws closed on nothing ({1000 * gap:.1f} mm)"
+            return _Tried(
+                Verdict.failed(Outcome.NO_GRASP, why, evidence.model_copy(update={"value": gap})), motion
+            )
+        self.holds[name] = hold
+        widths = ", ".join(f"{a} {1000 * jaws[a].width_m:.1f} mm" for a in hold.arms)
+        return _Tried(Verdict(True, f"grasped {name} ({widths})", evidence=evidence), motion)
+
+    def move_held(self, step: Step, args: HandlingArgs, names: Names, hold: Hold) -> _Tried:
+        """Lift, place, release or pour a held object from where it is now, judged by physics."""
+        name = hold.object
+        q = self.world.joint_positions()
+        tcp = self.handling.tcps(q)
+        until: Callable[[], bool] | None = None
+        if isinstance(args, Lift):
+            legs = lift_legs(tcp, hold, args.height_m, args.hold_s)
+        elif isinstance(args, Release):
+            for arm in hold.arms:
+                self.world.open_gripper(arm)
+            del self.holds[name]
+            legs = release_legs(tcp, hold, args.retreat_m)
+        elif isinstance(args, Place):
+            held = Footprint.of_cloud(self.seen(name))
+            if args.on is None:
+                assert args.at_xy is not None
+                target_xy, top, floor = args.at_xy, 0.0, 0.0
+            else:
+                below = Footprint.of_cloud(self.seen(object_of(args.on, names) or args.on.text))
+                target_xy, top, floor = below.centre_xy, below.top_z, below.bottom_z
+            legs = place_legs(tcp, hold, held, target_xy, top + args.clearance_m, floor)
+            until = self.touch_down(name, hold)
+        else:
+            assert isinstance(args, Pour)
+            into = Footprint.of_cloud(self.seen(object_of(args.into, names) or args.into.text))
+            legs = pour_legs(
+                tcp,
+                hold,
+                Footprint.of_cloud(self.seen(name)),
+                into,
+                args.angle_rad,
+                args.hold_s,
+                args.clearance_m,
+            )
+        motion = self.handling.planned(step, f"{step.type} {name}", q, legs)
+        if motion.trajectory is None:
+            return _Tried(motion.verdict, motion)
+        try:
+            result = self.execute(motion.trajectory, until)
+        except UnsafeTrajectory as exc:
+            return _Tried(refusal_verdict(exc), motion)
+        state = self.world.state()
+        if isinstance(args, Lift):
+            return _Tried(self.catalog.predicates.get("lifted").judge(state, PredicateArgs(name)), motion)
+        if isinstance(args, Place) and not result.log.stopped:
+            why = f"{name} never touched down"
+            return _Tried(Verdict.failed(Outcome.GOAL_MISSED, why, Evidence(message=why)), motion)
+        if isinstance(args, Release):
+            self.settle()
+            touching = [a for a in self.world.status(name).touching_arms if a in hold.arms]
+            if touching:
+                why = f"the {'+'.join(touching)} jaws still touch {name}"
+                return _Tried(
+                    Verdict.failed(Outcome.NOT_RELEASED, why, Evidence(arms=tuple(touching))), motion
+                )
+        return _Tried(DONE, motion)
+
+    def touch_down(self, name: str, hold: Hold) -> Callable[[], bool]:
+        """A guard that holds once the carried object, having been clear of everything but the
+        holding arms, touches something again."""
+        clear = False
+
+        def landed() -> bool:
+            nonlocal clear
+            touching = self.world.touches_other(name, hold.arms)
+            clear = clear or not touching
+            return clear and touching
+
+        return landed
 
     def settle(self) -> None:
         """Let the world come to rest (at most the runner's final settling time)."""
@@ -510,7 +677,7 @@ def run(
         settings = replace(VideoSettings.for_robot(world.adapter.name), **VIDEO)
         if video is not None:
             recorder = FrameRecorder(world.backend, settings)
-        executor = _Executor(world, runner, recovery, listener, recorder, Catalog.build(plugins))
+        executor = _Executor(world, runner, recovery, listener, recorder, Catalog.build(plugins), task.scene)
         initial = executor.poses()
         executor.tell("start", {"initial_poses": {n: p.to_dict() for n, p in initial.items()}})
         if recorder is not None:

@@ -9,6 +9,7 @@ import pluggy
 from binomap_core.errors import BinomapError, ConfigError
 from binomap_core.io import parse_model, read_yaml
 from binomap_core.runtime.compose.catalog import Catalog
+from binomap_core.runtime.compose.holding import check_holding
 from binomap_core.runtime.compose.keys import TaskFile
 from binomap_core.runtime.compose.resolve import Scope, TaskState, is_file, resolve_steps
 from binomap_core.runtime.compose.source import SourceFile, read_task_file
@@ -38,7 +39,8 @@ def load_task(
 
     Raises:
         InputError: the first problem found, as one error naming ``file:line:column``, the key,
-            what was expected and, for an unknown name, the closest registered one.
+            what was expected and, for an unknown name, the closest registered one; or a grasping
+            step out of order (:func:`~binomap_core.runtime.compose.holding.check_holding`).
         PluginError: a registered step type is malformed.
     """
     catalog = Catalog.build(plugins)
@@ -57,7 +59,9 @@ def load_task(
         includes=(source.path.resolve(),),
     )
     steps = resolve_steps(state, source, task_file.steps, ("steps",), Scope(), "", 0)
-    return Task(task_file.name, source.path, scene_path, scene, state.robot, steps, tuple(state.missing))
+    task = Task(task_file.name, source.path, scene_path, scene, state.robot, steps, tuple(state.missing))
+    check_holding(task)
+    return task
 
 
 def validate_task(path: Path) -> Task:

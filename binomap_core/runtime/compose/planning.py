@@ -14,25 +14,45 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from binomap_core.errors import InputError, OutputExistsError, PerceptionError
 from binomap_core.io import save_model
+from binomap_core.models import Pose
+from binomap_core.models.outcome import Evidence, Outcome
+from binomap_core.objects import get_category
+from binomap_core.objects.surface import surface_points
+from binomap_core.perception.scene import perceive_scene_object
 from binomap_core.runtime.compose.bindings import NO_NAMES, Names, bind, object_of
+from binomap_core.runtime.compose.handling import (
+    Footprint,
+    HandlingPlanner,
+    Hold,
+    lift_legs,
+    place_legs,
+    pour_legs,
+    release_legs,
+)
 from binomap_core.runtime.compose.motions import JointState, MotionPlan, MotionPlanner
 from binomap_core.runtime.compose.steps.disturb import Disturbance
 from binomap_core.runtime.compose.steps.flow import ForEach, Include
+from binomap_core.runtime.compose.steps.handling import Grasp, Lift, Place, Pour, Release
 from binomap_core.runtime.compose.steps.skill import SkillRun
 from binomap_core.runtime.compose.steps.world import Move, Perception
-from binomap_core.runtime.compose.task import Condition, Step, Task
+from binomap_core.runtime.compose.task import Condition, ObjectRef, Step, Task
 from binomap_core.runtime.compose.text import text_table
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.world import World
+from binomap_core.scenes.model import SceneFile
+from binomap_core.tasks.model import get_task_pair
+from binomap_core.tasks.predicates import UprightGoal
+from binomap_core.verifiers import Verdict
 
 
 @dataclass(frozen=True)
@@ -60,6 +80,23 @@ class TaskPlan:
     def duration_s(self) -> float:
         """The planned motions' total duration [s]."""
         return sum(m.duration_s for m in self.motions)
+
+    def check_graspable(self) -> None:
+        """Refuse a plan with an object no grasp can reach: that is bad input (the object is out
+        of the arms' reach, or no grasp of it fits the jaws), not a failure to recover from.
+
+        Raises:
+            InputError: the first ``grasp`` motion refused as :attr:`Outcome.NO_GRASP`, naming its
+                step, file and line and why.
+        """
+        for m in self.motions:
+            if m.action.startswith("grasp ") and m.verdict.outcome is Outcome.NO_GRASP:
+                raise InputError(
+                    f"step '{m.step}' ({m.action}): no grasp can reach it: {m.verdict.reason}",
+                    path=m.location.path,
+                    line=m.location.line,
+                    column=m.location.column,
+                )
 
     def problems(self) -> list[str]:
         """Why each infeasible motion is, located (:meth:`MotionPlan.problem`)."""
@@ -134,12 +171,38 @@ class TaskPlan:
 
 
 class Predictor:
-    """Walks a task's steps through the predicted state, planning each motion."""
+    """Walks a task's steps through the predicted state, planning each motion.
 
-    def __init__(self, planner: MotionPlanner) -> None:
+    The predicted state holds each object's pose (task frame): its scene pose, upright where it
+    lay after a skill whose goal is upright, following its TCP while held. A grasp is planned on
+    the cloud of the object as the scene's cameras would see it in its predicted state, rendered
+    in the scene's robot-less view (:func:`~binomap_core.perception.scene.perceive_scene_object`),
+    or, once the object has been carried and so is in no state a scene can describe, on its surface
+    cloud at its predicted pose (:func:`~binomap_core.objects.surface.surface_points`). Other
+    objects enter a grasp's collision check as surface clouds.
+
+    Args:
+        planner: the motion planner of the World the task runs in.
+        scene: the task's scene (its cameras and objects give the predicted views).
+        holds: the objects held when the walk starts (a re-plan in the middle of a run).
+    """
+
+    def __init__(
+        self, planner: MotionPlanner, scene: SceneFile, holds: Mapping[str, Hold] | None = None
+    ) -> None:
         self.planner = planner
+        self.scene = scene
+        self.handling = HandlingPlanner(planner.world, planner.runner)
         self.motions: list[MotionPlan] = []
         self._clouds: dict[str, np.ndarray | None] = {}
+        T_task_world = np.linalg.inv(planner.world.adapter.task_to_world())
+        self.poses: dict[str, np.ndarray] = {
+            n: T_task_world @ planner.world.pose(n) for n in planner.world.names
+        }
+        self.holds: dict[str, Hold | None] = dict(holds or {})
+        self.states: dict[str, str | None] = {
+            o.name: (None if o.name in self.holds else o.state) for o in scene.objects
+        }
 
     def cloud(self, name: str) -> np.ndarray | None:
         """Object ``name`` as the cameras see it at its scene pose (``None``: not seen; the motion
@@ -162,6 +225,13 @@ class Predictor:
             name = _one(step, args, names)
             motion = self.planner.skill(step, args, name, q, self.cloud(name))
             self.motions.append(motion)
+            if isinstance(get_task_pair(args.pair).goal, UprightGoal) and self.states.get(name):
+                self.poses[name] = self.upright(name)
+                self.states[name] = "upright"
+            return names, motion.end(q)
+        if isinstance(args, HANDLING):
+            motion = self.handle(step, args, names, q)
+            self.motions.append(motion)
             return names, motion.end(q)
         if isinstance(args, Move):
             motion = self.planner.move(step, args, q)
@@ -180,6 +250,101 @@ class Predictor:
             return names, self.steps(step.children, names, q)
         raise unsupported(step)
 
+    # ------------------------------------------------------------------ grasping steps
+    def upright(self, name: str) -> np.ndarray:
+        """Object ``name``'s predicted pose once a skill has set it upright where it lies [m]."""
+        obj = self.planner.world.layout.object(name)
+        pose = self.poses[name]
+        yaw = float(np.arctan2(pose[1, 0], pose[0, 0]))
+        surface = Pose.from_matrix(_yawed(pose[0, 3], pose[1, 3], yaw))
+        return get_category(obj.category).spawn_pose_matrix(dict(obj.size), surface, "upright")
+
+    def footprint(self, name: str) -> Footprint:
+        """Object ``name``'s footprint at its predicted pose."""
+        obj = self.planner.world.layout.object(name)
+        return Footprint.of_bounds(*get_category(obj.category).world_bounds(dict(obj.size), self.poses[name]))
+
+    def surface(self, name: str) -> np.ndarray:
+        """Object ``name``'s surface cloud at its predicted pose, task frame [m]."""
+        obj = self.planner.world.layout.object(name)
+        return surface_points(get_category(obj.category).pieces(dict(obj.size)), self.poses[name])
+
+    def view(self, name: str) -> np.ndarray:
+        """Object ``name`` as the cameras would see it in its predicted state (task frame [m]): its
+        scene state where it lies, rendered alone in the scene's robot-less view; its surface cloud
+        once it has been carried."""
+        state = self.states.get(name)
+        if state is None:
+            return self.surface(name)
+        pose = self.poses[name]
+        obj = next(o for o in self.scene.objects if o.name == name)
+        centre = self.scene.placement_region.centre_xy
+        moved = obj.model_copy(update={"state": state, "position_xy_m": pose[:2, 3] + centre})
+        try:
+            return perceive_scene_object(self.scene.model_copy(update={"objects": [moved]}), name).cloud
+        except PerceptionError:
+            return self.surface(name)
+
+    def handle(self, step: Step, args: HandlingArgs, names: Names, q: JointState) -> MotionPlan:
+        """The motion of a grasping step in the predicted state, which it then updates."""
+        h = self.handling
+        if isinstance(args, Grasp):
+            name = _named(step, args.object, names)
+            others = [self.surface(o) for o in self.poses if o != name and o not in self.holds]
+            obstacles = np.concatenate(others) if others else np.empty((0, 3))
+            motion, hold, _ = h.grasp(step, args, name, self.view(name), obstacles, self.poses[name], q)
+            self.holds[name] = hold
+            self.states[name] = None
+            return motion
+        ref = args.container if isinstance(args, Pour) else args.object
+        name = _named(step, ref, names)
+        hold = self.holds.get(name)
+        action = f"{step.type} {name}"
+        if hold is None:
+            why = Verdict.failed(
+                Outcome.NO_GRASP, f"{name} is not held: its grasp could not be planned", Evidence()
+            )
+            return MotionPlan.refused(step, action, why)
+        tcp = h.tcps(q)
+        if isinstance(args, Lift):
+            legs = lift_legs(tcp, hold, args.height_m, args.hold_s)
+        elif isinstance(args, Release):
+            legs = release_legs(tcp, hold, args.retreat_m)
+        elif isinstance(args, Place):
+            held = self.footprint(name)
+            if args.on is None:
+                assert args.at_xy is not None
+                target_xy, top, floor = args.at_xy, 0.0, 0.0
+            else:
+                below = self.footprint(_named(step, args.on, names))
+                target_xy, top, floor = below.centre_xy, below.top_z, below.bottom_z
+            legs = place_legs(tcp, hold, held, target_xy, top + args.clearance_m, floor)
+        else:
+            into = self.footprint(_named(step, args.into, names))
+            legs = pour_legs(
+                tcp, hold, self.footprint(name), into, args.angle_rad, args.hold_s, args.clearance_m
+            )
+        motion = h.planned(step, action, q, legs)
+        if motion.trajectory is not None and not isinstance(args, Release):
+            self.poses[name] = hold.object_pose(h.tcps(motion.end(q)))
+        if isinstance(args, Release):
+            del self.holds[name]
+        return motion
+
+
+def _yawed(x: float, y: float, yaw: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler("z", yaw).as_matrix()
+    T[:2, 3] = (x, y)
+    return T
+
+
+def _named(step: Step, ref: ObjectRef, names: Names) -> str:
+    name = object_of(ref, names)
+    if name is None:
+        raise unsupported(step)
+    return name
+
 
 def _one(step: Step, run: SkillRun, names: Names) -> str:
     name = object_of(run.object, names)
@@ -188,7 +353,10 @@ def _one(step: Step, run: SkillRun, names: Names) -> str:
     return name
 
 
-RUNNABLE = (SkillRun, Move, Perception, ForEach, Condition, Include, Disturbance, type(None))
+HANDLING = (Grasp, Lift, Place, Release, Pour)
+"""The resolved arguments of the grasping steps."""
+HandlingArgs = Grasp | Lift | Place | Release | Pour
+RUNNABLE = (SkillRun, Move, Perception, ForEach, Condition, Include, Disturbance, *HANDLING, type(None))
 """The resolved arguments of the step types the composer plans and runs: the built-ins (``None``
 is a ``sequence``'s)."""
 
@@ -241,7 +409,7 @@ def plan(
     own = runner is None
     runner = runner or RolloutRunner(world.adapter)
     try:
-        predictor = Predictor(MotionPlanner(world, runner))
+        predictor = Predictor(MotionPlanner(world, runner), task.scene)
         predictor.steps(task.steps, NO_NAMES, world.joint_positions())
     finally:
         if own:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Protocol
 
 from binomap_adapters.backend import ExecutionLog
@@ -17,27 +18,39 @@ class Recorder(Protocol):
 
 
 def execute_recorded(
-    backend: SimBackend, traj: JointTrajectory, frame_period_s: float | None, recorder: Recorder | None
+    backend: SimBackend,
+    traj: JointTrajectory,
+    frame_period_s: float | None,
+    recorder: Recorder | None,
+    until: Callable[[], bool] | None = None,
 ) -> ExecutionLog:
     """Execute ``traj`` in one run of the backend; with a recorder, a frame first and then one after
-    the first physics step at or past every ``frame_period_s`` [s].
+    the first physics step at or past every ``frame_period_s`` [s]. With ``until``, the execution
+    stops (the arms hold where they are) after the first physics step at which ``until()`` is true:
+    a guarded move, e.g. a descent that ends when the carried object touches down.
 
     The frames are rendered between physics steps, so the rollout is the one that runs without a
     video (splitting the execution into chunks would repeat each chunk's first step).
 
     Returns the log of the whole execution.
     """
-    if recorder is None or frame_period_s is None:
+    recording = recorder is not None and frame_period_s is not None
+    if not recording and until is None:
         return backend.execute(traj)
-    period = frame_period_s
+    period = frame_period_s or 0.0
     due = period
 
     def after_step(t: float) -> None:
         nonlocal due
-        if t >= due - 1e-9:
+        if recording and t >= due - 1e-9:
+            assert recorder is not None
             recorder.capture()
             while due <= t + 1e-9:
                 due += period
+        if until is not None and until():
+            backend.stop()
 
-    recorder.capture()
+    if recording:
+        assert recorder is not None
+        recorder.capture()
     return backend.execute(traj, after_step=after_step)

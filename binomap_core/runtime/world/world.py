@@ -11,6 +11,7 @@ and perceiving leave it untouched.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -181,6 +182,18 @@ class World:
         widths = {a: b.gripper_width(a) for a in ARMS}
         return WorldState(bodies, self.adapter.embodiment.table.top_height_m, widths, dict(self._records))
 
+    def touches_other(self, name: str, arms: tuple[Arm, ...] = ()) -> bool:
+        """Whether object ``name`` touches, in the last physics step, a body other than ``arms``'
+        robots and its own companions (a carried object meeting what it is set down on). One
+        contact query of the object, cheap enough to ask after every step of a guarded move.
+
+        Raises:
+            InputError: no such object.
+        """
+        own = self.spawned(name)
+        ignore = {*own.companion_ids, *(self.backend.robots[a] for a in arms)}
+        return any(c[2] not in ignore for c in self.backend.client.getContactPoints(bodyA=own.body_id))
+
     def status(self, label: str) -> ObjectStatus:
         """What the world says about object or companion ``label`` now (held, lifted, resting on
         another body, released on the table).
@@ -209,14 +222,16 @@ class World:
         trajectory: JointTrajectory,
         frame_period_s: float | None = None,
         recorder: Recorder | None = None,
+        until: Callable[[], bool] | None = None,
     ) -> StepResult:
         """Run ``trajectory`` on the backend (its safety layer checks it first), with a frame from
-        ``recorder`` every ``frame_period_s`` [s] if both are given.
+        ``recorder`` every ``frame_period_s`` [s] if both are given; with ``until``, stop after the
+        first physics step at which ``until()`` holds (a guarded move; the log says ``stopped``).
 
         Raises:
             UnsafeTrajectory: the safety layer refused it; nothing moved.
         """
-        log = execute_recorded(self.backend, trajectory, frame_period_s, recorder)
+        log = execute_recorded(self.backend, trajectory, frame_period_s, recorder, until)
         return StepResult(log, self.state())
 
     def open_gripper(self, arm: Arm) -> GripperState:

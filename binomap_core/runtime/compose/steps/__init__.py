@@ -8,6 +8,7 @@ from typing import Any
 from binomap_core.runtime.compose.step_type import StepType
 from binomap_core.runtime.compose.steps.disturb import DisturbStep
 from binomap_core.runtime.compose.steps.flow import ForEachStep, IncludeStep, SequenceStep
+from binomap_core.runtime.compose.steps.handling import GraspStep, LiftStep, PlaceStep, PourStep, ReleaseStep
 from binomap_core.runtime.compose.steps.skill import SkillStep
 from binomap_core.runtime.compose.steps.world import CheckStep, MoveStep, PerceiveStep
 
@@ -20,5 +21,10 @@ BUILTIN_STEP_TYPES: tuple[StepType[Any], ...] = (
     ForEachStep(),
     IncludeStep(),
     DisturbStep(),
+    GraspStep(),
+    LiftStep(),
+    PlaceStep(),
+    ReleaseStep(),
+    PourStep(),
 )
 """One instance of each built-in step type."""

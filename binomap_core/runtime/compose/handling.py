@@ -1,0 +1,382 @@
+"""The motions of the grasping steps, planned on a World's robot without stepping its physics.
+
+A grasp comes from a grasp generator (a plugin kind): its ranked candidates are tried best first,
+and the first whose approach can be planned (IK, timing, the collision checks and the backend's
+safety layer) is chosen. Its motion is a joint-space transit to a pre-grasp pose
+:data:`PRE_GRASP_M` back along the approach axis, then a straight line in to the grasp. A lift,
+a place's carry and descent, a release's retreat and a pour's tilt are straight TCP lines (or
+turns) from where the holding arms are; an arm that holds nothing keeps still.
+
+Who holds what is a :class:`Hold`: the arms, and each TCP's pose in the object's link frame at the
+grasp, so that a held object's pose follows its TCP.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from binomap_core import plugins
+from binomap_core.errors import UnreachablePose, UnsafeTrajectory
+from binomap_core.grasping import GraspCandidate, GraspGenerator, GraspPair, GraspRequest, GripperGeometry
+from binomap_core.models import ARMS, Arm, JointTrajectory
+from binomap_core.models.outcome import Evidence, Outcome
+from binomap_core.runtime.compose.motions import JointState, MotionPlan
+from binomap_core.runtime.compose.steps.handling import Grasp
+from binomap_core.runtime.compose.task import Step
+from binomap_core.runtime.execution.refusals import refusal_verdict
+from binomap_core.runtime.execution.runner import RolloutRunner
+from binomap_core.runtime.world import World
+from binomap_core.verifiers import Verdict
+from binomap_planners.collision import check_collisions
+from binomap_planners.timing import TimingError, time_joint_path
+
+PRE_GRASP_M = 0.08
+"""How far back along the approach axis the pre-grasp pose is [m]."""
+LINE_SPEED_M_S = 0.08
+"""TCP speed of the straight lines: approach, lift, carry, descent, retreat [m/s]."""
+TURN_SPEED_RAD_S = 0.6
+"""TCP turn rate of a pour's tilt [rad/s]."""
+LINE_STEP_M = 0.01
+"""Distance between the waypoints of a straight line [m]."""
+TURN_STEP_RAD = 0.05
+"""Angle between the waypoints of a turn [rad]."""
+TRANSIT_SPEED_SHARE = 0.5
+"""Share of the joints' velocity limits a transit's waypoint times assume [-]."""
+MAX_TRIED = 40
+"""Most grasp candidates (or pairs) planned before a grasp is refused [-]."""
+
+
+@dataclass(frozen=True, eq=False)
+class Hold:
+    """Who holds an object and how.
+
+    Fields:
+        object: the held object's name.
+        arms: the arms holding it.
+        grip: arm -> 4x4 pose of that arm's TCP in the object's link frame at the grasp [m].
+    """
+
+    object: str
+    arms: tuple[Arm, ...]
+    grip: Mapping[Arm, np.ndarray] = field(hash=False)
+
+    def object_pose(self, tcp: Mapping[Arm, np.ndarray]) -> np.ndarray:
+        """The object's 4x4 task-frame pose [m] when the first holding arm's TCP is at ``tcp[arm]``."""
+        arm = self.arms[0]
+        pose: np.ndarray = tcp[arm] @ np.linalg.inv(self.grip[arm])
+        return pose
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One part of a handling motion: where the moving arms' TCPs go (task frame [m]) and how:
+    ``transit`` (a joint-space move to the pose), ``line`` (a straight TCP line, turning the
+    orientation by SLERP) or ``hold`` (keep still at the targets for ``duration_s`` [s])."""
+
+    targets: Mapping[Arm, np.ndarray]
+    kind: Literal["transit", "line", "hold"] = "line"
+    duration_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class GraspChoice:
+    """The grasp a ``grasp`` step chose: the arms' candidates, how many the generator gave and how
+    many were planned before one was feasible."""
+
+    candidates: Mapping[Arm, GraspCandidate]
+    offered: int
+    tried: int
+
+    def evidence(self) -> Evidence:
+        """The record's evidence: the chosen grasps in words, the best score in ``value``."""
+        parts = []
+        for arm, c in self.candidates.items():
+            p = c.tcp_pose[:3, 3]
+            parts.append(
+                f"{arm} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, width {1000 * c.width_m:.1f} mm, score {c.score:.2f}"
+            )
+        message = "; ".join(parts) + f" (candidate {self.tried} of {self.offered})"
+        return Evidence(value=min(c.score for c in self.candidates.values()), message=message)
+
+
+def translated(T: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """``T`` moved by ``offset`` (3,) in the frame it is expressed in [m]."""
+    out = np.array(T, dtype=np.float64)
+    out[:3, 3] += offset
+    return out
+
+
+def along_approach(T: np.ndarray, distance_m: float) -> np.ndarray:
+    """TCP pose ``T`` moved ``distance_m`` along its own approach (z) axis [m] (negative: back)."""
+    return translated(T, distance_m * T[:3, 2])
+
+
+def _line(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """Poses (K,4,4) from ``a`` to ``b`` (``a`` excluded) and the line's duration [s]."""
+    distance = float(np.linalg.norm(b[:3, 3] - a[:3, 3]))
+    turn = float(Rotation.from_matrix(a[:3, :3].T @ b[:3, :3]).magnitude())
+    k = max(1, int(np.ceil(max(distance / LINE_STEP_M, turn / TURN_STEP_RAD))))
+    s = np.arange(1, k + 1) / k
+    slerp = Slerp([0.0, 1.0], Rotation.from_matrix(np.stack([a[:3, :3], b[:3, :3]])))
+    out = np.tile(np.eye(4), (k, 1, 1))
+    out[:, :3, :3] = slerp(s).as_matrix()
+    out[:, :3, 3] = a[:3, 3] + s[:, None] * (b[:3, 3] - a[:3, 3])
+    return out, max(distance / LINE_SPEED_M_S, turn / TURN_SPEED_RAD_S, 0.05)
+
+
+class HandlingPlanner:
+    """Plans the grasping steps' motions with ``runner``'s IK and checks on ``world``'s robot."""
+
+    def __init__(self, world: World, runner: RolloutRunner) -> None:
+        self.world = world
+        self.runner = runner
+        self.adapter = world.adapter
+        self._T_world_task = self.adapter.task_to_world()
+        self._T_task_world = np.linalg.inv(self._T_world_task)
+
+    def gripper(self, arm: Arm) -> GripperGeometry:
+        """``arm``'s jaw geometry, as grasp generators check it."""
+        return GripperGeometry.of_arm(self.adapter.embodiment.arms[arm])
+
+    def tcp(self, arm: Arm, q: np.ndarray) -> np.ndarray:
+        """4x4 task-frame TCP pose of ``arm`` at joints ``q`` [m]."""
+        pose: np.ndarray = self._T_task_world @ self.runner.ik.arms[arm].fk(np.asarray(q))
+        return pose
+
+    def tcps(self, q: JointState) -> dict[Arm, np.ndarray]:
+        """Both arms' task-frame TCP poses at ``q`` [m]."""
+        return {a: self.tcp(a, q[a]) for a in ARMS}
+
+    def path(self, start: JointState, legs: Sequence[Leg]) -> JointTrajectory:
+        """The timed, checked joint trajectory of ``legs`` from ``start`` [rad]; arms a leg does not
+        name keep their joints.
+
+        Raises:
+            UnreachablePose, TimingError, UnsafeTrajectory: the motion cannot be planned.
+        """
+        arms = self.adapter.embodiment.arms
+        q = {a: [np.asarray(start[a], dtype=np.float64)] for a in ARMS}
+        times = [0.0]
+        tcp = self.tcps(start)
+        for leg in legs:
+            if leg.kind == "transit":
+                for a in ARMS:
+                    goal = leg.targets.get(a)
+                    q_next = q[a][-1] if goal is None else self._solve(a, goal[None], q[a][-1])[-1]
+                    q[a].append(q_next)
+                step = max(
+                    float(np.max(np.abs(q[a][-1] - q[a][-2]) / (TRANSIT_SPEED_SHARE * arms[a].max_velocity)))
+                    for a in ARMS
+                )
+                times.append(times[-1] + max(step, 0.1))
+            elif leg.kind == "hold":
+                for a in ARMS:
+                    q[a].append(q[a][-1])
+                times.append(times[-1] + max(leg.duration_s, 0.05))
+            else:
+                lines = {a: _line(tcp[a], T) for a, T in leg.targets.items()}
+                k = max(len(p) for p, _ in lines.values())
+                duration = max(d for _, d in lines.values())
+                for a in ARMS:
+                    if a in lines:
+                        poses, _ = lines[a]
+                        poses = np.concatenate([np.repeat(poses[:1], k - len(poses), axis=0), poses])
+                        q[a].extend(self._solve(a, poses, q[a][-1]))
+                    else:
+                        q[a].extend([q[a][-1]] * k)
+                times.extend(times[-1] + duration * np.arange(1, k + 1) / k)
+            tcp.update(leg.targets)
+        timed = time_joint_path(self.adapter, {a: np.stack(q[a]) for a in ARMS}, np.asarray(times))
+        check_collisions(self.adapter, timed.trajectory, self.runner.settings.collision)
+        self.world.backend.check(timed.trajectory)
+        return timed.trajectory
+
+    def _solve(self, arm: Arm, poses: np.ndarray, seed: np.ndarray) -> list[np.ndarray]:
+        result = self.runner.ik.arms[arm].solve_path(self._T_world_task @ poses, seed)
+        return list(result.q)
+
+    def planned(self, step: Step, action: str, start: JointState, legs: Sequence[Leg]) -> MotionPlan:
+        """The motion of ``legs`` from ``start`` as a :class:`MotionPlan` (refused, with the typed
+        reason, when it cannot be planned)."""
+        try:
+            return MotionPlan.planned(step, action, self.path(start, legs))
+        except (UnreachablePose, UnsafeTrajectory, TimingError) as exc:
+            return MotionPlan.refused(step, action, refusal_verdict(exc))
+
+    # ------------------------------------------------------------------ grasp
+    def grasp(
+        self,
+        step: Step,
+        grasp: Grasp,
+        name: str,
+        cloud: np.ndarray,
+        obstacles: np.ndarray,
+        object_pose: np.ndarray,
+        start: JointState,
+    ) -> tuple[MotionPlan, Hold | None, GraspChoice | None]:
+        """Plan ``grasp`` of object ``name`` seen as ``cloud`` (N,3) among ``obstacles`` (M,3) (task
+        frame [m]), at 4x4 ``object_pose``, from ``start`` [rad]: the generator's candidates best
+        first, the first feasible chosen. Returns the motion (refused with :attr:`Outcome.NO_GRASP`
+        when no candidate can be planned), the hold it makes and the choice."""
+        action = f"grasp {name}"
+        generator: GraspGenerator = plugins.get("grasp_generator", grasp.generator)
+        arms = grasp.arms or ("right", "left")
+        options: list[dict[Arm, GraspCandidate]] = []
+        if grasp.bimanual:
+            request = GraspRequest(cloud=cloud, gripper=self.gripper("left"), obstacles=obstacles)
+            pairs: list[GraspPair] = generator.generate_pairs(request)
+            options = [{"left": p.left, "right": p.right} for p in pairs]
+        else:
+            ranked: list[tuple[float, int, dict[Arm, GraspCandidate]]] = []
+            for order, arm in enumerate(arms):
+                request = GraspRequest(cloud=cloud, gripper=self.gripper(arm), obstacles=obstacles)
+                for c in generator.generate(request):
+                    # The arm on the candidate's side of the robot's middle plane first.
+                    side = 0 if (c.tcp_pose[1, 3] >= 0.0) == (arm == "left") else 1
+                    ranked.append((side - c.score, order, {arm: c}))
+            ranked.sort(key=lambda r: (r[0], r[1]))
+            options = [r[2] for r in ranked]
+        last = Verdict.failed(
+            Outcome.NO_GRASP,
+            f"the grasp generator '{grasp.generator}' found no grasp of {name}",
+            Evidence(message=f"{len(options)} candidates"),
+        )
+        for tried, option in enumerate(options[:MAX_TRIED], start=1):
+            legs = [
+                Leg({a: along_approach(c.tcp_pose, -PRE_GRASP_M) for a, c in option.items()}, "transit"),
+                Leg({a: c.tcp_pose for a, c in option.items()}),
+            ]
+            motion = self.planned(step, action, start, legs)
+            if motion.feasible:
+                choice = GraspChoice(option, len(options), tried)
+                grip = {a: np.linalg.inv(object_pose) @ c.tcp_pose for a, c in option.items()}
+                hold = Hold(name, tuple(a for a in ARMS if a in option), grip)
+                verdict = Verdict(True, "feasible", evidence=choice.evidence())
+                return (
+                    MotionPlan(
+                        motion.step,
+                        motion.location,
+                        action,
+                        motion.arms,
+                        motion.duration_s,
+                        verdict,
+                        motion.trajectory,
+                    ),
+                    hold,
+                    choice,
+                )
+            last = Verdict.failed(
+                Outcome.NO_GRASP,
+                f"none of the {min(len(options), MAX_TRIED)} best of {len(options)} grasps of {name} can be "
+                f"planned (the last: {motion.verdict.reason})",
+                motion.verdict.evidence,
+            )
+        return MotionPlan.refused(step, action, last), None, None
+
+
+# ---------------------------------------------------------------------- the held object's motions
+@dataclass(frozen=True)
+class Footprint:
+    """Where an object is, as placing and pouring need it (task frame [m]): the centre of its
+    bounding box in x, y, its top and its bottom, and its half width (the largest half side of
+    the box in x and y)."""
+
+    centre_xy: np.ndarray
+    top_z: float
+    bottom_z: float
+    half_width: float
+
+    @classmethod
+    def of_bounds(cls, lower: np.ndarray, upper: np.ndarray) -> Footprint:
+        """The footprint of an axis-aligned box ``lower``..``upper`` (3,) [m]."""
+        lo, hi = np.asarray(lower, dtype=np.float64), np.asarray(upper, dtype=np.float64)
+        return cls(0.5 * (lo[:2] + hi[:2]), float(hi[2]), float(lo[2]), float(0.5 * np.max(hi[:2] - lo[:2])))
+
+    @classmethod
+    def of_cloud(cls, cloud: np.ndarray) -> Footprint:
+        """The footprint of a perceived cloud (N,3) [m]."""
+        return cls.of_bounds(np.min(cloud, axis=0), np.max(cloud, axis=0))
+
+
+def _moved(tcp: Mapping[Arm, np.ndarray], hold: Hold, offset: np.ndarray) -> dict[Arm, np.ndarray]:
+    return {a: translated(tcp[a], offset) for a in hold.arms}
+
+
+def lift_legs(tcp: Mapping[Arm, np.ndarray], hold: Hold, height_m: float, hold_s: float) -> list[Leg]:
+    """The holding arms' TCPs straight up by ``height_m`` [m], then still for ``hold_s`` [s]."""
+    up = _moved(tcp, hold, np.array([0.0, 0.0, height_m]))
+    return [Leg(up), Leg(up, "hold", hold_s)] if hold_s > 0.0 else [Leg(up)]
+
+
+def release_legs(tcp: Mapping[Arm, np.ndarray], hold: Hold, retreat_m: float) -> list[Leg]:
+    """The holding arms' TCPs back along their approach axes by ``retreat_m`` [m]."""
+    return [Leg({a: along_approach(tcp[a], -retreat_m) for a in hold.arms})]
+
+
+def place_legs(
+    tcp: Mapping[Arm, np.ndarray],
+    hold: Hold,
+    held: Footprint,
+    target_xy: np.ndarray,
+    carry_z: float,
+    floor_z: float,
+) -> list[Leg]:
+    """Carry the held object (now at ``held``) up until its bottom is at ``carry_z``, across until
+    its centre is over ``target_xy``, then down until its bottom is at ``floor_z`` (task frame
+    [m]); the descent is the lowest it may go, and its execution stops at the first contact."""
+    up = np.array([0.0, 0.0, max(carry_z - held.bottom_z, 0.0)])
+    across = np.array([*(np.asarray(target_xy) - held.centre_xy), 0.0])
+    down = np.array([0.0, 0.0, floor_z - max(carry_z, held.bottom_z)])
+    raised = _moved(tcp, hold, up)
+    over = {a: translated(raised[a], across) for a in hold.arms}
+    return [Leg(raised), Leg(over), Leg({a: translated(over[a], down) for a in hold.arms})]
+
+
+POUR_STEPS = 8
+"""Straight pieces a pour's tilt is split into, so that its TCP path follows the arc [-]."""
+LIP_BACK_SHARE = 0.3
+"""How far back from the receiving container's centre the pouring lip is put, as a share of that
+container's half width [-]: the stream leaves the lip moving forward."""
+
+
+def _about(pivot: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(axis * angle).as_matrix()
+    T[:3, 3] = pivot - T[:3, :3] @ pivot
+    return T
+
+
+def pour_legs(
+    tcp: Mapping[Arm, np.ndarray],
+    hold: Hold,
+    container: Footprint,
+    into: Footprint,
+    angle_rad: float,
+    hold_s: float,
+    clearance_m: float,
+) -> list[Leg]:
+    """Raise the held container (now at ``container``) until its bottom clears ``into``'s top by
+    ``clearance_m``, carry its lip (the rim point facing ``into``) over ``into``'s opening, tilt it
+    by ``angle_rad`` about the lip, keep it there ``hold_s`` [s] and tilt it back (task frame [m])."""
+    towards = np.asarray(into.centre_xy) - container.centre_xy
+    d = np.array([*(towards / max(float(np.linalg.norm(towards)), 1e-9)), 0.0])
+    axis = np.cross([0.0, 0.0, 1.0], d)
+    up = np.array([0.0, 0.0, max(into.top_z + clearance_m - container.bottom_z, 0.0)])
+    lip = np.array([*container.centre_xy, container.top_z]) + container.half_width * d + up
+    lip_goal = np.array([*(into.centre_xy - LIP_BACK_SHARE * into.half_width * d[:2]), lip[2]])
+    raised = _moved(tcp, hold, up)
+    over = {a: translated(raised[a], lip_goal - lip) for a in hold.arms}
+    legs = [Leg(raised), Leg(over)]
+    tilts = [
+        {a: _about(lip_goal, axis, angle_rad * k / POUR_STEPS) @ over[a] for a in hold.arms}
+        for k in range(1, POUR_STEPS + 1)
+    ]
+    legs.extend(Leg(t) for t in tilts)
+    legs.append(Leg(tilts[-1], "hold", hold_s))
+    legs.extend(Leg(t) for t in [*tilts[-2::-1], over])
+    return legs
