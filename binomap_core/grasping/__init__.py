@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from binomap_core.grasping.generator import GraspGenerator
 from binomap_core.grasping.model import (
+    Approach,
     GraspCandidate,
     GraspPair,
     GraspRequest,
@@ -30,6 +31,7 @@ def get_generator(name: str = DEFAULT_GENERATOR) -> GraspGenerator:
 
 __all__ = [
     "DEFAULT_GENERATOR",
+    "Approach",
     "GraspCandidate",
     "GraspGenerator",
     "GraspPair",

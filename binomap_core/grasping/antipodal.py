@@ -28,7 +28,7 @@ import numpy as np
 import open3d as o3d
 
 from binomap_core.grasping.generator import GraspGenerator
-from binomap_core.grasping.model import GraspCandidate, GraspRequest
+from binomap_core.grasping.model import Approach, GraspCandidate, GraspRequest
 
 CONTACT_BAND_M = 0.002
 """Points within this of a pad's contact face along the closing axis touch the pad [m]."""
@@ -97,15 +97,23 @@ def _prepare(request: GraspRequest) -> _Prepared:
 
 
 def grasp_frames(
-    points: np.ndarray, normals: np.ndarray, axes: int, friction: float, max_tilt_deg: float
+    points: np.ndarray,
+    normals: np.ndarray,
+    axes: int,
+    friction: float,
+    max_tilt_deg: float,
+    approach: Approach = "down",
 ) -> tuple[np.ndarray, np.ndarray]:
     """The grasp frames tried at sampled points: (F,3) origins [m] and (F,3,3) rotations whose
     columns are the TCP's x, y (closing) and z (approach) axes [-].
 
     Per point the closing axes are its normal and ``axes - 1`` directions tilted from it by half the
     friction cone's angle, the first tilted towards the horizontal, the others spread around the
-    normal. The approach axis is straight down (-z) projected perpendicular to the closing axis;
-    frames whose approach is more than ``max_tilt_deg`` from straight down are left out."""
+    normal. With ``approach="down"`` the approach axis is straight down (-z) projected perpendicular
+    to the closing axis, and frames whose approach is more than ``max_tilt_deg`` from straight down
+    are left out. With ``"side"`` the approach is horizontal, perpendicular to the closing axis,
+    both ways (a hand that holds a container from the side pours it by turning its wrist about the
+    approach axis)."""
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     n = normals / np.maximum(length, 1e-12)
     up = np.array([0.0, 0.0, 1.0])
@@ -122,12 +130,27 @@ def grasp_frames(
     ]
     ys = np.stack(y, axis=1).reshape(-1, 3)
     origins = np.repeat(points, len(y), axis=0)
+    if approach == "side":
+        return _side_frames(origins, ys, np.repeat(length[:, 0] > 0.5, len(y)))
     keep = np.abs(ys[:, 2]) <= math.sin(math.radians(max_tilt_deg)) + 1e-12
     keep &= np.abs(ys[:, 2]) < 1.0 - 1e-9
     keep &= np.repeat(length[:, 0] > 0.5, len(y))  # a point without neighbours has no normal
     ys, origins = ys[keep], origins[keep]
     zs = -up[None, :] + ys[:, 2:3] * ys
     zs /= np.linalg.norm(zs, axis=1, keepdims=True)
+    xs = np.cross(ys, zs)
+    return origins, np.stack([xs, ys, zs], axis=2)
+
+
+def _side_frames(origins: np.ndarray, ys: np.ndarray, known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frames with a horizontal approach perpendicular to each closing axis ``ys`` (F,3), both ways,
+    for the points whose normal is ``known``; closing axes within 1 deg of vertical have none."""
+    horizontal = np.cross([0.0, 0.0, 1.0], ys)
+    size = np.linalg.norm(horizontal, axis=1)
+    keep = known & (size > math.sin(math.radians(1.0)))
+    zs = horizontal[keep] / size[keep, None]
+    ys, origins = np.concatenate([ys[keep], ys[keep]]), np.concatenate([origins[keep], origins[keep]])
+    zs = np.concatenate([zs, -zs])
     xs = np.cross(ys, zs)
     return origins, np.stack([xs, ys, zs], axis=2)
 
@@ -146,7 +169,12 @@ class AntipodalGenerator(GraspGenerator):
         count = min(s.samples, len(prep.points))
         picked = np.sort(rng.choice(len(prep.points), size=count, replace=False))
         origins, frames = grasp_frames(
-            prep.points[picked], prep.normals[picked], s.axes_per_sample, s.friction, s.max_tilt_deg
+            prep.points[picked],
+            prep.normals[picked],
+            s.axes_per_sample,
+            s.friction,
+            s.max_tilt_deg,
+            s.approach,
         )
         chunk = max(1, CHUNK_POINTS // max(len(prep.collision), 1))
         kept: list[GraspCandidate] = []
@@ -316,6 +344,8 @@ def _candidate(
     tcp = origin + rot @ np.array([0.0, 0.5 * (plus.y + minus.y), depth])
     contacts = origin + np.stack([plus.contact, minus.contact]) @ rot.T
     tilt = math.degrees(math.acos(min(1.0, -float(rot[2, 2]))))
+    if s.approach == "side":
+        tilt = abs(90.0 - tilt) * s.max_tilt_deg / 90.0  # a side grasp's ideal is horizontal
     offset = float(np.linalg.norm(contacts.mean(axis=0)[:2] - prep.centroid[:2]))
     raw = {
         "friction": 1.0 - max(plus.angle, minus.angle) / math.atan(s.friction),

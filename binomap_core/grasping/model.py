@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Literal
 
 import numpy as np
 
@@ -102,6 +103,10 @@ class GripperGeometry:
         return np.array([[-hx, -hy, -self.finger_depth_m - 2.0 * hz], [hx, hy, -self.finger_depth_m]])
 
 
+Approach = Literal["down", "side"]
+"""How a grasp's approach axis may point: from above, or horizontally (see :class:`GraspSettings`)."""
+
+
 @dataclass(frozen=True)
 class GraspSettings:
     """What the generator samples and checks.
@@ -117,6 +122,9 @@ class GraspSettings:
         seed: seed of the sampling [-].
         normal_radius_m: neighbourhood radius of the normal estimation [m]; below the thinnest
             wall's thickness, so that a thin wall's two faces keep their own normals.
+        approach: ``down``, the approach within ``max_tilt_deg`` of straight down (a rim pinched
+            from above), or ``side``, a horizontal approach (a container held round its body, to
+            pour from).
     """
 
     friction: float = 0.5
@@ -128,6 +136,7 @@ class GraspSettings:
     min_contact_points: int = 3
     seed: int = 0
     normal_radius_m: float = 0.002
+    approach: Approach = "down"
 
     def __post_init__(self) -> None:
         _positive(self.friction, "friction")

@@ -1,6 +1,6 @@
 # The paper's error-recovery application: a mug lies toppled beside a pitcher of water (40
 # spheres). The learned poking primitive sets the mug upright; then the right arm grasps the
-# pitcher, pours into the mug and puts the pitcher back. The pour is judged by `contains`: at least
+# pitcher round its body from the side, pours into the mug and puts the pitcher back. The pour is judged by `contains`: at least
 # 70 % of the water inside the mug, the mug upright.
 kind: task
 schema_version: 1
@@ -15,6 +15,8 @@ steps:
       - {predicate: upright, object: mug}
   - move: home
   - grasp: pitcher
+    approach: side
+    facing: mug
     retry: 1
   - lift: pitcher
     height_m: 0.05

@@ -392,7 +392,7 @@ class _Executor:
             return _Tried(_unbound(ref.text))
         try:
             if isinstance(args, Grasp):
-                return self.grasp(step, args, name)
+                return self.grasp(step, args, name, names)
             hold = self.holds.get(name)
             if hold is None:
                 why = f"{name} is not held (its grasp failed or it was released)"
@@ -405,7 +405,7 @@ class _Executor:
                 )
             )
 
-    def grasp(self, step: Step, grasp: Grasp, name: str) -> _Tried:
+    def grasp(self, step: Step, grasp: Grasp, name: str, names: Names) -> _Tried:
         """Perceive the object and its neighbours, choose and plan a grasp, open the jaws, approach,
         close them by force and judge: every grasping arm's jaws stopped on the object."""
         cloud = self.seen(name)
@@ -419,8 +419,13 @@ class _Executor:
         obstacles = np.concatenate(others) if others else np.empty((0, 3))
         estimate = np.eye(4)
         estimate[:3, 3] = np.mean(cloud, axis=0)
+        facing = None
+        if grasp.facing is not None:
+            facing = Footprint.of_cloud(
+                self.seen(object_of(grasp.facing, names) or grasp.facing.text)
+            ).centre_xy
         motion, hold, choice = self.handling.grasp(
-            step, grasp, name, cloud, obstacles, estimate, self.world.joint_positions()
+            step, grasp, name, cloud, obstacles, estimate, self.world.joint_positions(), facing
         )
         if hold is None or choice is None or motion.trajectory is None:
             return _Tried(motion.verdict, motion)
@@ -472,15 +477,14 @@ class _Executor:
         else:
             assert isinstance(args, Pour)
             into = Footprint.of_cloud(self.seen(object_of(args.into, names) or args.into.text))
-            legs = pour_legs(
-                tcp,
-                hold,
-                Footprint.of_cloud(self.seen(name)),
-                into,
-                args.angle_rad,
-                args.hold_s,
-                args.clearance_m,
+            room = self.handling.wrist_room(hold.arms[0], q)
+            container = Footprint.of_cloud(self.seen(name))
+            poured = pour_legs(
+                tcp, hold, container, into, args.angle_rad, args.hold_s, args.clearance_m, room
             )
+            if poured is None:
+                return _Tried(self.handling.no_room(args.angle_rad, hold.arms[0]))
+            legs = poured
         motion = self.handling.planned(step, f"{step.type} {name}", q, legs)
         if motion.trajectory is None:
             return _Tried(motion.verdict, motion)

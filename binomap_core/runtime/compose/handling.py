@@ -2,8 +2,10 @@
 
 A grasp comes from a grasp generator (a plugin kind): its ranked candidates are tried best first,
 and the first whose approach can be planned (IK, timing, the collision checks and the backend's
-safety layer) is chosen. Its motion is a joint-space transit to a pre-grasp pose
-:data:`PRE_GRASP_M` back along the approach axis, then a straight line in to the grasp. A lift,
+safety layer) is chosen. Its motion is a joint-space transit to a pose above the pre-grasp pose
+(:data:`PRE_GRASP_M` back along the approach axis, raised to that much above the object's top, so
+that the transit passes over the object and its neighbours), a straight line down to the
+pre-grasp pose, then a straight line in to the grasp. A lift,
 a place's carry and descent, a release's retreat and a pour's tilt are straight TCP lines (or
 turns) from where the holding arms are; an arm that holds nothing keeps still.
 
@@ -20,9 +22,15 @@ from typing import Literal
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from binomap_core import plugins
 from binomap_core.errors import UnreachablePose, UnsafeTrajectory
-from binomap_core.grasping import GraspCandidate, GraspGenerator, GraspPair, GraspRequest, GripperGeometry
+from binomap_core.grasping import (
+    GraspCandidate,
+    GraspPair,
+    GraspRequest,
+    GraspSettings,
+    GripperGeometry,
+    get_generator,
+)
 from binomap_core.models import ARMS, Arm, JointTrajectory
 from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.runtime.compose.motions import JointState, MotionPlan
@@ -76,11 +84,16 @@ class Hold:
 class Leg:
     """One part of a handling motion: where the moving arms' TCPs go (task frame [m]) and how:
     ``transit`` (a joint-space move to the pose), ``line`` (a straight TCP line, turning the
-    orientation by SLERP) or ``hold`` (keep still at the targets for ``duration_s`` [s])."""
+    orientation by SLERP), ``turn`` (the named arms' last joint turned by ``turn_rad`` [rad], the
+    wrist's roll about the approach axis, no IK), ``hold`` (keep still at the targets for
+    ``duration_s`` [s]) or ``retrace`` (back through the joint waypoints of the motion so far, in
+    reverse and at the same pace, to where leg ``back_to`` started; ``targets`` are that pose)."""
 
     targets: Mapping[Arm, np.ndarray]
-    kind: Literal["transit", "line", "hold"] = "line"
+    kind: Literal["transit", "line", "turn", "hold", "retrace"] = "line"
     duration_s: float = 0.0
+    back_to: int = 0
+    turn_rad: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -116,6 +129,11 @@ def along_approach(T: np.ndarray, distance_m: float) -> np.ndarray:
     return translated(T, distance_m * T[:3, 2])
 
 
+def _raised_to(T: np.ndarray, z: float) -> np.ndarray:
+    """TCP pose ``T`` raised straight up to height ``z`` [m] if it is lower."""
+    return translated(T, np.array([0.0, 0.0, max(z - T[2, 3], 0.0)]))
+
+
 def _line(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
     """Poses (K,4,4) from ``a`` to ``b`` (``a`` excluded) and the line's duration [s]."""
     distance = float(np.linalg.norm(b[:3, 3] - a[:3, 3]))
@@ -127,6 +145,17 @@ def _line(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
     out[:, :3, :3] = slerp(s).as_matrix()
     out[:, :3, 3] = a[:3, 3] + s[:, None] * (b[:3, 3] - a[:3, 3])
     return out, max(distance / LINE_SPEED_M_S, turn / TURN_SPEED_RAD_S, 0.05)
+
+
+def _facing(candidate: GraspCandidate, facing_xy: np.ndarray | None) -> float:
+    """How far ``candidate``'s approach is from perpendicular to the way from it to ``facing_xy``
+    [-]: |cos| of their angle in the horizontal plane (0 without a point to face)."""
+    if facing_xy is None:
+        return 0.0
+    towards = np.asarray(facing_xy) - candidate.tcp_pose[:2, 3]
+    approach = candidate.tcp_pose[:2, 2]
+    size = float(np.linalg.norm(towards) * np.linalg.norm(approach))
+    return 0.0 if size < 1e-9 else abs(float(towards @ approach)) / size
 
 
 class HandlingPlanner:
@@ -163,8 +192,16 @@ class HandlingPlanner:
         q = {a: [np.asarray(start[a], dtype=np.float64)] for a in ARMS}
         times = [0.0]
         tcp = self.tcps(start)
+        starts: list[int] = []
         for leg in legs:
-            if leg.kind == "transit":
+            starts.append(len(times))
+            if leg.kind == "retrace":
+                first = starts[leg.back_to] - 1
+                for a in ARMS:
+                    q[a].extend(q[a][first:-1][::-1])
+                gaps = np.diff(times[first:])[::-1]
+                times.extend(times[-1] + np.cumsum(gaps))
+            elif leg.kind == "transit":
                 for a in ARMS:
                     goal = leg.targets.get(a)
                     q_next = q[a][-1] if goal is None else self._solve(a, goal[None], q[a][-1])[-1]
@@ -174,6 +211,17 @@ class HandlingPlanner:
                     for a in ARMS
                 )
                 times.append(times[-1] + max(step, 0.1))
+            elif leg.kind == "turn":
+                k = max(1, int(np.ceil(abs(leg.turn_rad) / TURN_STEP_RAD)))
+                for a in ARMS:
+                    last = q[a][-1]
+                    for i in range(1, k + 1):
+                        qi = np.array(last)
+                        if a in leg.targets:
+                            qi[-1] += leg.turn_rad * i / k
+                        q[a].append(qi)
+                duration = abs(leg.turn_rad) / POUR_TURN_SPEED_RAD_S
+                times.extend(times[-1] + duration * np.arange(1, k + 1) / k)
             elif leg.kind == "hold":
                 for a in ARMS:
                     q[a].append(q[a][-1])
@@ -208,6 +256,17 @@ class HandlingPlanner:
         except (UnreachablePose, UnsafeTrajectory, TimingError) as exc:
             return MotionPlan.refused(step, action, refusal_verdict(exc))
 
+    def wrist_room(self, arm: Arm, q: JointState) -> tuple[float, float]:
+        """How far ``arm``'s last joint may turn up and down from ``q`` within its limits [rad]."""
+        spec = self.adapter.embodiment.arms[arm]
+        last = float(np.asarray(q[arm])[-1])
+        return float(spec.upper[-1]) - last, last - float(spec.lower[-1])
+
+    def no_room(self, angle_rad: float, arm: Arm) -> Verdict:
+        """The verdict of a pour whose wrist cannot turn ``angle_rad`` [rad] either way."""
+        why = f"the {arm} wrist cannot turn {np.degrees(angle_rad):.0f} deg either way within its limits"
+        return Verdict.failed(Outcome.UNREACHABLE, why, Evidence(arms=(arm,), message=why))
+
     # ------------------------------------------------------------------ grasp
     def grasp(
         self,
@@ -218,27 +277,36 @@ class HandlingPlanner:
         obstacles: np.ndarray,
         object_pose: np.ndarray,
         start: JointState,
+        facing_xy: np.ndarray | None = None,
     ) -> tuple[MotionPlan, Hold | None, GraspChoice | None]:
         """Plan ``grasp`` of object ``name`` seen as ``cloud`` (N,3) among ``obstacles`` (M,3) (task
         frame [m]), at 4x4 ``object_pose``, from ``start`` [rad]: the generator's candidates best
-        first, the first feasible chosen. Returns the motion (refused with :attr:`Outcome.NO_GRASP`
-        when no candidate can be planned), the hold it makes and the choice."""
+        first, the first feasible chosen. With ``facing_xy`` (2,) [m], the candidates whose approach
+        is most nearly perpendicular to the way from the object to that point come first: a
+        container held so pours towards it by a turn of the wrist (:func:`pour_direction`).
+        Returns the motion (refused with :attr:`Outcome.NO_GRASP` when no candidate can be
+        planned), the hold it makes and the choice."""
         action = f"grasp {name}"
-        generator: GraspGenerator = plugins.get("grasp_generator", grasp.generator)
+        generator = get_generator(grasp.generator)
+        settings = GraspSettings(approach=grasp.approach)
         arms = grasp.arms or ("right", "left")
         options: list[dict[Arm, GraspCandidate]] = []
         if grasp.bimanual:
-            request = GraspRequest(cloud=cloud, gripper=self.gripper("left"), obstacles=obstacles)
+            request = GraspRequest(
+                cloud=cloud, gripper=self.gripper("left"), obstacles=obstacles, settings=settings
+            )
             pairs: list[GraspPair] = generator.generate_pairs(request)
             options = [{"left": p.left, "right": p.right} for p in pairs]
         else:
             ranked: list[tuple[float, int, dict[Arm, GraspCandidate]]] = []
             for order, arm in enumerate(arms):
-                request = GraspRequest(cloud=cloud, gripper=self.gripper(arm), obstacles=obstacles)
+                request = GraspRequest(
+                    cloud=cloud, gripper=self.gripper(arm), obstacles=obstacles, settings=settings
+                )
                 for c in generator.generate(request):
                     # The arm on the candidate's side of the robot's middle plane first.
                     side = 0 if (c.tcp_pose[1, 3] >= 0.0) == (arm == "left") else 1
-                    ranked.append((side - c.score, order, {arm: c}))
+                    ranked.append((side + _facing(c, facing_xy) - c.score, order, {arm: c}))
             ranked.sort(key=lambda r: (r[0], r[1]))
             options = [r[2] for r in ranked]
         last = Verdict.failed(
@@ -246,11 +314,11 @@ class HandlingPlanner:
             f"the grasp generator '{grasp.generator}' found no grasp of {name}",
             Evidence(message=f"{len(options)} candidates"),
         )
+        top = float(np.max(cloud[:, 2]))
         for tried, option in enumerate(options[:MAX_TRIED], start=1):
-            legs = [
-                Leg({a: along_approach(c.tcp_pose, -PRE_GRASP_M) for a, c in option.items()}, "transit"),
-                Leg({a: c.tcp_pose for a, c in option.items()}),
-            ]
+            pre = {a: along_approach(c.tcp_pose, -PRE_GRASP_M) for a, c in option.items()}
+            above = {a: _raised_to(T, top + PRE_GRASP_M) for a, T in pre.items()}
+            legs = [Leg(above, "transit"), Leg(pre), Leg({a: c.tcp_pose for a, c in option.items()})]
             motion = self.planned(step, action, start, legs)
             if motion.feasible:
                 choice = GraspChoice(option, len(options), tried)
@@ -337,18 +405,30 @@ def place_legs(
     return [Leg(raised), Leg(over), Leg({a: translated(over[a], down) for a in hold.arms})]
 
 
-POUR_STEPS = 8
-"""Straight pieces a pour's tilt is split into, so that its TCP path follows the arc [-]."""
-LIP_BACK_SHARE = 0.3
+SIDE_APPROACH_MIN = 0.7
+"""A TCP whose approach axis has at least this horizontal component [-] (45 deg from vertical)
+holds its container from the side."""
+LIP_BACK_SHARE = 0.6
 """How far back from the receiving container's centre the pouring lip is put, as a share of that
-container's half width [-]: the stream leaves the lip moving forward."""
+container's half width [-]: the stream leaves the lip moving forward (in physics at about 1 m/s
+from a 15 cm pitcher), so it crosses the opening and is caught by the far inner wall."""
+POUR_TURN_SPEED_RAD_S = 0.3
+"""Wrist turn rate of a pour [rad/s]: slower than other turns, so that the stream starts gently."""
 
 
-def _about(pivot: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(axis * angle).as_matrix()
-    T[:3, 3] = pivot - T[:3, :3] @ pivot
-    return T
+def pour_direction(tcp: np.ndarray, container: Footprint, into: Footprint) -> np.ndarray:
+    """The horizontal unit direction (3,) a container held at TCP pose ``tcp`` pours towards by a
+    turn of the wrist: perpendicular to the approach axis, on the side facing ``into`` (for a hand
+    from above, whose turn does not tip it, straight towards ``into``)."""
+    towards = np.array([*(np.asarray(into.centre_xy) - container.centre_xy), 0.0])
+    approach = np.array([tcp[0, 2], tcp[1, 2], 0.0])
+    if float(np.linalg.norm(approach)) > SIDE_APPROACH_MIN:
+        d = np.cross(approach, [0.0, 0.0, 1.0])
+        d = d if float(d @ towards) >= 0.0 else -d
+    else:
+        d = towards
+    out: np.ndarray = d / max(float(np.linalg.norm(d)), 1e-9)
+    return out
 
 
 def pour_legs(
@@ -359,24 +439,44 @@ def pour_legs(
     angle_rad: float,
     hold_s: float,
     clearance_m: float,
-) -> list[Leg]:
-    """Raise the held container (now at ``container``) until its bottom clears ``into``'s top by
-    ``clearance_m``, carry its lip (the rim point facing ``into``) over ``into``'s opening, tilt it
-    by ``angle_rad`` about the lip, keep it there ``hold_s`` [s] and tilt it back (task frame [m])."""
-    towards = np.asarray(into.centre_xy) - container.centre_xy
-    d = np.array([*(towards / max(float(np.linalg.norm(towards)), 1e-9)), 0.0])
-    axis = np.cross([0.0, 0.0, 1.0], d)
-    up = np.array([0.0, 0.0, max(into.top_z + clearance_m - container.bottom_z, 0.0)])
-    lip = np.array([*container.centre_xy, container.top_z]) + container.half_width * d + up
-    lip_goal = np.array([*(into.centre_xy - LIP_BACK_SHARE * into.half_width * d[:2]), lip[2]])
-    raised = _moved(tcp, hold, up)
-    over = {a: translated(raised[a], lip_goal - lip) for a in hold.arms}
-    legs = [Leg(raised), Leg(over)]
-    tilts = [
-        {a: _about(lip_goal, axis, angle_rad * k / POUR_STEPS) @ over[a] for a in hold.arms}
-        for k in range(1, POUR_STEPS + 1)
+    room_rad: tuple[float, float],
+) -> list[Leg] | None:
+    """Pour the held container (now at ``container``) into ``into`` by a turn of the wrist: the
+    holding arm's last joint turns the hand by ``angle_rad`` about its approach axis (for a
+    container held from the side, a horizontal axis). It tips towards :func:`pour_direction`, or
+    the opposite way when the joint has no room for that turn (``room_rad``: how far it may turn
+    up and down from where it is [rad]), with the container on the other side of ``into``. The
+    container is first raised until its bottom clears ``into``'s top by ``clearance_m`` and carried
+    to where the turn brings its lip (the rim point on the side it tips to) over ``into``'s
+    opening, ``clearance_m`` above its rim; after ``hold_s`` [s] it turns back the same way (task
+    frame [m]). ``None`` when the joint has room for neither turn."""
+    arm = hold.arms[0]
+    T = tcp[arm]
+    approach = T[:3, 2]
+    for d in (pour_direction(T, container, into), -pour_direction(T, container, into)):
+        tip = float(np.sign(approach @ np.cross([0.0, 0.0, 1.0], d)) or 1.0)
+        turn = tip * angle_rad
+        if (room_rad[0] if turn > 0.0 else room_rad[1]) >= angle_rad:
+            break
+    else:
+        return None
+    lip = np.array([*container.centre_xy, container.top_z]) + container.half_width * d
+    lip_after = Rotation.from_rotvec(approach * turn).apply(lip - T[:3, 3])
+    lip_goal = np.array(
+        [*(into.centre_xy - LIP_BACK_SHARE * into.half_width * d[:2]), into.top_z + clearance_m]
+    )
+    goal = lip_goal - lip_after
+    carry = max(goal[2], T[2, 3] + into.top_z + clearance_m - container.bottom_z)
+    raised = translated(T, np.array([0.0, 0.0, carry - T[2, 3]]))
+    over = translated(raised, np.array([goal[0] - T[0, 3], goal[1] - T[1, 3], 0.0]))
+    at = translated(over, np.array([0.0, 0.0, goal[2] - carry]))
+    tipped = np.array(at)
+    tipped[:3, :3] = Rotation.from_rotvec(approach * turn).as_matrix() @ at[:3, :3]
+    return [
+        Leg({arm: raised}),
+        Leg({arm: over}),
+        Leg({arm: at}),
+        Leg({arm: tipped}, "turn", turn_rad=turn),
+        Leg({arm: tipped}, "hold", hold_s),
+        Leg({arm: at}, "retrace", back_to=3),
     ]
-    legs.extend(Leg(t) for t in tilts)
-    legs.append(Leg(tilts[-1], "hold", hold_s))
-    legs.extend(Leg(t) for t in [*tilts[-2::-1], over])
-    return legs

@@ -292,7 +292,12 @@ class Predictor:
             name = _named(step, args.object, names)
             others = [self.surface(o) for o in self.poses if o != name and o not in self.holds]
             obstacles = np.concatenate(others) if others else np.empty((0, 3))
-            motion, hold, _ = h.grasp(step, args, name, self.view(name), obstacles, self.poses[name], q)
+            facing = (
+                None if args.facing is None else self.footprint(_named(step, args.facing, names)).centre_xy
+            )
+            motion, hold, _ = h.grasp(
+                step, args, name, self.view(name), obstacles, self.poses[name], q, facing
+            )
             self.holds[name] = hold
             self.states[name] = None
             return motion
@@ -321,9 +326,13 @@ class Predictor:
             legs = place_legs(tcp, hold, held, target_xy, top + args.clearance_m, floor)
         else:
             into = self.footprint(_named(step, args.into, names))
-            legs = pour_legs(
-                tcp, hold, self.footprint(name), into, args.angle_rad, args.hold_s, args.clearance_m
+            room = h.wrist_room(hold.arms[0], q)
+            poured = pour_legs(
+                tcp, hold, self.footprint(name), into, args.angle_rad, args.hold_s, args.clearance_m, room
             )
+            if poured is None:
+                return MotionPlan.refused(step, action, h.no_room(args.angle_rad, hold.arms[0]))
+            legs = poured
         motion = h.planned(step, action, q, legs)
         if motion.trajectory is not None and not isinstance(args, Release):
             self.poses[name] = hold.object_pose(h.tcps(motion.end(q)))

@@ -16,24 +16,26 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from binomap_core.grasping import DEFAULT_GENERATOR, Approach
 from binomap_core.models import ARMS, Arm
 from binomap_core.runtime.compose.keys import StepKeys
 from binomap_core.runtime.compose.resolve import StepContext
 from binomap_core.runtime.compose.step_type import StepType
 from binomap_core.runtime.compose.task import ObjectRef, Resolved
 
-DEFAULT_GENERATOR = "antipodal"
-"""The grasp generator a ``grasp`` step uses unless it names another: the built-in antipodal
-sampler, which needs no learned model."""
-
 
 class GraspKeys(StepKeys):
     """``grasp: OBJECT``: close ``arms`` on the object at grasps from ``generator``. ``auto`` takes
     the arm whose best grasp can be planned first (right before left); ``both`` grasps with a pair,
-    each arm on an opposite wall or rim. The jaws squeeze with ``force_n`` each."""
+    each arm on an opposite wall or rim. ``approach`` is ``down`` (from above, a rim pinched) or
+    ``side`` (horizontal, round the body: the grasp to pour from); ``facing`` names the object a
+    side grasp should pour towards, so that the hand holds the container with its approach across
+    the way to it. The jaws squeeze with ``force_n`` each."""
 
     grasp: str = Field(min_length=1)
     arms: Literal["auto", "left", "right", "both"] = "auto"
+    approach: Approach = "down"
+    facing: str | None = Field(default=None, min_length=1)
     generator: str = DEFAULT_GENERATOR
     force_n: float = Field(default=30.0, gt=0.0, le=100.0)
 
@@ -41,12 +43,15 @@ class GraspKeys(StepKeys):
 @dataclass(frozen=True)
 class Grasp:
     """A resolved ``grasp``: the ``object``, the arms asked for (``arms`` empty: either, whichever
-    plans first; both: a bimanual pair), the generator's name and the jaw force [N]."""
+    plans first; both: a bimanual pair), the generator's name, the jaw force [N], the approach and
+    the object the hand should face across (``None``: any)."""
 
     object: ObjectRef
     arms: tuple[Arm, ...]
     generator: str
     force_n: float
+    approach: Approach = "down"
+    facing: ObjectRef | None = None
 
     @property
     def bimanual(self) -> bool:
@@ -65,7 +70,8 @@ class GraspStep(StepType[GraspKeys]):
         target = ctx.object("grasp", keys.grasp)
         ctx.lookup(ctx.catalog.grasp_generators, keys.generator, "generator", "grasp generator")
         arms: tuple[Arm, ...] = {"auto": (), "both": ARMS}.get(keys.arms, (keys.arms,))  # type: ignore[arg-type]
-        return Resolved(Grasp(target, arms, keys.generator, keys.force_n))
+        facing = None if keys.facing is None else ctx.object("facing", keys.facing)
+        return Resolved(Grasp(target, arms, keys.generator, keys.force_n, keys.approach, facing))
 
 
 class LiftKeys(StepKeys):
@@ -176,7 +182,7 @@ class PourKeys(StepKeys):
     into: str = Field(min_length=1)
     angle_deg: float = Field(default=115.0, gt=0.0, le=170.0)
     hold_s: float = Field(default=2.0, ge=0.0, le=30.0)
-    clearance_m: float = Field(default=0.02, ge=0.0, le=0.2)
+    clearance_m: float = Field(default=0.025, ge=0.0, le=0.2)
 
 
 @dataclass(frozen=True)
