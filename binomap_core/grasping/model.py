@@ -78,11 +78,13 @@ class GripperGeometry:
         """The geometry of an arm's gripper: the widest gap of ``gripper.widths_m`` (the jaw links'
         collision shapes fully open), the finger width from ``finger_half_extents_m`` (twice its x
         half extent) and each finger's thickness from its y half extent (half the closed pair, whose
-        gap is about zero); 0.02 m where the arm declares no such box. The pad length is :data:`FINGER_DEPTH_M`, or ``palm_above_tcp_m`` when
-        the arm declares a lower one (the built-in arms declare no finger length: their contact
-        box's z half extent is 0). The hand body is :data:`PALM_HALF_EXTENTS_M`."""
+        gap is about zero); 0.02 m where the arm declares no such box. The pad length is the gripper's ``pad_length_m``; where it
+        declares none, :data:`FINGER_DEPTH_M`, or ``palm_above_tcp_m`` when the arm declares a lower
+        one. The hand body is :data:`PALM_HALF_EXTENTS_M`."""
         half = arm.finger_half_extents_m
         depth = FINGER_DEPTH_M if arm.palm_above_tcp_m is None else min(FINGER_DEPTH_M, arm.palm_above_tcp_m)
+        if arm.gripper.pad_length_m is not None:
+            depth = arm.gripper.pad_length_m
         return cls(
             max_opening_m=float(arm.gripper.widths_m[-1]),
             finger_depth_m=depth,

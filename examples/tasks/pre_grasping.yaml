@@ -1,6 +1,6 @@
 # The paper's pre-grasping application: a face-down basket cannot be grasped, so the learned
 # wrapping primitive turns it face up first; then both arms grasp it, each pinching the rim of the
-# wall on its own side, lift it 10 cm and hold it there for 2 s.
+# wall on its own side (its rim bead), lift it 10 cm and hold it there for 2 s.
 kind: task
 schema_version: 1
 name: pre-grasping
@@ -14,6 +14,7 @@ steps:
       - {predicate: upright, object: basket}
   - grasp: basket
     arms: both
+    force_n: 8    # the basket's thin walls give about 1 mm per N: a 30 N squeeze sinks through them
     retry: 1
   - lift: basket
     height_m: 0.10
