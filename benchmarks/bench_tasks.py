@@ -12,6 +12,15 @@ Cases (``examples/tasks/``, on dual_panda unless ``--robot`` says otherwise):
   cup upright, knock it over with the rod (by contact), and put it right again. The knock counts
   when the check after it fails (the cup no longer upright); the run is recovered when the task
   then succeeds. Without recovery the fallback poke never runs, so a knock is a failure.
+- ``pre_grasping``, ``rearrangement``, ``error_recovery``: the paper's three applications
+  (``examples/tasks/``), each over N seeded scenes with recovery, with ``--no-recovery`` and with
+  one ``disturb`` injected (``--variants``). Success is judged from the physics state at the end,
+  not from the task's own steps: pre-grasping, the basket upright, held by both grippers and at
+  least 8 cm above where it started; rearrangement, every bowl upright and each resting in the
+  one below (the base bowl on the large one, the small one on the base one); error recovery, the
+  mug upright with at least 70 % of the water spheres inside it. The disturbed variant knocks the
+  object of a seeded ``skill`` or ``grasp`` step with the rod (a seeded heading, 3 cm past its
+  centre at 0.2 m/s, 4 cm above the table) just before that step, with recovery on.
 - ``dry-run``: each example's ``binomap run TASK --dry-run``, one new process each, timed from its
   start to its exit as a user waits for it (imports, the World, the plan), three times; and the
   planning alone (``plan()``'s own clock, as the dry-run's table prints it).
@@ -37,9 +46,12 @@ import subprocess
 import sys
 import time
 from collections import Counter
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_core import plugins
@@ -47,18 +59,35 @@ from binomap_core.io import write_json, write_text
 from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.compose import Task, load_task
 from binomap_core.runtime.compose.closed_loop import run
+from binomap_core.runtime.compose.keys import Recovery
 from binomap_core.runtime.compose.learning import learn_missing
 from binomap_core.runtime.compose.placement import placed_anew
 from binomap_core.runtime.compose.planning import plan
+from binomap_core.runtime.compose.predicates import PredicateArgs
 from binomap_core.runtime.compose.record import Record, in_event_order
+from binomap_core.runtime.compose.steps.disturb import Disturbance, DisturbKeys
+from binomap_core.runtime.compose.steps.handling import Grasp
+from binomap_core.runtime.compose.steps.skill import SkillRun
+from binomap_core.runtime.compose.task import Step
 from binomap_core.runtime.evaluate.executors import LocalExecutor
 from binomap_core.runtime.evaluate.store import RunStore
 from binomap_core.runtime.execution.runner import RolloutRunner
-from binomap_core.runtime.world import WorldLayout
+from binomap_core.runtime.world import World, WorldLayout
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples" / "tasks"
-CASES = {"cup": EXAMPLES / "poke_cup.yaml", "bowls": EXAMPLES / "flip_three_bowls.yaml"}
+CASES = {
+    "cup": EXAMPLES / "poke_cup.yaml",
+    "bowls": EXAMPLES / "flip_three_bowls.yaml",
+    "pre_grasping": EXAMPLES / "pre_grasping.yaml",
+    "rearrangement": EXAMPLES / "rearrangement.yaml",
+    "error_recovery": EXAMPLES / "error_recovery.yaml",
+}
+APPLICATIONS = ("pre_grasping", "rearrangement", "error_recovery")
+"""The cases judged by :data:`CRITERIA` from the physics state at the end."""
+LIFT_TARGET_M = 0.08
+"""Pre-grasping: how far above its start the basket must be held [m]."""
+VARIANTS = ("recovery", "no-recovery", "disturbed")
 DRY_RUN_EXAMPLES = ("flip_two_bowls.yaml", "flip_three_bowls.yaml", "poke_cup.yaml")
 DEFAULT_OUT = ROOT / "benchmarks" / "results" / "tasks"
 MAX_DRAWS = 10
@@ -70,16 +99,90 @@ DRY_RUN_REPEATS = 3
 
 @dataclass(frozen=True)
 class TaskTrial:
-    """One seeded scene of one case, run with or without the recovery ladder."""
+    """One seeded scene of one case, run with or without the recovery ladder, or disturbed."""
 
     case: str
     robot: str
     seed: int
     recovery: bool
+    disturbed: bool = False
+
+    @property
+    def variant(self) -> str:
+        return "disturbed" if self.disturbed else "recovery" if self.recovery else "no-recovery"
 
     @property
     def key(self) -> str:
-        return f"{self.case}/{self.robot}/{self.seed}/{'recovery' if self.recovery else 'no-recovery'}"
+        return f"{self.case}/{self.robot}/{self.seed}/{self.variant}"
+
+
+def _judge(world: World, name: str, predicate: str, other: str | None = None) -> bool:
+    return bool(
+        plugins.get("composer_predicate", predicate).judge(world.state(), PredicateArgs(name, other)).success
+    )
+
+
+def _lifted_by_both(world: World, record: Record) -> dict[str, bool]:
+    status = world.status("basket")
+    start = record.initial_poses["basket"].position[2]
+    rise = float(world.pose("basket")[2, 3]) - start  # both in the robot's world frame [m]
+    return {
+        "upright": _judge(world, "basket", "upright"),
+        "held_by_both": status.held and set(status.touching_arms) == {"left", "right"},
+        "raised_8cm": rise >= LIFT_TARGET_M,
+    }
+
+
+def _stacked(world: World, record: Record) -> dict[str, bool]:
+    return {
+        "upright": all(_judge(world, n, "upright") for n in ("bowl_large", "bowl_base", "bowl_small")),
+        "base_in_large": _judge(world, "bowl_base", "on_top", "bowl_large"),
+        "small_in_base": _judge(world, "bowl_small", "on_top", "bowl_base"),
+    }
+
+
+def _poured(world: World, record: Record) -> dict[str, bool]:
+    return {
+        "mug_upright": _judge(world, "mug", "upright"),
+        "contains": _judge(world, "mug", "contains", "pitcher"),
+    }
+
+
+CRITERIA: dict[str, Callable[[World, Record], dict[str, bool]]] = {
+    "pre_grasping": _lifted_by_both,
+    "rearrangement": _stacked,
+    "error_recovery": _poured,
+}
+"""The applications' success, judged from the physics state at the end of a run."""
+
+
+def with_disturbance(task: Task, seed: int) -> tuple[Task, dict[str, Any]]:
+    """``task`` with a rod's knock before one of its top-level ``skill`` or ``grasp`` steps, on
+    that step's object, all drawn from ``seed``: the step, the heading."""
+    rng = np.random.default_rng(seed)
+    options = [i for i, s in enumerate(task.steps) if isinstance(s.args, SkillRun | Grasp)]
+    index = int(rng.choice(options))
+    target = task.steps[index]
+    ref = target.args.object
+    heading = float(rng.uniform(-180.0, 180.0))
+    keys = DisturbKeys.model_validate({"disturb": ref.text, "heading_deg": heading, "travel_m": 0.03})
+    knock = Step(
+        id="injected_disturb",
+        type="disturb",
+        keys=keys,
+        args=Disturbance(ref, float(np.radians(heading)), keys.height_m, keys.speed_m_s, keys.travel_m),
+        location=target.location,
+        pre=(),
+        post=(),
+        retry=0,
+        recovery=Recovery.NONE,
+        fallback=(),
+        on_failure=(),
+        children=(),
+        binds=(),
+    )
+    steps = (*task.steps[:index], knock, *task.steps[index:])
+    return replace(task, steps=steps), {"before": target.id, "object": ref.text, "heading_deg": heading}
 
 
 def _reachable(task: Task, seed: int, runner: RolloutRunner) -> tuple[Task, int, int]:
@@ -122,13 +225,24 @@ def run_trial(trial: TaskTrial) -> tuple[TaskTrial, dict[str, Any], float]:
     tic = time.perf_counter()
     task = load_task(CASES[trial.case], robot=trial.robot)
     runner = RolloutRunner(plugins.get("robot", trial.robot))
+    injected: dict[str, Any] | None = None
+    criteria: dict[str, bool] | None = None
     try:
         placed, placement_seed, rejected = _reachable(task, trial.seed, runner)
         world = runner.world(WorldLayout.from_scene(placed.scene), placement_seed)
-        record = run(placed, world, runner, recovery=trial.recovery)
+        running = placed
+        if trial.disturbed:
+            running, injected = with_disturbance(placed, trial.seed)
+        record = run(running, world, runner, recovery=trial.recovery)
+        if trial.case in CRITERIA:
+            world.settle(1.0, 3.0)
+            criteria = CRITERIA[trial.case](world, record)
     finally:
         runner.close()
     flags = "" if trial.recovery else " --no-recovery"
+    summary = _summary(record)
+    if criteria is not None:
+        summary.update(task_success=summary["success"], criteria=criteria, success=all(criteria.values()))
     out = {
         "key": trial.key,
         "case": trial.case,
@@ -143,7 +257,9 @@ def run_trial(trial: TaskTrial) -> tuple[TaskTrial, dict[str, Any], float]:
         },
         "command": f"binomap run {CASES[trial.case].relative_to(ROOT)} --robot {trial.robot} "
         f"--seed {placement_seed}{flags}",
-        **_summary(record),
+        "variant": trial.variant,
+        "injected": injected,
+        **summary,
     }
     return trial, out, time.perf_counter() - tic
 
@@ -154,6 +270,11 @@ def _knocked(record: dict[str, Any]) -> bool:
         if step["step"] == "upright_again":
             return bool(step["attempts"]) and (step["outcome"] != "success" or step["recovery"] is not None)
     return False
+
+
+def _variant(record: dict[str, Any]) -> str:
+    """The variant of a record written before variants were recorded."""
+    return "recovery" if record["recovery"] else "no-recovery"
 
 
 def _rate(hits: int, n: int) -> str:
@@ -167,12 +288,16 @@ def tables(records: list[dict[str, Any]], dry: dict[str, Any] | None) -> tuple[s
     for case in CASES:
         for robot in sorted({r["robot"] for r in records if r["case"] == case}):
             mine = [r for r in records if r["case"] == case and r["robot"] == robot]
-            for recovery in (True, False):
-                rows = [r for r in mine if r["recovery"] is recovery]
+            for variant in VARIANTS:
+                rows = [r for r in mine if r.get("variant", _variant(r)) == variant]
                 if not rows:
                     continue
                 ok = sum(r["success"] for r in rows)
-                label = "recovery on" if recovery else "--no-recovery"
+                label = {
+                    "recovery": "recovery on",
+                    "no-recovery": "--no-recovery",
+                    "disturbed": "disturbed, recovery on",
+                }[variant]
                 entry: dict[str, Any] = {"runs": len(rows), "successes": ok}
                 failures = Counter(
                     f"{r['failed_step']['step']} {r['failed_step']['outcome']}"
@@ -187,6 +312,11 @@ def tables(records: list[dict[str, Any]], dry: dict[str, Any] | None) -> tuple[s
                     recovered = sum(r["success"] for r in knocked)
                     entry.update(knocked_over=len(knocked), recovered=recovered)
                     text += f"; knocked over {len(knocked)}, recovered {_rate(recovered, len(knocked))}"
+                if case in CRITERIA:
+                    unmet = Counter(k for r in rows for k, v in r["criteria"].items() if not v)
+                    entry["unmet"] = dict(sorted(unmet.items()))
+                    if unmet:
+                        text += "; unmet: " + ", ".join(f"{k} x{n}" for k, n in sorted(unmet.items()))
                 if failures:
                     text += " (failed: " + ", ".join(f"{k} x{n}" for k, n in sorted(failures.items())) + ")"
                 summary[f"{case}/{robot}/{label}"] = entry
@@ -225,6 +355,9 @@ def main() -> int:
     parser.add_argument("--robot", default="dual_panda")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--only", default="cup,bowls,dry-run", help="comma-separated cases")
+    parser.add_argument(
+        "--variants", default="recovery,no-recovery", help=f"comma-separated, of {', '.join(VARIANTS)}"
+    )
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     parser.add_argument("--force", action="store_true", help="start over instead of resuming")
     args = parser.parse_args()
@@ -238,12 +371,15 @@ def main() -> int:
             learn_missing(missing, lambda text: print(f"bench_tasks: {text}", file=sys.stderr))
     arguments = {"scenes": args.scenes, "seed_base": args.seed_base, "max_draws": MAX_DRAWS}
     store = RunStore(args.out, arguments, environment.describe(), force=args.force)
+    variants = [v for v in args.variants.split(",") if v]
+    if any(v not in VARIANTS for v in variants):
+        parser.error(f"unknown variant(s) in {variants}: choose from {list(VARIANTS)}")
     trials = [
-        TaskTrial(case, args.robot, args.seed_base + i, recovery)
+        TaskTrial(case, args.robot, args.seed_base + i, variant != "no-recovery", variant == "disturbed")
         for case in only
         if case in CASES
         for i in range(args.scenes)
-        for recovery in (True, False)
+        for variant in variants
     ]
     todo = [t for t in trials if t.key not in store.records]
     print(f"bench_tasks: {len(todo)} of {len(trials)} runs to do", file=sys.stderr)

@@ -407,7 +407,7 @@ class _Executor:
 
     def grasp(self, step: Step, grasp: Grasp, name: str, names: Names) -> _Tried:
         """Perceive the object and its neighbours, choose and plan a grasp, open the jaws, approach,
-        close them by force and judge: every grasping arm's jaws stopped on the object."""
+        close them by force and judge: both jaws of every grasping arm touch the object."""
         cloud = self.seen(name)
         others = []
         for other in self.world.names:
@@ -436,8 +436,7 @@ class _Executor:
         except UnsafeTrajectory as exc:
             return _Tried(refusal_verdict(exc), motion)
         jaws = {arm: self.world.close_gripper(arm, 0.0, grasp.force_n) for arm in hold.arms}
-        touching = self.world.status(name).touching_arms
-        missed = [a for a in hold.arms if not jaws[a].blocked or a not in touching]
+        missed = [a for a in hold.arms if not self.world.jaws_on(name, a)]
         evidence = choice.evidence()
         if missed:
             for arm in hold.arms:

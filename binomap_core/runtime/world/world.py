@@ -194,6 +194,22 @@ class World:
         ignore = {*own.companion_ids, *(self.backend.robots[a] for a in arms)}
         return any(c[2] not in ignore for c in self.backend.client.getContactPoints(bodyA=own.body_id))
 
+    def jaws_on(self, name: str, arm: Arm) -> bool:
+        """Whether both of ``arm``'s jaw links touch object ``name`` in the last physics step (a
+        pinch; a thin compliant wall may let the jaws close to within a millimetre of each other).
+
+        Raises:
+            InputError: no such object.
+        """
+        jaws = self.backend.jaw_links(arm)
+        if jaws is None:
+            return False
+        points = self.backend.client.getContactPoints(
+            bodyA=self.backend.robots[arm], bodyB=self.spawned(name).body_id
+        )
+        touching = {c[3] for c in points}
+        return all(j in touching for j in jaws)
+
     def status(self, label: str) -> ObjectStatus:
         """What the world says about object or companion ``label`` now (held, lifted, resting on
         another body, released on the table).
