@@ -5,7 +5,7 @@ normal, with the approach axis perpendicular to the closing axis and as close to
 it can be. It places the TCP so that the pads' centre is at the sample's height, raised where the
 palm would otherwise come within half the width margin of the object's or the obstacles' points
 under the palm's footprint, or the hand within ``table_clearance_m`` of the table. The cloud points between the jaws
-(the closing region: ``finger_width_m`` along x, the pads' length along z) give the span: the
+(the closing region: ``finger_width_m`` along x, ``finger_depth_m`` along z) give the span: the
 run of points along the closing axis that holds the sample's nearest point, bounded by gaps an
 opened finger fits in. A candidate is kept when the span plus the width margin fits the opening,
 each pad meets enough points, both contact normals lie within the friction cone, no object or
@@ -266,7 +266,6 @@ def _evaluate(
     full-resolution cloud, within two voxels of the coarse face."""
     g, s = request.gripper, request.settings
     d, hx, v = g.finger_depth_m, 0.5 * g.finger_width_m, COLLISION_VOXEL_M
-    pad_z = g.pad_m
     palm = g.palm_box()
     local = _local(prep.collision, origins, rots)
     # A voxel's points lie within one voxel of its centroid along each axis: every region below is
@@ -275,7 +274,7 @@ def _evaluate(
     lx, ly, lz = local
     under = (np.abs(lx) <= palm[1, 0] + v) & (np.abs(ly) <= palm[1, 1] + 0.5 * g.max_opening_m + v)
     top = np.minimum(np.where(under, lz, np.inf).min(axis=1, initial=np.inf), 0.0) - v
-    depth = np.minimum(0.5 * pad_z, top + d - 0.5 * s.width_margin_m)
+    depth = np.minimum(0.5 * d, top + d - 0.5 * s.width_margin_m)
     lowest = _lowest(np.stack([*g.finger_boxes(g.max_opening_m), palm]), rots[:, 2, :])
     down = -rots[:, 2, 2]
     tilted = down > 1e-9
@@ -286,7 +285,7 @@ def _evaluate(
     # The closing region and the fingers beside it, as far as the widest opening can shift them.
     slab = (
         (np.abs(lx) <= hx + v)
-        & (qz >= -pad_z - v)
+        & (qz >= -d - v)
         & (qz <= v)
         & (np.abs(ly) <= 1.5 * g.max_opening_m + g.finger_thickness_m + v)
     )
@@ -305,7 +304,7 @@ def _evaluate(
             continue
         if not _clear(ys, own, 0.5 * (lo + hi), opening, g.finger_thickness_m, v):
             continue
-        z_lo, z_hi = depth[i] - pad_z, depth[i]
+        z_lo, z_hi = depth[i] - d, depth[i]
         pads = []
         for face, sign in ((hi, 1.0), (lo, -1.0)):
             box = np.array([[-hx, face - 2.0 * v, z_lo], [hx, face + 2.0 * v, z_hi]])

@@ -48,10 +48,8 @@ class GripperGeometry:
 
     Fields:
         max_opening_m: widest jaw gap [m].
-        finger_depth_m: finger length along the approach axis, measured up from the TCP, which sits
-            at the fingertips' centre, to where the hand body starts [m].
-        pad_length_m: length of the fingers' gripping faces up from the TCP [m]: the closing region
-            spans z in [-pad_length_m, 0] (``None``: the whole ``finger_depth_m``).
+        finger_depth_m: pad length along the approach axis, measured up from the TCP, which sits at
+            the fingertips' centre [m]; the closing region spans z in [-finger_depth_m, 0].
         finger_width_m: pad extent along TCP x [m].
         finger_thickness_m: each finger's thickness along the closing axis y [m].
         palm_half_extents_m: (3,) half extents of the hand body box, which starts finger_depth_m
@@ -63,7 +61,6 @@ class GripperGeometry:
     finger_width_m: float
     finger_thickness_m: float
     palm_half_extents_m: np.ndarray
-    pad_length_m: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("max_opening_m", "finger_depth_m", "finger_width_m", "finger_thickness_m"):
@@ -81,9 +78,9 @@ class GripperGeometry:
         """The geometry of an arm's gripper: the widest gap of ``gripper.widths_m`` (the jaw links'
         collision shapes fully open), the finger width from ``finger_half_extents_m`` (twice its x
         half extent) and each finger's thickness from its y half extent (half the closed pair, whose
-        gap is about zero); 0.02 m where the arm declares no such box. The finger length is :data:`FINGER_DEPTH_M`, or
-        ``palm_above_tcp_m`` when the arm declares a lower one; the pads' length is the gripper's
-        ``pad_length_m`` (the whole finger where it declares none). The hand body is :data:`PALM_HALF_EXTENTS_M`."""
+        gap is about zero); 0.02 m where the arm declares no such box. The pad length is :data:`FINGER_DEPTH_M`, or ``palm_above_tcp_m`` when
+        the arm declares a lower one (the built-in arms declare no finger length: their contact
+        box's z half extent is 0). The hand body is :data:`PALM_HALF_EXTENTS_M`."""
         half = arm.finger_half_extents_m
         depth = FINGER_DEPTH_M if arm.palm_above_tcp_m is None else min(FINGER_DEPTH_M, arm.palm_above_tcp_m)
         return cls(
@@ -92,14 +89,6 @@ class GripperGeometry:
             finger_width_m=float(2.0 * half[0]) if half[0] > 0.0 else 0.02,
             finger_thickness_m=float(half[1]) if half[1] > 0.0 else 0.02,
             palm_half_extents_m=np.array(PALM_HALF_EXTENTS_M),
-            pad_length_m=arm.gripper.pad_length_m,
-        )
-
-    @property
-    def pad_m(self) -> float:
-        """The gripping faces' length up from the TCP [m] (:attr:`pad_length_m`, at most the finger)."""
-        return (
-            self.finger_depth_m if self.pad_length_m is None else min(self.pad_length_m, self.finger_depth_m)
         )
 
     def finger_boxes(self, opening_m: float) -> np.ndarray:

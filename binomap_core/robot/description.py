@@ -50,9 +50,6 @@ class GripperSpec:
             revolute jaws the moment arm from the driving joint's axis to the grasp point, m].
         mimic: (follower, leader) joint pairs: the follower is held at the opening fraction its
             leader has reached (a linkage's passive joints); every other joint is driven.
-        pad_length_m: length along the approach axis of the jaws' flat, parallel gripping faces
-            [m], where a grasp must hold what it closes on (``None``: not declared; grasp
-            generators then assume their own default).
     """
 
     joint_names: tuple[str, ...]
@@ -63,7 +60,6 @@ class GripperSpec:
     jaw_links: tuple[str, str] | None = None
     effort_per_newton: float = 1.0
     mimic: tuple[tuple[str, str], ...] = ()
-    pad_length_m: float | None = None
 
     def __post_init__(self) -> None:
         k = len(self.joint_names)
@@ -88,8 +84,6 @@ class GripperSpec:
             raise ConfigError(
                 "gripper mimic pairs must name gripper joints, each follower once, no leader following"
             )
-        if self.pad_length_m is not None and not (np.isfinite(self.pad_length_m) and self.pad_length_m > 0.0):
-            raise ConfigError("gripper pad_length_m must be positive (or None)")
         span = dict(zip(self.joint_names, self.opened - self.closed, strict=True))
         if any(span[lead] == 0.0 for _, lead in self.mimic):
             raise ConfigError("a gripper mimic leader must move between closed and opened")

@@ -33,11 +33,6 @@ BASE_ABOVE_TABLE_M = 0.10
 PANDA_TCP_M = 0.1034
 """Flange (panda_hand) to the fingertip centre of the closed fingers [m]."""
 FINGER_HALF_EXTENTS_M = (0.010, 0.021, 0.0)
-PAD_LENGTH_M = 0.015
-"""Length of the fingers' flat gripping faces [m]: with the jaws 4 cm apart, rays across them find
-the inner faces parallel (within 0.2 mm) from the fingertips, 10 mm below the TCP, to 5 mm above
-it; further up they splay out (1 mm per side at 15 mm above the TCP, 2.3 mm at 40 mm), so a thin
-wall held there is not squeezed."""
 """Half extents of the closed fingers' contact box along TCP x, y, z [m], measured by ray casts
 against the closed fingers in PyBullet (near the tip)."""
 PALM_ABOVE_TCP_M = 0.05
@@ -76,7 +71,6 @@ def panda_arm() -> ArmSpec:
             max_opening_m=0.08,
             widths_m=np.array(JAW_WIDTHS_M),
             jaw_links=("panda_leftfinger", "panda_rightfinger"),
-            pad_length_m=PAD_LENGTH_M,
         ),
         finger_half_extents_m=np.array(FINGER_HALF_EXTENTS_M),
         palm_above_tcp_m=PALM_ABOVE_TCP_M,

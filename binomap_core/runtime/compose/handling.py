@@ -55,6 +55,10 @@ TURN_STEP_RAD = 0.05
 """Angle between the waypoints of a turn [rad]."""
 TRANSIT_SPEED_SHARE = 0.5
 """Share of the joints' velocity limits a transit's waypoint times assume [-]."""
+BODY_SHARE = 0.5
+"""A side grasp holds a container round its body: candidates spanning less than this share of the
+jaws' widest opening (a pinch of its wall, which a turn of the wrist would twist out) come after
+the others [-]."""
 MAX_TRIED = 40
 """Most grasp candidates (or pairs) planned before a grasp is refused [-]."""
 
@@ -306,7 +310,12 @@ class HandlingPlanner:
                 for c in generator.generate(request):
                     # The arm on the candidate's side of the robot's middle plane first.
                     side = 0 if (c.tcp_pose[1, 3] >= 0.0) == (arm == "left") else 1
-                    ranked.append((side + _facing(c, facing_xy) - c.score, order, {arm: c}))
+                    pinch = (
+                        1.0
+                        if grasp.approach == "side" and c.width_m < BODY_SHARE * request.gripper.max_opening_m
+                        else 0.0
+                    )
+                    ranked.append((side + pinch + _facing(c, facing_xy) - c.score, order, {arm: c}))
             ranked.sort(key=lambda r: (r[0], r[1]))
             options = [r[2] for r in ranked]
         last = Verdict.failed(

@@ -28,7 +28,7 @@ class GraspKeys(StepKeys):
     """``grasp: OBJECT``: close ``arms`` on the object at grasps from ``generator``. ``auto`` takes
     the arm whose best grasp can be planned first (right before left); ``both`` grasps with a pair,
     each arm on an opposite wall or rim. ``approach`` is ``down`` (from above, a rim pinched) or
-    ``side`` (horizontal, round the body: the grasp to pour from); ``facing`` names the object a
+    ``side`` (horizontal, round the body: the grasp to pour from; wall pinches come last); ``facing`` names the object a
     side grasp should pour towards, so that the hand holds the container with its approach across
     the way to it. The jaws squeeze with ``force_n`` each."""
 

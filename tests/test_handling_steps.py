@@ -1,0 +1,183 @@
+"""The grasping steps: their order checked at load, the dry-run's plan and its refusal of an object
+no grasp reaches, a real friction grasp, lift, placing and release in physics, and the geometry of
+a pour."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from binomap_core import plugins
+from binomap_core.errors import InputError
+from binomap_core.models import Pose
+from binomap_core.objects import get_category
+from binomap_core.objects.surface import surface_points
+from binomap_core.runtime.cli.main import main
+from binomap_core.runtime.compose import load_task
+from binomap_core.runtime.compose.closed_loop import run
+from binomap_core.runtime.compose.handling import Footprint, Hold, pour_direction, pour_legs
+from binomap_core.runtime.compose.planning import plan
+from binomap_core.runtime.execution.runner import RolloutRunner
+from binomap_core.runtime.world import WorldLayout
+
+SCENE = """kind: scene
+schema_version: 1
+name: handling
+robot: dual_panda
+objects:
+  - {name: small, category: bowl, size: small, state: upright, position_xy_m: [0.45, -0.05]}
+  - {name: large, category: bowl, size: large, state: upright, position_xy_m: [0.62, 0.05]}
+  - {name: cup, category: cup, size: base, state: upright, position_xy_m: [0.40, 0.28]}
+placement_region: {x_min_m: 0.5, x_max_m: 0.6, y_min_m: -0.05, y_max_m: 0.05}
+physics: {solver_iterations: 150}
+"""
+HEAD = "kind: task\nschema_version: 1\nname: handling\nscene: scene.yaml\nsteps:\n"
+
+
+def _task(folder: Path, steps: str, name: str = "task.yaml") -> Path:
+    (folder / "scene.yaml").write_text(SCENE)
+    path = folder / name
+    path.write_text(HEAD + steps)
+    return path
+
+
+def _refused(capsys: pytest.CaptureFixture[str], path: Path, line: int, *words: str) -> None:
+    """Loading ``path`` raises one error at ``line`` holding ``words``; ``binomap validate`` prints it
+    in one line and exits 2."""
+    with pytest.raises(InputError) as info:
+        load_task(path)
+    text = str(info.value)
+    assert f"{path}:{line}:" in text, text
+    for word in words:
+        assert word in text, text
+    assert main(["validate", str(path)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in lines[0] and words[0] in lines[0]
+
+
+def test_a_pour_without_a_held_container_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _task(tmp_path, "  - move: home\n  - pour: small\n    into: large\n")
+    _refused(capsys, path, 7, "needs a held container", "steps[1]")
+
+
+def test_lifting_what_was_released_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = _task(tmp_path, "  - grasp: small\n  - release: small\n  - lift: small\n")
+    _refused(capsys, path, 8, "'lift' needs a held object", "no grasp step before it holds 'small'")
+
+
+def test_an_occupied_place_target_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    on_object = "  - grasp: small\n  - place: small\n    onto: large\n  - release: small\n"
+    path = _task(tmp_path, on_object + "  - grasp: cup\n  - place: cup\n    onto: large\n")
+    _refused(capsys, path, 11, "the place target 'large' is occupied: 'small' was placed on it")
+    path = _task(tmp_path, "  - grasp: small\n  - place: small\n    at_xy_m: [0.62, 0.05]\n")
+    _refused(capsys, path, 7, "is occupied by 'large'")
+    ok = _task(tmp_path, "  - grasp: small\n  - place: small\n    at_xy_m: [0.45, 0.15]\n", "ok.yaml")
+    assert load_task(ok).steps[1].type == "place"
+
+
+def test_a_place_names_one_target_and_a_grasp_a_known_generator(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _task(tmp_path, "  - grasp: small\n  - place: small\n")
+    _refused(capsys, path, 7, "exactly one of 'onto'")
+    path = _task(tmp_path, "  - grasp: small\n    generator: antipodel\n")
+    _refused(capsys, path, 7, "antipodal")
+
+
+def test_the_dry_run_plans_a_grasp_and_refuses_an_unreachable_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = _task(
+        tmp_path, "  - grasp: small\n  - lift: small\n  - place: small\n    onto: large\n  - release: small\n"
+    )
+    task = load_task(path)
+    runner = RolloutRunner(plugins.get("robot", "dual_panda"))
+    try:
+        task_plan = plan(task, runner.world(WorldLayout.from_scene(task.scene)), runner)
+    finally:
+        runner.close()
+    assert [m.action for m in task_plan.motions] == [
+        "grasp small",
+        "lift small",
+        "place small",
+        "release small",
+    ]
+    assert task_plan.feasible, task_plan.table()
+    assert "candidate" in (task_plan.motions[0].verdict.evidence.message or "")
+    far = SCENE.replace("[0.45, -0.05]", "[0.93, -0.58]")
+    (tmp_path / "far").mkdir()
+    far_task = _task(tmp_path / "far", "  - grasp: small\n")
+    (tmp_path / "far" / "scene.yaml").write_text(far)
+    assert main(["run", str(far_task), "--dry-run"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "steps[0]" in lines[0] and "no grasp can reach it" in lines[0], lines
+
+
+@pytest.mark.slow
+def test_a_real_grasp_lifts_places_and_releases_a_bowl(tmp_path: Path) -> None:
+    """Friction alone carries the small bowl: it is held clear of the table after the lift, rests in
+    the large bowl after the placing, and no jaw touches it after the release."""
+    steps = (
+        "  - grasp: small\n  - lift: small\n    post:\n      - {predicate: lifted, object: small}\n"
+        "  - place: small\n    onto: large\n"
+        "  - release: small\n    post:\n      - {predicate: on_top, object: small, other: large}\n"
+    )
+    task = load_task(_task(tmp_path, steps))
+    runner = RolloutRunner(plugins.get("robot", "dual_panda"))
+    try:
+        world = runner.world(WorldLayout.from_scene(task.scene))
+        record = run(task, world, runner, recovery=False)
+        status = world.status("small")
+    finally:
+        runner.close()
+    assert record.success, [(s.step, s.verdict.reason) for s in record.steps]
+    assert [s.verdict.success for s in record.steps] == [True] * 4
+    assert status.touching_arms == () and "large" in status.supported_by
+
+
+def test_surface_points_cover_an_object() -> None:
+    bowl = get_category("bowl")
+    size = dict(bowl.resolve_size("base").size)
+    pose = bowl.spawn_pose_matrix(size, Pose.from_matrix(np.eye(4)), "upright")
+    cloud = surface_points(bowl.pieces(size), pose)
+    lower, upper = bowl.world_bounds(size, pose)
+    assert cloud.shape[1] == 3 and len(cloud) > 1000
+    assert np.all(cloud >= lower - 1e-9) and np.all(cloud <= upper + 1e-9)
+    assert np.allclose(cloud.min(axis=0), lower, atol=0.004) and np.allclose(
+        cloud.max(axis=0), upper, atol=0.004
+    )
+
+
+def _side_grasp(approach: tuple[float, float]) -> np.ndarray:
+    z = np.array([*approach, 0.0]) / np.linalg.norm(approach)
+    y = np.cross([0.0, 0.0, 1.0], z)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([np.cross(y, z), y, z])
+    T[:3, 3] = (0.0, 0.0, 0.12)
+    return T
+
+
+def test_a_pour_turns_the_wrist_the_way_it_has_room_for() -> None:
+    """A container held from the side tips across its approach axis towards the receiving one, by
+    a turn of the last joint; without room that way it tips the other way, from the other side."""
+    container = Footprint(np.zeros(2), 0.15, 0.0, 0.03)
+    into = Footprint(np.array([0.0, 0.2]), 0.1, 0.0, 0.04)
+    tcp = {"right": _side_grasp((1.0, 0.0)), "left": np.eye(4)}
+    assert np.allclose(pour_direction(tcp["right"], container, into), [0.0, 1.0, 0.0])
+    hold = Hold("pitcher", ("right",), {"right": np.eye(4)})
+    angle = np.radians(115.0)
+    legs = pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, (3.0, 3.0))
+    assert legs is not None
+    turn = next(leg for leg in legs if leg.kind == "turn")
+    assert abs(abs(turn.turn_rad) - angle) < 1e-12
+    tipped = turn.targets["right"]
+    up = tipped[:3, :3] @ tcp["right"][:3, :3].T @ np.array([0.0, 0.0, 1.0])
+    assert up[1] > 0.9  # the container's up axis now points at the receiving container
+    room = (0.5, 3.0) if turn.turn_rad > 0 else (3.0, 0.5)
+    other = pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, room)
+    assert other is not None and next(leg for leg in other if leg.kind == "turn").turn_rad == -turn.turn_rad
+    assert pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, (0.5, 0.5)) is None
