@@ -33,20 +33,17 @@ $(TEST_STAMP): pyproject.toml constraints.txt | $(PY) system-deps
 	$(PIP) install --quiet -c constraints.txt -e '.[test,dev,vlm]'
 	@touch $@ $(STAMP)
 
-# The main job, headless in PyBullet: a synthetic human demonstration of pushing a heavy basket,
-# learned into a primitive (stages 1-2 with the contact adjustment verified in simulation), then
-# that primitive and the pair's nominal motion each run on seeded placements, judged by physics.
+# The main job, headless in PyBullet: the paper's rearrangement application as a YAML task. Three
+# inverted bowls of different sizes are flipped upright by the learned pivoting primitive (learned
+# first from a synthetic demonstration if out/primitives/ has none, which takes minutes), then
+# grasped by friction at their rims and stacked, largest at the bottom, every step judged by
+# physics. It writes the JSONL record and an MP4 of the run.
 DEMO_OUT := out/demo
 demo: $(STAMP)
 	$(VENV)/bin/binomap doctor
-	$(VENV)/bin/binomap demo synth pushing --object heavy_basket --seed 0 --out $(DEMO_OUT)/push-demo --force
-	$(VENV)/bin/binomap learn $(DEMO_OUT)/push-demo --out $(DEMO_OUT)/pushing.json --force
-	$(VENV)/bin/binomap show $(DEMO_OUT)/pushing.json --out $(DEMO_OUT)/pushing.png --force
-	$(VENV)/bin/binomap bench --skill pushing --object heavy_basket --primitive $(DEMO_OUT)/pushing.json \
-		--trials 3 --seed 0 --out $(DEMO_OUT)/bench-learned.json --force
-	$(VENV)/bin/binomap nominal --skill pushing --object heavy_basket --trials 3 --seed 0 \
-		--out $(DEMO_OUT)/nominal.json --force
-	@echo "results in $(DEMO_OUT)/ (demo folder, primitive + report + plots, bench and nominal JSON)"
+	$(VENV)/bin/binomap run examples/tasks/rearrangement.yaml --record $(DEMO_OUT)/rearrangement.jsonl \
+		--video $(DEMO_OUT)/rearrangement.mp4 --force
+	@echo "results in $(DEMO_OUT)/ (rearrangement.jsonl: the record; rearrangement.mp4: the video)"
 
 test: $(TEST_STAMP)
 	$(VENV)/bin/python -m pytest -n 2 --maxschedchunk 1 -q --durations=15

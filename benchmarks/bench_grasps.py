@@ -13,10 +13,18 @@ Modes:
   second (``samples x axes_per_sample``, before the tilt limit) as a measure independent of how
   many pass.
 
-Records go to ``--out`` (``benchmarks/results/grasps``): ``speed.json`` (one row per instance and
-seed, the per-category summary, the arguments and the machine) and ``speed.md``.
+- ``--hold``: the share of chosen grasps that hold through a 10 cm lift. Each instance stands in a
+  World on the robot's table; the composer's ``grasp`` step perceives it (the robot in view),
+  chooses a grasp (either arm, from above) and closes the jaws by force, then its ``lift`` step
+  raises the hand 10 cm and holds it still for 1 s. The grasp holds when the arm alone carries the
+  object at the end, at least 9 cm above where it stood (1 cm of slip allowed). A grasp that could
+  not be chosen or closed on nothing counts as not holding.
 
-Run: ``.venv/bin/python benchmarks/bench_grasps.py --speed [--repeats 3] [--categories cup,mug,bottle,bowl]``.
+Records go to ``--out`` (``benchmarks/results/grasps``): ``MODE.json`` (one row per instance and
+seed, the per-category summary, the arguments and the machine) and ``MODE.md``.
+
+Run: ``.venv/bin/python benchmarks/bench_grasps.py --speed [--repeats 3] [--categories cup,mug,bottle,bowl]``
+and ``... --hold``.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -31,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_core import plugins
@@ -39,6 +49,10 @@ from binomap_core.io import write_json, write_text
 from binomap_core.objects import get_category
 from binomap_core.perception.scene import perceive_scene_object
 from binomap_core.runtime.benchmark import environment
+from binomap_core.runtime.compose import load_task
+from binomap_core.runtime.compose.closed_loop import run
+from binomap_core.runtime.execution.runner import RolloutRunner
+from binomap_core.runtime.world import WorldLayout
 from binomap_core.scenes.model import PlacementRegion, SceneFile, SceneObject, TableSpec
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -136,8 +150,82 @@ def speed_table(result: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+HOLD_TASK = """kind: task
+schema_version: 1
+name: hold
+scene: scene.yaml
+steps:
+  - grasp: {name}
+  - lift: {name}
+    height_m: 0.10
+    hold_s: 1.0
+"""
+HOLD_MIN_RISE_M = 0.09
+"""How far above its start a held object must be after the lift and the hold [m]."""
+
+
+def hold(instances: list[Instance], gripper: GripperGeometry, args: argparse.Namespace) -> dict[str, Any]:
+    """The ``--hold`` rows (one per instance, seed 0) and their per-category summary."""
+    rows = []
+    adapter = plugins.get("robot", args.robot)
+    for inst in instances:
+        with tempfile.TemporaryDirectory(prefix="binomap_hold_") as folder:
+            scene = instance_scene(inst.category, inst.size, args.robot)
+            (Path(folder) / "scene.yaml").write_text(yaml.safe_dump(scene.model_dump(mode="json")))
+            (Path(folder) / "task.yaml").write_text(HOLD_TASK.format(name=inst.category))
+            task = load_task(Path(folder) / "task.yaml")
+        runner = RolloutRunner(adapter)
+        try:
+            world = runner.world(WorldLayout.from_scene(task.scene))
+            start = float(world.pose(inst.category)[2, 3])
+            record = run(task, world, runner, recovery=False)
+            status = world.status(inst.category)
+            rise = float(world.pose(inst.category)[2, 3]) - start
+        finally:
+            runner.close()
+        grasp = record.steps[0]
+        held = bool(grasp.success and status.held and rise >= HOLD_MIN_RISE_M)
+        rows.append(
+            {
+                "category": inst.category,
+                "size": inst.size,
+                "grasped": grasp.success,
+                "grasp": grasp.verdict.evidence.message,
+                "reason": record.steps[-1].verdict.reason,
+                "rise_m": rise,
+                "held": held,
+            }
+        )
+        print(f"{inst.category}/{inst.size}: {'held' if held else 'NOT held'} ({record.steps[-1].verdict.reason})",
+              file=sys.stderr)  # fmt: skip
+    categories = list(dict.fromkeys(str(r["category"]) for r in rows))
+    summary = {c: _held([r for r in rows if r["category"] == c]) for c in categories}
+    summary["all"] = _held(rows)
+    return {"rows": rows, "summary": summary}
+
+
+def _held(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    return {
+        "grasps": len(rows),
+        "grasped": sum(r["grasped"] for r in rows),
+        "held": sum(r["held"] for r in rows),
+    }
+
+
+def hold_table(result: dict[str, Any]) -> str:
+    """The ``--hold`` summary as a Markdown table."""
+    lines = [
+        "| category | grasps | closed on the object | held through the 10 cm lift |",
+        "|---|---|---|---|",
+    ]
+    for name, s in result["summary"].items():
+        share = 100.0 * s["held"] / s["grasps"] if s["grasps"] else 0.0
+        lines.append(f"| {name} | {s['grasps']} | {s['grasped']} | {s['held']} ({share:.0f} %) |")
+    return "\n".join(lines) + "\n"
+
+
 MODES: dict[str, tuple[Callable[[list[Instance], GripperGeometry, argparse.Namespace], dict[str, Any]],
-                       Callable[[dict[str, Any]], str]]] = {"speed": (speed, speed_table)}  # fmt: skip
+                       Callable[[dict[str, Any]], str]]] = {"speed": (speed, speed_table), "hold": (hold, hold_table)}  # fmt: skip
 """Mode name -> (the rows and summary of the mode, their Markdown table)."""
 
 
