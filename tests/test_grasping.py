@@ -53,10 +53,10 @@ def _perceived(category: str, yaw_rad: float = 0.0) -> np.ndarray:
 
 @pytest.fixture(scope="session")
 def clouds() -> dict[str, np.ndarray]:
-    """Perceived clouds of the bowl, the cup, the basket and the box (base instances, upright; the
+    """Perceived clouds of the bowl, the cup, the basket, the pitcher and the box (base instances, upright; the
     box turned so that the cameras, in front, see both of its thin sides: 40 mm along y, 140 mm
     along x)."""
-    out = {name: _perceived(name) for name in ("bowl", "cup", "basket")}
+    out = {name: _perceived(name) for name in ("bowl", "cup", "basket", "pitcher")}
     return {**out, "box": _perceived("box", math.pi / 2)}
 
 
@@ -98,6 +98,21 @@ def test_a_cup_wall_gives_its_thickness(clouds: dict[str, np.ndarray]) -> None:
     assert len(straight) >= 5
     # 2.5 mm wall, plus the curved wall's sagitta over the 20 mm pad width (1.3 mm), plus noise
     assert all(0.0015 <= g.width_m <= 0.0055 for g in straight)
+
+
+def test_side_grasps_hold_a_pitcher_round_its_body(clouds: dict[str, np.ndarray]) -> None:
+    """With ``approach="side"`` every approach is horizontal and across the closing axis, and the
+    62 mm pitcher is held round its body by some (the grasp a wrist turn pours from); from above,
+    none approaches horizontally."""
+    settings = GraspSettings(samples=200, approach="side")
+    grasps = get_generator().generate(GraspRequest(clouds["pitcher"], GRIPPER, settings=settings))
+    assert len(grasps) >= 5
+    for g in grasps:
+        assert abs(float(g.approach[2])) < 1e-9 and abs(float(g.approach @ g.closing)) < 1e-9
+        assert g.width_m + settings.width_margin_m <= GRIPPER.max_opening_m + 1e-9
+    assert any(0.055 < g.width_m < 0.068 for g in grasps)
+    above = get_generator().generate(GraspRequest(clouds["pitcher"], GRIPPER, settings=QUICK))
+    assert above and all(_tilt_deg(g) <= QUICK.max_tilt_deg + 1e-6 for g in above)
 
 
 def test_no_grasp_closes_across_a_box_wider_than_the_opening(clouds: dict[str, np.ndarray]) -> None:
