@@ -20,6 +20,7 @@ steps:
         retry: 2
         post:
           - {predicate: upright, object: "{bowl}"}
+  - move: home
   - grasp: bowl_base
     retry: 1
   - lift: bowl_base

@@ -357,6 +357,10 @@ class HandlingPlanner:
 
 
 # ---------------------------------------------------------------------- the held object's motions
+TOP_BAND_M = 0.01
+"""Depth below a cloud's top of the points that give its centre [m]."""
+
+
 @dataclass(frozen=True)
 class Footprint:
     """Where an object is, as placing and pouring need it (task frame [m]): the centre of its
@@ -376,8 +380,14 @@ class Footprint:
 
     @classmethod
     def of_cloud(cls, cloud: np.ndarray) -> Footprint:
-        """The footprint of a perceived cloud (N,3) [m]."""
-        return cls.of_bounds(np.min(cloud, axis=0), np.max(cloud, axis=0))
+        """The footprint of a perceived cloud (N,3) [m]. Its centre is that of the points within
+        :data:`TOP_BAND_M` of its top: the rim of an open container, which the cameras see all
+        round, where the whole cloud's box leans towards the cameras and takes in a handle."""
+        lower, upper = np.min(cloud, axis=0), np.max(cloud, axis=0)
+        top = cloud[cloud[:, 2] >= upper[2] - TOP_BAND_M]
+        box = cls.of_bounds(lower, upper)
+        centre = 0.5 * (np.min(top[:, :2], axis=0) + np.max(top[:, :2], axis=0))
+        return cls(centre, box.top_z, box.bottom_z, box.half_width)
 
 
 def _moved(tcp: Mapping[Arm, np.ndarray], hold: Hold, offset: np.ndarray) -> dict[Arm, np.ndarray]:
