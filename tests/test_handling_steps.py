@@ -28,7 +28,7 @@ name: handling
 robot: dual_panda
 objects:
   - {name: small, category: bowl, size: small, state: upright, position_xy_m: [0.45, -0.05]}
-  - {name: large, category: bowl, size: large, state: upright, position_xy_m: [0.62, 0.05]}
+  - {name: large, category: bowl, size: large, state: upright, position_xy_m: [0.62, -0.06]}
   - {name: cup, category: cup, size: base, state: upright, position_xy_m: [0.40, 0.28]}
 placement_region: {x_min_m: 0.5, x_max_m: 0.6, y_min_m: -0.05, y_max_m: 0.05}
 physics: {solver_iterations: 150}
@@ -73,7 +73,7 @@ def test_an_occupied_place_target_is_refused(tmp_path: Path, capsys: pytest.Capt
     on_object = "  - grasp: small\n  - place: small\n    onto: large\n  - release: small\n"
     path = _task(tmp_path, on_object + "  - grasp: cup\n  - place: cup\n    onto: large\n")
     _refused(capsys, path, 11, "the place target 'large' is occupied: 'small' was placed on it")
-    path = _task(tmp_path, "  - grasp: small\n  - place: small\n    at_xy_m: [0.62, 0.05]\n")
+    path = _task(tmp_path, "  - grasp: small\n  - place: small\n    at_xy_m: [0.62, -0.06]\n")
     _refused(capsys, path, 7, "is occupied by 'large'")
     ok = _task(tmp_path, "  - grasp: small\n  - place: small\n    at_xy_m: [0.45, 0.15]\n", "ok.yaml")
     assert load_task(ok).steps[1].type == "place"

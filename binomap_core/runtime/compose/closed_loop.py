@@ -442,7 +442,7 @@ class _Executor:
             for arm in hold.arms:
                 self.world.open_gripper(arm)
             gap = min(jaws[a].width_m for a in missed)
-            why = f"the {'+'.join(missed)} jaws closed on nothing ({1000 * gap:.1f} mm)"
+            why = f"the {'+'.join(missed)} jaws do not both touch {name} (closed to {1000 * gap:.1f} mm)"
             return _Tried(
                 Verdict.failed(Outcome.NO_GRASP, why, evidence.model_copy(update={"value": gap})), motion
             )

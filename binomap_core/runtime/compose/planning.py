@@ -86,11 +86,11 @@ class TaskPlan:
         of the arms' reach, or no grasp of it fits the jaws), not a failure to recover from.
 
         Raises:
-            InputError: the first ``grasp`` motion refused as :attr:`Outcome.NO_GRASP`, naming its
-                step, file and line and why.
+            InputError: the first motion refused as :attr:`Outcome.NO_GRASP` (only a ``grasp``
+                is), naming its step, file and line and why.
         """
         for m in self.motions:
-            if m.action.startswith("grasp ") and m.verdict.outcome is Outcome.NO_GRASP:
+            if m.verdict.outcome is Outcome.NO_GRASP:
                 raise InputError(
                     f"step '{m.step}' ({m.action}): no grasp can reach it: {m.verdict.reason}",
                     path=m.location.path,
@@ -307,7 +307,7 @@ class Predictor:
         action = f"{step.type} {name}"
         if hold is None:
             why = Verdict.failed(
-                Outcome.NO_GRASP, f"{name} is not held: its grasp could not be planned", Evidence()
+                Outcome.NOT_HELD, f"{name} is not held: its grasp could not be planned", Evidence()
             )
             return MotionPlan.refused(step, action, why)
         tcp = h.tcps(q)
