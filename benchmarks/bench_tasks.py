@@ -15,8 +15,8 @@ Cases (``examples/tasks/``, on dual_panda unless ``--robot`` says otherwise):
 - ``pre_grasping``, ``rearrangement``, ``error_recovery``: the paper's three applications
   (``examples/tasks/``), each over N seeded scenes with recovery, with ``--no-recovery`` and with
   one ``disturb`` injected (``--variants``). Success is judged from the physics state at the end,
-  not from the task's own steps: pre-grasping, the basket upright, held by both grippers and at
-  least 8 cm above where it started; rearrangement, every bowl upright and each resting in the
+  not from the task's own steps: pre-grasping, the basket upright, held by both grippers and its
+  bottom at least 8 cm above the table it stood on; rearrangement, every bowl upright and each resting in the
   one below (the base bowl on the large one, the small one on the base one); error recovery, the
   mug upright with at least 70 % of the water spheres inside it. The disturbed variant knocks the
   object of a seeded ``skill`` or ``grasp`` step with the rod (a seeded heading, 3 cm past its
@@ -86,7 +86,10 @@ CASES = {
 APPLICATIONS = ("pre_grasping", "rearrangement", "error_recovery")
 """The cases judged by :data:`CRITERIA` from the physics state at the end."""
 LIFT_TARGET_M = 0.08
-"""Pre-grasping: how far above its start the basket must be held [m]."""
+"""Pre-grasping: how far above the table, where it started once wrapped upright, the basket's
+bottom must be held [m]."""
+BOX_LOW_M = 0.002
+"""How far below an object's bottom Bullet's bounding box reads (its collision margin) [m]."""
 VARIANTS = ("recovery", "no-recovery", "disturbed")
 DRY_RUN_EXAMPLES = ("flip_two_bowls.yaml", "flip_three_bowls.yaml", "poke_cup.yaml")
 DEFAULT_OUT = ROOT / "benchmarks" / "results" / "tasks"
@@ -124,12 +127,11 @@ def _judge(world: World, name: str, predicate: str, other: str | None = None) ->
 
 def _lifted_by_both(world: World, record: Record) -> dict[str, bool]:
     status = world.status("basket")
-    start = record.initial_poses["basket"].position[2]
-    rise = float(world.pose("basket")[2, 3]) - start  # both in the robot's world frame [m]
     return {
         "upright": _judge(world, "basket", "upright"),
         "held_by_both": status.held and set(status.touching_arms) == {"left", "right"},
-        "raised_8cm": rise >= LIFT_TARGET_M,
+        # It started on the table (its bottom at 0); the box reads about 2 mm low (LIFT_CLEARANCE_M).
+        "raised_8cm": status.height_m + BOX_LOW_M >= LIFT_TARGET_M,
     }
 
 

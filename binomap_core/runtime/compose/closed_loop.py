@@ -136,6 +136,7 @@ class _Executor:
         self.replans: list[tuple[str, tuple[MotionPlan, ...]]] = []
         self.handling = HandlingPlanner(world, runner)
         self.holds: dict[str, Hold] = {}
+        self.after: dict[str, tuple[Step, ...]] = {}
 
     # ------------------------------------------------------------------ state
     def poses(self) -> Poses:
@@ -178,6 +179,7 @@ class _Executor:
         top-level steps, iterated through this display."""
         records: list[StepRecord] = []
         for i, step in enumerate(steps if top is None else top(steps)):
+            self.after[step.id] = tuple(steps[i + 1 :])
             names, record = self.step(step, names)
             records.append(record)
             if not record.success:
@@ -417,15 +419,18 @@ class _Executor:
                 except PerceptionError:
                     continue
         obstacles = np.concatenate(others) if others else np.empty((0, 3))
+        seen = Footprint.of_cloud(cloud)
         estimate = np.eye(4)
-        estimate[:3, 3] = np.mean(cloud, axis=0)
+        estimate[:3, 3] = (*seen.centre_xy, seen.bottom_z)  # where an upright object's link frame is
         facing = None
         if grasp.facing is not None:
             facing = Footprint.of_cloud(
                 self.seen(object_of(grasp.facing, names) or grasp.facing.text)
             ).centre_xy
+        predictor = Predictor(self.planner, self.scene, self.holds)
+        ahead = predictor.lookahead(name, self.after.get(step.id, ()), names)
         motion, hold, choice = self.handling.grasp(
-            step, grasp, name, cloud, obstacles, estimate, self.world.joint_positions(), facing
+            step, grasp, name, cloud, obstacles, estimate, self.world.joint_positions(), facing, ahead
         )
         if hold is None or choice is None or motion.trajectory is None:
             return _Tried(motion.verdict, motion)

@@ -15,7 +15,7 @@ grasp, so that a held object's pose follows its TCP.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -98,6 +98,11 @@ class Leg:
     duration_s: float = 0.0
     back_to: int = 0
     turn_rad: float = 0.0
+
+
+Lookahead = Callable[[JointState, Hold], str]
+"""Checks a grasp by what follows it: given the arms' joints at the grasp [rad] and the hold it
+makes, why the held object's next motions cannot be planned from there ("" when they can)."""
 
 
 @dataclass(frozen=True)
@@ -282,12 +287,15 @@ class HandlingPlanner:
         object_pose: np.ndarray,
         start: JointState,
         facing_xy: np.ndarray | None = None,
+        accept: Lookahead | None = None,
     ) -> tuple[MotionPlan, Hold | None, GraspChoice | None]:
         """Plan ``grasp`` of object ``name`` seen as ``cloud`` (N,3) among ``obstacles`` (M,3) (task
         frame [m]), at 4x4 ``object_pose``, from ``start`` [rad]: the generator's candidates best
         first, the first feasible chosen. With ``facing_xy`` (2,) [m], the candidates whose approach
         is most nearly perpendicular to the way from the object to that point come first: a
         container held so pours towards it by a turn of the wrist (:func:`pour_direction`).
+        With ``accept``, a feasible candidate is taken only if ``accept`` finds nothing wrong with
+        what follows it (the held object's next motions, planned from the grasp's end).
         Returns the motion (refused with :attr:`Outcome.NO_GRASP` when no candidate can be
         planned), the hold it makes and the choice."""
         action = f"grasp {name}"
@@ -330,12 +338,13 @@ class HandlingPlanner:
             legs = [Leg(above, "transit"), Leg(pre), Leg({a: c.tcp_pose for a, c in option.items()})]
             motion = self.planned(step, action, start, legs)
             if motion.feasible:
-                choice = GraspChoice(option, len(options), tried)
                 grip = {a: np.linalg.inv(object_pose) @ c.tcp_pose for a, c in option.items()}
                 hold = Hold(name, tuple(a for a in ARMS if a in option), grip)
-                verdict = Verdict(True, "feasible", evidence=choice.evidence())
-                return (
-                    MotionPlan(
+                after = "" if accept is None else accept(motion.end(start), hold)
+                if not after:
+                    choice = GraspChoice(option, len(options), tried)
+                    verdict = Verdict(True, "feasible", evidence=choice.evidence())
+                    chosen = MotionPlan(
                         motion.step,
                         motion.location,
                         action,
@@ -343,14 +352,15 @@ class HandlingPlanner:
                         motion.duration_s,
                         verdict,
                         motion.trajectory,
-                    ),
-                    hold,
-                    choice,
-                )
+                    )
+                    return chosen, hold, choice
+                why = f"from it, {after}"
+            else:
+                why = motion.verdict.reason
             last = Verdict.failed(
                 Outcome.NO_GRASP,
                 f"none of the {min(len(options), MAX_TRIED)} best of {len(options)} grasps of {name} can be "
-                f"planned (the last: {motion.verdict.reason})",
+                f"planned (the last: {why})",
                 motion.verdict.evidence,
             )
         return MotionPlan.refused(step, action, last), None, None

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,6 +34,7 @@ from binomap_core.runtime.compose.handling import (
     Footprint,
     HandlingPlanner,
     Hold,
+    Lookahead,
     lift_legs,
     place_legs,
     pour_legs,
@@ -200,6 +201,7 @@ class Predictor:
             n: T_task_world @ planner.world.pose(n) for n in planner.world.names
         }
         self.holds: dict[str, Hold | None] = dict(holds or {})
+        self.after: tuple[Step, ...] = ()
         self.states: dict[str, str | None] = {
             o.name: (None if o.name in self.holds else o.state) for o in scene.objects
         }
@@ -215,9 +217,32 @@ class Predictor:
         return self._clouds[name]
 
     def steps(self, steps: Iterable[Step], names: Names, q: JointState) -> JointState:
-        for step in steps:
+        listed = list(steps)
+        for i, step in enumerate(listed):
+            self.after = tuple(listed[i + 1 :])
             names, q = self.step(step, names, q)
         return q
+
+    def lookahead(self, name: str, after: Sequence[Step], names: Names) -> Lookahead:
+        """A check of a grasp of ``name`` by the held object's next motions: the ``lift``,
+        ``place`` and ``pour`` steps of ``after`` up to its ``release`` (or another grasp), planned
+        from the grasp's end in a copy of this predicted state."""
+        held = held_steps(name, after, names)
+
+        def check(q: JointState, hold: Hold) -> str:
+            if not held:
+                return ""
+            ahead = Predictor(
+                self.planner, self.scene, {**{k: v for k, v in self.holds.items() if v}, name: hold}
+            )
+            ahead.poses = dict(self.poses)
+            ahead.poses[name] = hold.object_pose(self.handling.tcps(q))
+            ahead.states = {**self.states, name: None}
+            ahead.steps(held, names, q)
+            failed = [m for m in ahead.motions if not m.feasible]
+            return "" if not failed else f"{failed[0].action} cannot be planned ({failed[0].verdict.reason})"
+
+        return check
 
     def step(self, step: Step, names: Names, q: JointState) -> tuple[Names, JointState]:
         args = step.args
@@ -339,6 +364,27 @@ class Predictor:
         if isinstance(args, Release):
             del self.holds[name]
         return motion
+
+
+def held_steps(name: str, after: Sequence[Step], names: Names) -> tuple[Step, ...]:
+    """The steps of ``after`` that move object ``name`` while it is held: its ``lift``, ``place``
+    and ``pour`` steps, up to its ``release`` or the next ``grasp``."""
+    out: list[Step] = []
+    for step in after:
+        args = step.args
+        if isinstance(args, Grasp):
+            break
+        ref = args.container if isinstance(args, Pour) else getattr(args, "object", None)
+        if (
+            not isinstance(args, Lift | Place | Pour | Release)
+            or ref is None
+            or object_of(ref, names) != name
+        ):
+            continue
+        if isinstance(args, Release):
+            break
+        out.append(step)
+    return tuple(out)
 
 
 def _yawed(x: float, y: float, yaw: float) -> np.ndarray:
