@@ -172,12 +172,13 @@ def test_a_pour_turns_the_wrist_the_way_it_has_room_for() -> None:
     angle = np.radians(115.0)
     legs = pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, (3.0, 3.0))
     assert legs is not None
-    turn = next(leg for leg in legs if leg.kind == "turn")
-    assert abs(abs(turn.turn_rad) - angle) < 1e-12
-    tipped = turn.targets["right"]
+    turns = [leg for leg in legs if leg.kind == "turn"]
+    total = sum(leg.turn_rad for leg in turns)
+    assert abs(abs(total) - angle) < 1e-12 and abs(turns[0].turn_rad) < abs(total)  # tipped part way first
+    tipped = turns[-1].targets["right"]
     up = tipped[:3, :3] @ tcp["right"][:3, :3].T @ np.array([0.0, 0.0, 1.0])
     assert up[1] > 0.9  # the container's up axis now points at the receiving container
-    room = (0.5, 3.0) if turn.turn_rad > 0 else (3.0, 0.5)
+    room = (0.5, 3.0) if total > 0 else (3.0, 0.5)
     other = pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, room)
-    assert other is not None and next(leg for leg in other if leg.kind == "turn").turn_rad == -turn.turn_rad
+    assert other is not None and sum(leg.turn_rad for leg in other if leg.kind == "turn") == -total
     assert pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, (0.5, 0.5)) is None

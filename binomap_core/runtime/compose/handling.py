@@ -15,6 +15,7 @@ grasp, so that a held object's pose follows its TCP.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -437,6 +438,9 @@ def place_legs(
 SIDE_APPROACH_MIN = 0.7
 """A TCP whose approach axis has at least this horizontal component [-] (45 deg from vertical)
 holds its container from the side."""
+PRE_TILT_RAD = math.radians(55.0)
+"""A pour tips its container this far over the receiving one before it goes down to pour (its
+water still inside): the container upright there would stand in the receiving one's place [rad]."""
 LIP_BACK_SHARE = 0.6
 """How far back from the receiving container's centre the pouring lip is put, as a share of that
 container's half width [-]: the stream leaves the lip moving forward (in physics at about 1 m/s
@@ -476,9 +480,10 @@ def pour_legs(
     the opposite way when the joint has no room for that turn (``room_rad``: how far it may turn
     up and down from where it is [rad]), with the container on the other side of ``into``. The
     container is first raised until its bottom clears ``into``'s top by ``clearance_m`` and carried
-    to where the turn brings its lip (the rim point on the side it tips to) over ``into``'s
-    opening, ``clearance_m`` above its rim; after ``hold_s`` [s] it turns back the same way (task
-    frame [m]). ``None`` when the joint has room for neither turn."""
+    above where the turn brings its lip (the rim point on the side it tips to) over ``into``'s
+    opening, tipped :data:`PRE_TILT_RAD` there, taken down until that lip will be ``clearance_m``
+    above ``into``'s rim, and tipped the rest of the way; after ``hold_s`` [s] it turns back the
+    same way (task frame [m]). ``None`` when the joint has room for neither turn."""
     arm = hold.arms[0]
     T = tcp[arm]
     approach = T[:3, 2]
@@ -498,14 +503,18 @@ def pour_legs(
     carry = max(goal[2], T[2, 3] + into.top_z + clearance_m - container.bottom_z)
     raised = translated(T, np.array([0.0, 0.0, carry - T[2, 3]]))
     over = translated(raised, np.array([goal[0] - T[0, 3], goal[1] - T[1, 3], 0.0]))
-    at = translated(over, np.array([0.0, 0.0, goal[2] - carry]))
+    first = float(np.sign(turn)) * min(PRE_TILT_RAD, abs(turn))
+    leaning = np.array(over)
+    leaning[:3, :3] = Rotation.from_rotvec(approach * first).as_matrix() @ over[:3, :3]
+    at = translated(leaning, np.array([0.0, 0.0, goal[2] - carry]))
     tipped = np.array(at)
-    tipped[:3, :3] = Rotation.from_rotvec(approach * turn).as_matrix() @ at[:3, :3]
+    tipped[:3, :3] = Rotation.from_rotvec(approach * turn).as_matrix() @ over[:3, :3]
     return [
         Leg({arm: raised}),
         Leg({arm: over}),
+        Leg({arm: leaning}, "turn", turn_rad=first),
         Leg({arm: at}),
-        Leg({arm: tipped}, "turn", turn_rad=turn),
+        Leg({arm: tipped}, "turn", turn_rad=turn - first),
         Leg({arm: tipped}, "hold", hold_s),
-        Leg({arm: at}, "retrace", back_to=3),
+        Leg({arm: over}, "retrace", back_to=2),
     ]
