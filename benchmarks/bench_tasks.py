@@ -55,6 +55,7 @@ import numpy as np
 
 import binomap_core.sensing.bullet  # noqa: F401  (first: PyBullet imported without its banner)
 from binomap_core import plugins
+from binomap_core.errors import InputError
 from binomap_core.io import write_json, write_text
 from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.compose import Task, load_task
@@ -188,11 +189,15 @@ def with_disturbance(task: Task, seed: int) -> tuple[Task, dict[str, Any]]:
 
 
 def _reachable(task: Task, seed: int, runner: RolloutRunner) -> tuple[Task, int, int]:
-    """The scene of ``seed`` placed anew, drawn again while its dry-run is not feasible: the task
-    placed, its placement seed and the draws rejected."""
+    """The scene of ``seed`` placed anew, drawn again while its dry-run is not feasible (or the
+    objects drawn first left no collision-free room for a later one): the task placed, its
+    placement seed and the draws rejected."""
     for draw in range(MAX_DRAWS):
         placement_seed = seed + draw * DRAW_STRIDE
-        placed = placed_anew(task, placement_seed)
+        try:
+            placed = placed_anew(task, placement_seed)
+        except InputError:  # the objects drawn first left no room for a later one: draw them all again
+            continue
         world = runner.world(WorldLayout.from_scene(placed.scene), placement_seed)
         if plan(placed, world, runner).feasible:
             return placed, placement_seed, draw

@@ -54,3 +54,24 @@ def test_the_committed_accuracy_table_is_what_its_rows_give() -> None:
         assert sorted(r["seed"] for r in rows) == list(range(first, last + 1))
         assert bench._summary(rows) == record["summary"][pair]
     assert path.with_suffix(".md").read_text() == bench.accuracy_table(record["summary"])
+
+
+def test_the_committed_application_tables_are_what_their_records_give() -> None:
+    """The three applications' runs (``benchmarks/results/applications/``): each folder's table is
+    the tally of its records, and a run's success is that every physics criterion was met."""
+    bench = _bench()
+    folders = sorted(p for p in (ROOT / "benchmarks" / "results" / "applications").iterdir() if p.is_dir())
+    assert folders
+    for folder in folders:
+        arguments = json.loads((folder / "run.json").read_text())["arguments"]
+        records = [json.loads(line) for line in (folder / "trials.jsonl").read_text().splitlines()]
+        text, summary = bench.tables(records, None)
+        assert (folder / "table.md").read_text() == text
+        assert json.loads((folder / "summary.json").read_text()) == summary
+        keys = [r["key"] for r in records]
+        assert len(keys) == len(set(keys))
+        seeds = {r["seed"] for r in records}
+        assert seeds == set(range(arguments["seed_base"], arguments["seed_base"] + arguments["scenes"]))
+        for r in records:
+            assert r["case"] in bench.APPLICATIONS
+            assert r["success"] == all(r["criteria"].values())
