@@ -8,7 +8,7 @@ import json
 import math
 import sys
 from pathlib import Path
-from types import SimpleNamespace
+from types import ModuleType, SimpleNamespace
 
 import numpy as np
 import pytest
@@ -235,14 +235,33 @@ def test_a_generator_registered_through_the_hook_is_found() -> None:
     assert found.generate(GraspRequest(np.ones((5, 3)), GRIPPER))[0].position.tolist() == [1.0, 1.0, 1.0]
 
 
-def test_the_committed_speed_table_is_what_its_records_give() -> None:
-    root = Path(__file__).resolve().parents[1]
-    spec = importlib.util.spec_from_file_location("bench_grasps", root / "benchmarks" / "bench_grasps.py")
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results" / "grasps"
+
+
+def _bench() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("bench_grasps", ROOT / "benchmarks" / "bench_grasps.py")
     assert spec is not None and spec.loader is not None
     bench = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = bench  # dataclasses look their module up
     spec.loader.exec_module(bench)
-    results = root / "benchmarks" / "results" / "grasps"
+    return bench
+
+
+def test_the_committed_hold_table_is_what_its_records_give() -> None:
+    bench = _bench()
+    record = json.loads((RESULTS / "hold.json").read_text())
+    assert (RESULTS / "hold.md").read_text() == bench.hold_table(record)
+    rows = record["rows"]
+    assert len(rows) == sum(len(get_category(c).instances) for c in ("cup", "mug", "bottle", "bowl"))
+    for r in rows:  # a grasp held only if it closed on the object and kept it within 1 cm of 10 cm up
+        assert not r["held"] or (r["grasped"] and r["rise_m"] >= bench.HOLD_MIN_RISE_M)
+    assert record["summary"]["all"]["held"] == sum(r["held"] for r in rows)
+
+
+def test_the_committed_speed_table_is_what_its_records_give() -> None:
+    bench = _bench()
+    results = RESULTS
     record = json.loads((results / "speed.json").read_text())
     assert (results / "speed.md").read_text() == bench.speed_table(record)
     rows = record["rows"]
