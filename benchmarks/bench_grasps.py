@@ -117,10 +117,17 @@ def speed(instances: list[Instance], gripper: GripperGeometry, args: argparse.Na
             )
             print(f"{inst.category}/{inst.size} seed {seed}: {len(found)} candidates in {wall:.2f} s",
                   file=sys.stderr)  # fmt: skip
+    return {"rows": rows, "summary": by_category(rows, _summary)}
+
+
+def by_category(
+    rows: list[dict[str, Any]], summarise: Callable[[list[dict[str, Any]]], dict[str, Any]]
+) -> dict[str, Any]:
+    """``summarise`` of each category's rows, in the order they first come, then of ``all``."""
     categories = list(dict.fromkeys(str(r["category"]) for r in rows))
-    summary = {c: _summary([r for r in rows if r["category"] == c]) for c in categories}
-    summary["all"] = _summary(rows)
-    return {"rows": rows, "summary": summary}
+    summary = {c: summarise([r for r in rows if r["category"] == c]) for c in categories}
+    summary["all"] = summarise(rows)
+    return summary
 
 
 def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -198,10 +205,7 @@ def hold(instances: list[Instance], gripper: GripperGeometry, args: argparse.Nam
         )
         print(f"{inst.category}/{inst.size}: {'held' if held else 'NOT held'} ({record.steps[-1].verdict.reason})",
               file=sys.stderr)  # fmt: skip
-    categories = list(dict.fromkeys(str(r["category"]) for r in rows))
-    summary = {c: _held([r for r in rows if r["category"] == c]) for c in categories}
-    summary["all"] = _held(rows)
-    return {"rows": rows, "summary": summary}
+    return {"rows": rows, "summary": by_category(rows, _held)}
 
 
 def _held(rows: list[dict[str, Any]]) -> dict[str, Any]:

@@ -3,10 +3,8 @@ backend's view of a robot-less scene), its checks, its bimanual mode and its plu
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-import sys
 from pathlib import Path
 from types import ModuleType, SimpleNamespace
 
@@ -30,6 +28,7 @@ from binomap_core.perception.scene import perceive_scene_object
 from binomap_core.plugins import hookimpl
 from binomap_core.runtime.cli.main import main
 from binomap_core.scenes.model import PlacementRegion, SceneFile, SceneObject
+from tests.test_committed_benchmarks import _bench as load_bench
 
 GRIPPER = GripperGeometry.of_arm(panda_arm())
 QUICK = GraspSettings(samples=100)
@@ -240,12 +239,7 @@ RESULTS = ROOT / "benchmarks" / "results" / "grasps"
 
 
 def _bench() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_grasps", ROOT / "benchmarks" / "bench_grasps.py")
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = bench  # dataclasses look their module up
-    spec.loader.exec_module(bench)
-    return bench
+    return load_bench("bench_grasps")
 
 
 def test_the_committed_hold_table_is_what_its_records_give() -> None:
