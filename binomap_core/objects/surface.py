@@ -1,6 +1,6 @@
 """Points on an object's surface, from its convex pieces: the cloud a perfect sensor that sees every
-side would give. The dry-run plans grasps of objects in states that do not exist yet (a bowl that a
-skill step will have flipped) on such a cloud, since there is nothing to render."""
+side would give. The dry-run stands it in for an object in a pose no scene can describe (one a
+grasp has carried), and checks a grasp's fingers against the other objects' surfaces."""
 
 from __future__ import annotations
 
@@ -74,9 +74,8 @@ def piece_surface(piece: Piece, spacing_m: float = DEFAULT_SPACING_M) -> np.ndar
 
 
 def surface_points(pieces: list[Piece], pose: np.ndarray, spacing_m: float = DEFAULT_SPACING_M) -> np.ndarray:
-    """(N,3) points on the pieces' surfaces, the body at 4x4 ``pose`` [m]; points inside another
-    piece (where pieces overlap) are kept, as a sensor would not see them but a grasp check that
-    counts points in the jaws only grows safer for them."""
+    """(N,3) points on the pieces' surfaces, the body at 4x4 ``pose`` [m] (where pieces overlap, the
+    points inside another piece are kept)."""
     local = np.concatenate([piece_surface(p, spacing_m) for p in pieces])
     out: np.ndarray = local @ pose[:3, :3].T + pose[:3, 3]
     return out

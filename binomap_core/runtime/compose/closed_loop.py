@@ -69,7 +69,7 @@ from binomap_core.runtime.compose.steps.flow import ForEach, Include
 from binomap_core.runtime.compose.steps.handling import Grasp, Lift, Place, Pour, Release
 from binomap_core.runtime.compose.steps.skill import SkillRun
 from binomap_core.runtime.compose.steps.world import Move, Perception
-from binomap_core.runtime.compose.task import Condition, Step, Task
+from binomap_core.runtime.compose.task import Condition, ObjectRef, Step, Task
 from binomap_core.runtime.execution.refusals import refusal_verdict
 from binomap_core.runtime.execution.results import ObjectPose
 from binomap_core.runtime.execution.runner import INITIAL_REST_S, RolloutRunner
@@ -386,6 +386,14 @@ class _Executor:
         """
         return self.world.perceive(name).cloud
 
+    def footprint(self, ref: ObjectRef, names: Names) -> Footprint:
+        """The footprint of the object ``ref`` stands for, as the cameras see it now.
+
+        Raises:
+            PerceptionError: it is not seen.
+        """
+        return Footprint.of_cloud(self.seen(object_of(ref, names) or ref.text))
+
     def handle(self, step: Step, args: HandlingArgs, names: Names) -> _Tried:
         """Perceive, plan from the arms' configuration now and execute a grasping step."""
         ref = args.container if isinstance(args, Pour) else args.object
@@ -411,22 +419,13 @@ class _Executor:
         """Perceive the object and its neighbours, choose and plan a grasp, open the jaws, approach,
         close them by force and judge: both jaws of every grasping arm touch the object."""
         cloud = self.seen(name)
-        others = []
-        for other in self.world.names:
-            if other != name and other not in self.holds:
-                try:
-                    others.append(self.seen(other))
-                except PerceptionError:
-                    continue
-        obstacles = np.concatenate(others) if others else np.empty((0, 3))
+        others = [n for n in self.world.names if n != name and n not in self.holds]
+        views = [v.cloud for v in self.world.perceive_many(others).values()]  # one rendering
+        obstacles = np.concatenate(views) if views else np.empty((0, 3))
         seen = Footprint.of_cloud(cloud)
         estimate = np.eye(4)
         estimate[:3, 3] = (*seen.centre_xy, seen.bottom_z)  # where an upright object's link frame is
-        facing = None
-        if grasp.facing is not None:
-            facing = Footprint.of_cloud(
-                self.seen(object_of(grasp.facing, names) or grasp.facing.text)
-            ).centre_xy
+        facing = None if grasp.facing is None else self.footprint(grasp.facing, names).centre_xy
         predictor = Predictor(self.planner, self.scene, self.holds)
         ahead = predictor.lookahead(name, self.after.get(step.id, ()), names)
         motion, hold, choice = self.handling.grasp(
@@ -474,13 +473,13 @@ class _Executor:
                 assert args.at_xy is not None
                 target_xy, top, floor = args.at_xy, 0.0, 0.0
             else:
-                below = Footprint.of_cloud(self.seen(object_of(args.on, names) or args.on.text))
+                below = self.footprint(args.on, names)
                 target_xy, top, floor = below.centre_xy, below.top_z, below.bottom_z
             legs = place_legs(tcp, hold, held, target_xy, top + args.clearance_m, floor)
             until = self.touch_down(name, hold)
         else:
             assert isinstance(args, Pour)
-            into = Footprint.of_cloud(self.seen(object_of(args.into, names) or args.into.text))
+            into = self.footprint(args.into, names)
             room = self.handling.wrist_room(hold.arms[0], q)
             container = Footprint.of_cloud(self.seen(name))
             poured = pour_legs(

@@ -11,7 +11,7 @@ and perceiving leave it untouched.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,7 +19,7 @@ import pybullet
 
 from binomap_adapters.backend import ExecutionLog, GripperState
 from binomap_adapters.sim.backend import SimBackend
-from binomap_core.errors import ConfigError, InputError
+from binomap_core.errors import ConfigError, InputError, PerceptionError
 from binomap_core.models import ARMS, Arm, JointTrajectory, Pose
 from binomap_core.objects import SpawnedObject, get_category, link_pose
 from binomap_core.perception.scene import SceneCloud, segment_object
@@ -305,11 +305,33 @@ class World:
             PerceptionError: the object is not seen.
             UnknownPluginError: an unknown perception backend.
         """
-        obj = self.layout.object(name)
+        return self.perceive_many((name,), backend, seed, skip_unseen=False)[name]
+
+    def perceive_many(
+        self, names: Sequence[str], backend: str = "sim", seed: int = 0, *, skip_unseen: bool = True
+    ) -> dict[str, SceneCloud]:
+        """Objects ``names`` segmented with perception ``backend`` in one rendering of the world's
+        cameras as it is now (see :meth:`perceive`); with ``skip_unseen`` an object not seen is
+        left out rather than raising.
+
+        Raises:
+            InputError: no such object.
+            PerceptionError: an object is not seen (without ``skip_unseen``).
+            UnknownPluginError: an unknown perception backend.
+        """
+        placed = {n: self.layout.object(n) for n in names}
         T = self.adapter.task_to_world()
         cameras = [moved_camera(c, T[:3, :3], T[:3, 3]) for c in self.layout.cameras]
         frames = render_all(self.backend.client_id, cameras, None, seed)
         labels = {n: s.body_id for n, s in self._objects.items()}
         table_top = self.adapter.embodiment.table.top_height_m
-        cloud = segment_object(frames, labels, name, backend, table_top)
-        return SceneCloud(name, obj.category, (cloud - T[:3, 3]) @ T[:3, :3], T)
+        out: dict[str, SceneCloud] = {}
+        for name, obj in placed.items():
+            try:
+                cloud = segment_object(frames, labels, name, backend, table_top)
+            except PerceptionError:
+                if skip_unseen:
+                    continue
+                raise
+            out[name] = SceneCloud(name, obj.category, (cloud - T[:3, 3]) @ T[:3, :3], T)
+        return out
