@@ -116,6 +116,17 @@ def binomap_grasp_generators() -> list[Any]:
 
 
 @hookspec
+def binomap_task_planners() -> list[Any]:
+    """Register task planners: (instruction, scene observation, catalogue) -> a task file.
+
+    Returns:
+        :class:`~binomap_core.runtime.instruct.base.TaskPlanner` objects with a ``name`` (e.g.
+        ``grammar``) whose ``propose(request, critiques)`` returns the composer's ``TaskFile``,
+        which ``binomap plan`` validates, checks and dry-runs before writing it.
+    """
+
+
+@hookspec
 def binomap_hand_trackers() -> list[Any]:
     """Register hand trackers that yield per-frame 21-joint hands (OpenPose/MediaPipe order).
 

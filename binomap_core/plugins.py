@@ -55,6 +55,7 @@ KINDS: dict[str, str] = {
     "object_category": "binomap_object_categories",
     "perception_backend": "binomap_perception_backends",
     "grasp_generator": "binomap_grasp_generators",
+    "task_planner": "binomap_task_planners",
     "hand_tracker": "binomap_hand_trackers",
     "contact_verifier": "binomap_contact_verifiers",
     "composer_step": "binomap_composer_steps",

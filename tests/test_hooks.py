@@ -64,6 +64,10 @@ def test_hook_binomap_grasp_generators() -> None:
     assert builtin.names() == ["antipodal"]
 
 
+def test_hook_binomap_task_planners() -> None:
+    _roundtrip("binomap_task_planners")
+
+
 def test_hook_binomap_hand_trackers() -> None:
     _roundtrip("binomap_hand_trackers")
 
