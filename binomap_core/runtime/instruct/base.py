@@ -11,7 +11,7 @@ of repairs. A planner registers through the ``binomap_task_planners`` hook (kind
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -84,6 +84,8 @@ class PlanRequest:
         schema: the task file's JSON Schema (:func:`~binomap_core.runtime.compose.task_json_schema`).
         task_dir: the folder the task file will be written to; the task's relative paths (its
             ``scene``, a skill's ``primitive``) are relative to it.
+        options: the planner's own settings (``--planner-option KEY=VALUE``, such as a model
+            folder); a planner raises ``ConfigError`` for a key it does not know.
     """
 
     instruction: str
@@ -91,6 +93,7 @@ class PlanRequest:
     catalog: Catalog
     schema: dict[str, Any]
     task_dir: Path
+    options: Mapping[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
