@@ -8,17 +8,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from binomap_core import plugins
 from binomap_core.errors import InputError
+from binomap_core.grasping import GripperGeometry
 from binomap_core.models import Pose
 from binomap_core.objects import get_category
 from binomap_core.objects.surface import surface_points
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.compose import load_task
 from binomap_core.runtime.compose.closed_loop import run
-from binomap_core.runtime.compose.handling import Footprint, Hold, pour_direction, pour_legs
+from binomap_core.runtime.compose.handling import Footprint, Hold
 from binomap_core.runtime.compose.planning import plan
+from binomap_core.runtime.compose.pouring import hand_points, pour_direction, pour_legs, rim_overlap_m
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.world import WorldLayout
 
@@ -152,6 +155,12 @@ def test_surface_points_cover_an_object() -> None:
     )
 
 
+HAND = GripperGeometry(0.08, 0.04, 0.02, 0.01, np.array([0.04, 0.105, 0.056]))
+"""A Panda-like hand: 8 cm opening, 4 cm fingers, the palm box of ``GripperGeometry.of_arm``."""
+POINT_HAND = GripperGeometry(0.001, 0.001, 0.001, 0.001, np.array([0.001, 0.001, 0.001]))
+"""A hand too small to meet a rim: the pour's height is the lip's alone."""
+
+
 def _side_grasp(approach: tuple[float, float]) -> np.ndarray:
     z = np.array([*approach, 0.0]) / np.linalg.norm(approach)
     y = np.cross([0.0, 0.0, 1.0], z)
@@ -170,7 +179,7 @@ def test_a_pour_turns_the_wrist_the_way_it_has_room_for() -> None:
     assert np.allclose(pour_direction(tcp["right"], container, into), [0.0, 1.0, 0.0])
     hold = Hold("pitcher", ("right",), {"right": np.eye(4)})
     angle = np.radians(115.0)
-    legs = pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, (3.0, 3.0))
+    legs = pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, (3.0, 3.0), HAND)
     assert legs is not None
     turns = [leg for leg in legs if leg.kind == "turn"]
     total = sum(leg.turn_rad for leg in turns)
@@ -179,6 +188,31 @@ def test_a_pour_turns_the_wrist_the_way_it_has_room_for() -> None:
     up = tipped[:3, :3] @ tcp["right"][:3, :3].T @ np.array([0.0, 0.0, 1.0])
     assert up[1] > 0.9  # the container's up axis now points at the receiving container
     room = (0.5, 3.0) if total > 0 else (3.0, 0.5)
-    other = pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, room)
+    other = pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, room, HAND)
     assert other is not None and sum(leg.turn_rad for leg in other if leg.kind == "turn") == -total
-    assert pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, (0.5, 0.5)) is None
+    assert pour_legs(tcp, hold, container, into, angle, 2.0, 0.02, (0.5, 0.5), HAND) is None
+
+
+def test_a_pour_lifts_the_hand_clear_of_the_receiving_rim() -> None:
+    """Tipping a container held near its rim swings the hand down towards the receiving
+    container's rim: the pour then goes higher than its lip alone would need, until the hand
+    clears the rim at every angle of the turn. Held far below its rim, the lip decides alone."""
+    into = Footprint(np.array([0.0, 0.2]), 0.1, 0.0, 0.04)
+    hold = Hold("pitcher", ("right",), {"right": np.eye(4)})
+    tcp = {"right": _side_grasp((1.0, 0.0)), "left": np.eye(4)}
+    hand = hand_points(HAND)
+    heights = {}
+    for top in (0.13, 0.25):  # the TCP at 0.12 m: held 1 cm and 13 cm below the rim
+        container = Footprint(np.zeros(2), top, top - 0.15, 0.03)
+        for name, gripper in (("no hand", POINT_HAND), ("hand", HAND)):
+            legs = pour_legs(tcp, hold, container, into, np.radians(115.0), 2.0, 0.02, (3.0, 3.0), gripper)
+            assert legs is not None
+            heights[top, name] = legs[3].targets["right"][2, 3]
+        tipped, rest = legs[4].targets["right"], legs[4].turn_rad
+        for share in np.linspace(0.0, 1.0, 12):  # from the full tilt back to the part-way one
+            turn = Rotation.from_rotvec(-tcp["right"][:3, 2] * share * rest).as_matrix()
+            pose = np.array(tipped)
+            pose[:3, :3] = turn @ tipped[:3, :3]
+            assert rim_overlap_m(pose, hand, into) < 1e-3  # checked at the turn's waypoints
+    assert heights[0.13, "hand"] > heights[0.13, "no hand"] + 0.03
+    assert heights[0.25, "hand"] == heights[0.25, "no hand"]

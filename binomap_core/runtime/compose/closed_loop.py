@@ -50,7 +50,6 @@ from binomap_core.runtime.compose.handling import (
     Hold,
     lift_legs,
     place_legs,
-    pour_legs,
     release_legs,
 )
 from binomap_core.runtime.compose.keys import Recovery
@@ -62,6 +61,7 @@ from binomap_core.runtime.compose.planning import (
     check_runnable,
     unsupported,
 )
+from binomap_core.runtime.compose.pouring import pour_legs
 from binomap_core.runtime.compose.predicates import Predicate, PredicateArgs
 from binomap_core.runtime.compose.record import FIRST, Attempt, Poses, Record, StepRecord
 from binomap_core.runtime.compose.steps.disturb import Disturbance
@@ -483,7 +483,15 @@ class _Executor:
             room = self.handling.wrist_room(hold.arms[0], q)
             container = Footprint.of_cloud(self.seen(name))
             poured = pour_legs(
-                tcp, hold, container, into, args.angle_rad, args.hold_s, args.clearance_m, room
+                tcp,
+                hold,
+                container,
+                into,
+                args.angle_rad,
+                args.hold_s,
+                args.clearance_m,
+                room,
+                self.handling.gripper(hold.arms[0]),
             )
             if poured is None:
                 return _Tried(self.handling.no_room(args.angle_rad, hold.arms[0]))

@@ -15,7 +15,6 @@ grasp, so that a held object's pose follows its TCP.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -435,86 +434,5 @@ def place_legs(
     return [Leg(raised), Leg(over), Leg({a: translated(over[a], down) for a in hold.arms})]
 
 
-SIDE_APPROACH_MIN = 0.7
-"""A TCP whose approach axis has at least this horizontal component [-] (45 deg from vertical)
-holds its container from the side."""
-PRE_TILT_RAD = math.radians(55.0)
-"""A pour tips its container this far over the receiving one before it goes down to pour (its
-water still inside): the container upright there would stand in the receiving one's place [rad]."""
-LIP_BACK_SHARE = 0.6
-"""How far back from the receiving container's centre the pouring lip is put, as a share of that
-container's half width [-]: the stream leaves the lip moving forward (in physics at about 1 m/s
-from a 15 cm pitcher), so it crosses the opening and is caught by the far inner wall."""
 POUR_TURN_SPEED_RAD_S = 0.3
 """Wrist turn rate of a pour [rad/s]: slower than other turns, so that the stream starts gently."""
-
-
-def pour_direction(tcp: np.ndarray, container: Footprint, into: Footprint) -> np.ndarray:
-    """The horizontal unit direction (3,) a container held at TCP pose ``tcp`` pours towards by a
-    turn of the wrist: perpendicular to the approach axis, on the side facing ``into`` (for a hand
-    from above, whose turn does not tip it, straight towards ``into``)."""
-    towards = np.array([*(np.asarray(into.centre_xy) - container.centre_xy), 0.0])
-    approach = np.array([tcp[0, 2], tcp[1, 2], 0.0])
-    if float(np.linalg.norm(approach)) > SIDE_APPROACH_MIN:
-        d = np.cross(approach, [0.0, 0.0, 1.0])
-        d = d if float(d @ towards) >= 0.0 else -d
-    else:
-        d = towards
-    out: np.ndarray = d / max(float(np.linalg.norm(d)), 1e-9)
-    return out
-
-
-def pour_legs(
-    tcp: Mapping[Arm, np.ndarray],
-    hold: Hold,
-    container: Footprint,
-    into: Footprint,
-    angle_rad: float,
-    hold_s: float,
-    clearance_m: float,
-    room_rad: tuple[float, float],
-) -> list[Leg] | None:
-    """Pour the held container (now at ``container``) into ``into`` by a turn of the wrist: the
-    holding arm's last joint turns the hand by ``angle_rad`` about its approach axis (for a
-    container held from the side, a horizontal axis). It tips towards :func:`pour_direction`, or
-    the opposite way when the joint has no room for that turn (``room_rad``: how far it may turn
-    up and down from where it is [rad]), with the container on the other side of ``into``. The
-    container is first raised until its bottom clears ``into``'s top by ``clearance_m`` and carried
-    above where the turn brings its lip (the rim point on the side it tips to) over ``into``'s
-    opening, tipped :data:`PRE_TILT_RAD` there, taken down until that lip will be ``clearance_m``
-    above ``into``'s rim, and tipped the rest of the way; after ``hold_s`` [s] it turns back the
-    same way (task frame [m]). ``None`` when the joint has room for neither turn."""
-    arm = hold.arms[0]
-    T = tcp[arm]
-    approach = T[:3, 2]
-    for d in (pour_direction(T, container, into), -pour_direction(T, container, into)):
-        tip = float(np.sign(approach @ np.cross([0.0, 0.0, 1.0], d)) or 1.0)
-        turn = tip * angle_rad
-        if (room_rad[0] if turn > 0.0 else room_rad[1]) >= angle_rad:
-            break
-    else:
-        return None
-    lip = np.array([*container.centre_xy, container.top_z]) + container.half_width * d
-    lip_after = Rotation.from_rotvec(approach * turn).apply(lip - T[:3, 3])
-    lip_goal = np.array(
-        [*(into.centre_xy - LIP_BACK_SHARE * into.half_width * d[:2]), into.top_z + clearance_m]
-    )
-    goal = lip_goal - lip_after
-    carry = max(goal[2], T[2, 3] + into.top_z + clearance_m - container.bottom_z)
-    raised = translated(T, np.array([0.0, 0.0, carry - T[2, 3]]))
-    over = translated(raised, np.array([goal[0] - T[0, 3], goal[1] - T[1, 3], 0.0]))
-    first = float(np.sign(turn)) * min(PRE_TILT_RAD, abs(turn))
-    leaning = np.array(over)
-    leaning[:3, :3] = Rotation.from_rotvec(approach * first).as_matrix() @ over[:3, :3]
-    at = translated(leaning, np.array([0.0, 0.0, goal[2] - carry]))
-    tipped = np.array(at)
-    tipped[:3, :3] = Rotation.from_rotvec(approach * turn).as_matrix() @ over[:3, :3]
-    return [
-        Leg({arm: raised}),
-        Leg({arm: over}),
-        Leg({arm: leaning}, "turn", turn_rad=first),
-        Leg({arm: at}),
-        Leg({arm: tipped}, "turn", turn_rad=turn - first),
-        Leg({arm: tipped}, "hold", hold_s),
-        Leg({arm: over}, "retrace", back_to=2),
-    ]

@@ -37,10 +37,10 @@ from binomap_core.runtime.compose.handling import (
     Lookahead,
     lift_legs,
     place_legs,
-    pour_legs,
     release_legs,
 )
 from binomap_core.runtime.compose.motions import JointState, MotionPlan, MotionPlanner
+from binomap_core.runtime.compose.pouring import pour_legs
 from binomap_core.runtime.compose.steps.disturb import Disturbance
 from binomap_core.runtime.compose.steps.flow import ForEach, Include
 from binomap_core.runtime.compose.steps.handling import Grasp, Lift, Place, Pour, Release
@@ -353,7 +353,15 @@ class Predictor:
             into = self.footprint(_named(step, args.into, names))
             room = h.wrist_room(hold.arms[0], q)
             poured = pour_legs(
-                tcp, hold, self.footprint(name), into, args.angle_rad, args.hold_s, args.clearance_m, room
+                tcp,
+                hold,
+                self.footprint(name),
+                into,
+                args.angle_rad,
+                args.hold_s,
+                args.clearance_m,
+                room,
+                h.gripper(hold.arms[0]),
             )
             if poured is None:
                 return MotionPlan.refused(step, action, h.no_room(args.angle_rad, hold.arms[0]))
