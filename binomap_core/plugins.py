@@ -37,6 +37,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "binomap_adapters.plugin",
     "binomap_core.demo.plugin",
     "binomap_core.stages.adapt.plugin",
+    "binomap_core.runtime.instruct.language_model.plugin",
     "binomap_skills.poking.plugin:PLUGIN",
     "binomap_skills.pivoting.plugin:PLUGIN",
     "binomap_skills.pushing.plugin:PLUGIN",

@@ -1,0 +1,34 @@
+"""What a planner's text generator gives back, and the interface the planner needs of one (a local
+transformers model, or a scripted stand-in in tests)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from binomap_core.runtime.instruct.language_model.grammar import Grammar
+from binomap_core.runtime.instruct.language_model.prompt import Prompt
+from binomap_core.runtime.instruct.language_model.settings import PlannerSettings
+
+
+@dataclass(frozen=True)
+class Generation:
+    """One generated output: its ``text``, how many ``tokens`` it took and the wall time of the
+    generation, prompt encoding and model forward passes included [s]."""
+
+    text: str
+    tokens: int
+    seconds: float
+
+    @property
+    def tokens_per_s(self) -> float:
+        """Tokens generated per second of wall time [1/s] (0 for an instant stand-in)."""
+        return self.tokens / self.seconds if self.seconds > 0.0 else 0.0
+
+
+class TextGenerator(Protocol):
+    """Writes a document of a grammar for a prompt."""
+
+    def generate(self, prompt: Prompt, grammar: Grammar, settings: PlannerSettings) -> Generation:
+        """A whole document of ``grammar`` for ``prompt``, within ``settings.max_tokens`` tokens."""
+        ...
