@@ -3,13 +3,16 @@ with a tiny randomly initialised model built offline, and the repair path with a
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import random
 import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 
@@ -27,7 +30,7 @@ from binomap_core.runtime.instruct.language_model import (
     Prompt,
     build_prompt,
 )
-from binomap_core.runtime.instruct.language_model.grammar import Number
+from binomap_core.runtime.instruct.language_model.grammar import Array, Choice, Key, Number, Object, Sequence
 from binomap_core.scenes.model import load_scene
 
 REPO = Path(__file__).resolve().parents[1]
@@ -101,6 +104,34 @@ def test_random_walks_through_the_flat_form_always_close_within_their_budget(cat
             text += ch
         assert len(text) <= budget and grammar.accepts(text)
         assert 1 <= len(json.loads(text)["steps"]) <= 6
+
+
+def _shortest_ending(grammar: Grammar, state: Any) -> int:
+    """The fewest characters that complete the document from ``state``, by breadth-first search."""
+    frontier, seen, depth = {state}, {state}, 0
+    while not any(grammar.done(s) for s in frontier):
+        frontier = {
+            t for s in frontier for c in grammar.alphabet() if (t := grammar.feed(s, c)) is not None
+        } - seen
+        seen |= frontier
+        depth += 1
+    return depth
+
+
+def test_the_distance_to_the_end_is_exact_on_every_state_of_random_walks() -> None:
+    point = Key("p", Sequence((Number(-1.5, 2.0, 1), Number(10, 12, 0))), required=True)
+    fraction = Key("s", Number(0.2, 0.3, 2, strict_min=True), required=True)
+    item = Object(
+        {"p": (point, Key("q", Choice(("x", "yy", True)))), "r": (Key("r", Choice(("z",)), True), fraction)}
+    )
+    grammar = Grammar(Object({"a": (Key("a", Array(item, 2, 4), True), Key("b", Choice((False,))))}))
+    alphabet = sorted(grammar.alphabet())
+    rng = random.Random(1)
+    for _ in range(12):
+        state = grammar.start()
+        while not grammar.done(state):
+            assert grammar.rest(state) == _shortest_ending(grammar, state), state
+            state = rng.choice([t for c in alphabet if (t := grammar.feed(state, c)) is not None])
 
 
 @pytest.mark.parametrize(
@@ -203,42 +234,17 @@ def test_without_torch_the_error_names_the_extra(
 
 @pytest.fixture(scope="module")
 def tiny_model(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """A 2-layer GPT-2 with random weights and a byte-level BPE tokenizer trained on a few strings,
-    saved with ``save_pretrained``; built offline. Torch runs on one thread (the machine is shared)."""
+    """The tiny random GPT-2 with its byte-level BPE tokenizer, built offline
+    (:func:`~binomap_core.runtime.instruct.language_model.tiny.build_tiny_model`). Torch runs on one
+    thread meanwhile (the machine is shared)."""
     torch = pytest.importorskip("torch")
-    transformers = pytest.importorskip("transformers")
-    tokenizers = pytest.importorskip("tokenizers")
-    bpe = tokenizers.Tokenizer(tokenizers.models.BPE())
-    bpe.pre_tokenizer = tokenizers.pre_tokenizers.ByteLevel(add_prefix_space=False)
-    bpe.decoder = tokenizers.decoders.ByteLevel()
-    trainer = tokenizers.trainers.BpeTrainer(
-        vocab_size=400,
-        initial_alphabet=tokenizers.pre_tokenizers.ByteLevel.alphabet(),
-        special_tokens=["<eos>"],
-    )
-    corpus = [
-        '{"steps":[{"skill":"pivoting","object":"bowl_large"},{"grasp":"bowl_base","arms":"both"}]}',
-        '{"lift":"basket","height_m":0.1},{"place":"pitcher","at_xy_m":[0.7,-0.13]},{"move":"home"}',
-        "flip all the bowls and stack them; the objects perceived: a bowl, inverted, at x 0.55",
-    ]
-    bpe.train_from_iterator(corpus * 4, trainer)
-    tokenizer = transformers.PreTrainedTokenizerFast(tokenizer_object=bpe, eos_token="<eos>")
+    pytest.importorskip("transformers")
+    pytest.importorskip("tokenizers")
+    from binomap_core.runtime.instruct.language_model.tiny import build_tiny_model
+
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
-    torch.manual_seed(0)
-    config = transformers.GPT2Config(
-        vocab_size=len(tokenizer),
-        n_positions=4096,
-        n_embd=32,
-        n_layer=2,
-        n_head=2,
-        eos_token_id=0,
-        bos_token_id=0,
-    )
-    folder = tmp_path_factory.mktemp("tiny_model")
-    transformers.GPT2LMHeadModel(config).save_pretrained(folder)
-    tokenizer.save_pretrained(folder)
-    yield folder
+    yield build_tiny_model(tmp_path_factory.mktemp("tiny_model"))
     torch.set_num_threads(threads)
 
 
@@ -293,6 +299,69 @@ def test_a_folder_without_a_model_is_one_clear_error(
     )
     with pytest.raises(ModelMissingError, match="cannot load a model from"):
         planner.propose(request)
+
+
+VLM_CHAT = (
+    "{% for m in messages %}USER: {% for c in m['content'] %}{% if c['type'] == 'image' %}<image>"
+    "{% else %}{{ c['text'] }}{% endif %}{% endfor %}\n{% endfor %}{% if add_generation_prompt %}ASSISTANT: {% endif %}"
+)
+"""A chat template for the tiny vision-language model: the image's place, then the text."""
+
+
+@pytest.fixture(scope="module")
+def tiny_vlm(tiny_model: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 1-layer LLaVA (a CLIP vision tower on 32 px images and a Llama text model, random weights)
+    with its processor, saved with ``save_pretrained``; the tokenizer is the tiny model's plus an
+    image token."""
+    import torch
+    import transformers
+
+    tokenizer = transformers.PreTrainedTokenizerFast.from_pretrained(tiny_model)
+    tokenizer.add_special_tokens({"additional_special_tokens": ["<image>"]})
+    tokenizer.image_token = "<image>"
+    image_token = tokenizer.convert_tokens_to_ids("<image>")
+    processor = transformers.LlavaProcessor(
+        image_processor=transformers.CLIPImageProcessorPil(
+            size={"shortest_edge": 32}, crop_size={"height": 32, "width": 32}
+        ),
+        tokenizer=tokenizer,
+        patch_size=8,
+        vision_feature_select_strategy="default",
+        num_additional_image_tokens=1,  # CLIP's class token, which the default strategy drops
+        chat_template=VLM_CHAT,
+    )
+    small = {"hidden_size": 32, "intermediate_size": 64, "num_hidden_layers": 1, "num_attention_heads": 2}
+    config = transformers.LlavaConfig(
+        vision_config=transformers.CLIPVisionConfig(**small, image_size=32, patch_size=8, projection_dim=32),
+        text_config=transformers.LlamaConfig(
+            **small, num_key_value_heads=2, vocab_size=len(tokenizer), max_position_embeddings=4096
+        ),
+        image_token_index=image_token,
+        vision_feature_layer=-1,
+    )
+    torch.manual_seed(0)
+    folder = tmp_path_factory.mktemp("tiny_vlm")
+    transformers.LlavaForConditionalGeneration(config).save_pretrained(folder)
+    processor.save_pretrained(folder)
+    return folder
+
+
+def test_a_vision_language_model_is_given_the_image_and_still_writes_a_valid_task(
+    planner: LanguageModelPlanner, tiny_vlm: Path, catalog: Catalog, tmp_path: Path
+) -> None:
+    from binomap_core.runtime.instruct.language_model.local_model import LocalModel
+
+    image = np.random.default_rng(0).integers(0, 256, (120, 160, 3), dtype=np.uint8)
+    observation = dataclasses.replace(observe("rearrangement_scene.yaml"), image=image)
+    request = PlanRequest(
+        INSTRUCTIONS[0], observation, catalog, task_json_schema(), tmp_path, {"model": str(tiny_vlm)}
+    )
+    model = planner.generator(PlannerSettings.from_options(request.options))
+    assert isinstance(model, LocalModel) and model.takes_images
+    inputs = model.inputs(Prompt("flip the bowls", image))
+    assert inputs["pixel_values"].shape == (1, 3, 32, 32)
+    assert "pixel_values" not in model.inputs(Prompt("flip the bowls"))
+    check_task(planner.propose(request), catalog, observation)
 
 
 # ---------------------------------------------------------------------------- repair

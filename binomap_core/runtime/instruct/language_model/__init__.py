@@ -7,7 +7,7 @@ from __future__ import annotations
 from binomap_core.runtime.instruct.language_model.flat_form import FlatForm
 from binomap_core.runtime.instruct.language_model.generation import Generation, TextGenerator
 from binomap_core.runtime.instruct.language_model.grammar import Grammar
-from binomap_core.runtime.instruct.language_model.planner import LanguageModelPlanner
+from binomap_core.runtime.instruct.language_model.planner import LanguageModelPlanner, Proposal
 from binomap_core.runtime.instruct.language_model.prompt import Prompt, build_prompt
 from binomap_core.runtime.instruct.language_model.settings import MODEL_ENV, PlannerSettings
 
@@ -19,6 +19,7 @@ __all__ = [
     "LanguageModelPlanner",
     "PlannerSettings",
     "Prompt",
+    "Proposal",
     "TextGenerator",
     "build_prompt",
 ]

@@ -13,12 +13,14 @@ from binomap_core.runtime.instruct.language_model.settings import PlannerSetting
 
 @dataclass(frozen=True)
 class Generation:
-    """One generated output: its ``text``, how many ``tokens`` it took and the wall time of the
-    generation, prompt encoding and model forward passes included [s]."""
+    """One generated output: its ``text``, how many ``tokens`` it took, the wall time of the
+    generation, the prompt's forward pass included [s], and the prompt's length [tokens] (0 for a
+    stand-in that reads no tokens)."""
 
     text: str
     tokens: int
     seconds: float
+    prompt_tokens: int = 0
 
     @property
     def tokens_per_s(self) -> float:

@@ -235,62 +235,18 @@ class Number(Node):
         return f"{kind} in {low}{self.minimum:g}, {self.maximum:g}{high}"
 
 
-class Sequence(Node):
-    """A fixed-length array of ``items``, ``[a,b]``. State: ``("[",)`` before it,
-    ``(index, item state)`` inside it, ``("]",)`` after it."""
+class _List(Node):
+    """An array whose item number ``i`` is :meth:`item` ``(i)``, ``min_items`` to ``max_items`` of
+    them (at least one). State: ``("[",)`` before it, ``(count, None)`` where an item must begin
+    after ``count`` complete ones, ``(count, item state)`` inside the item after ``count`` complete
+    ones, ``("]",)`` after it."""
 
-    def __init__(self, items: tuple[Node, ...]) -> None:
-        if not items:
-            raise ValueError("a sequence needs at least one item")
-        self.items = items
+    min_items: int
+    max_items: int
 
-    def start(self) -> State:
-        return ("[",)
-
-    def feed(self, state: State, ch: str) -> State | None:
-        if state == ("[",):
-            return (0, self.items[0].start()) if ch == "[" else None
-        if state == ("]",):
-            return None
-        index, inner = state
-        item = self.items[index]
-        after = item.feed(inner, ch)
-        if after is not None:
-            return (index, after)
-        if not item.done(inner):
-            return None
-        if ch == "," and index + 1 < len(self.items):
-            return (index + 1, self.items[index + 1].start())
-        return ("]",) if ch == "]" and index + 1 == len(self.items) else None
-
-    def done(self, state: State) -> bool:
-        return bool(state == ("]",))
-
-    def rest(self, state: State) -> int:
-        if state == ("]",):
-            return 0
-        if state == ("[",):
-            return 1 + sum(i.shortest for i in self.items) + len(self.items)
-        index, inner = state
-        later = self.items[index + 1 :]
-        return self.items[index].rest(inner) + sum(1 + i.shortest for i in later) + 1
-
-    def alphabet(self) -> frozenset[str]:
-        return frozenset("[,]").union(*(i.alphabet() for i in self.items))
-
-    def describe(self) -> str:
-        return "[" + ", ".join(i.describe() for i in self.items) + "]"
-
-
-class Array(Node):
-    """An array of ``item`` values, ``min_items`` to ``max_items`` of them (at least one). State:
-    ``("[",)`` before it, ``(count, None)`` where an item must begin after ``count`` complete ones,
-    ``(count, item state)`` inside the item after ``count`` complete ones, ``("]",)`` after it."""
-
-    def __init__(self, item: Node, min_items: int, max_items: int) -> None:
-        if not 1 <= min_items <= max_items:
-            raise ValueError("an array needs 1 <= min_items <= max_items")
-        self.item, self.min_items, self.max_items = item, min_items, max_items
+    @abstractmethod
+    def item(self, index: int) -> Node:
+        """The grammar of item number ``index``."""
 
     def start(self) -> State:
         return ("[",)
@@ -301,13 +257,14 @@ class Array(Node):
         if state == ("]",):
             return None
         count, inner = state
+        item = self.item(count)
         if inner is None:
-            first = self.item.feed(self.item.start(), ch)
+            first = item.feed(item.start(), ch)
             return None if first is None else (count, first)
-        after = self.item.feed(inner, ch)
+        after = item.feed(inner, ch)
         if after is not None:
             return (count, after)
-        if not self.item.done(inner):
+        if not item.done(inner):
             return None
         if ch == "," and count + 1 < self.max_items:
             return (count + 1, None)
@@ -320,19 +277,53 @@ class Array(Node):
         if state == ("]",):
             return 0
         if state == ("[",):
-            return 1 + self.min_items * (self.item.shortest + 1)
+            return 1 + self._least(0, self.min_items)
         count, inner = state
         if inner is None:
-            left = max(self.min_items - count, 1)
-            return left * (self.item.shortest + 1)
-        more = max(self.min_items - count - 1, 0)
-        return self.item.rest(inner) + more * (1 + self.item.shortest) + 1
+            return self._least(count, count + max(self.min_items - count, 1))
+        return self.item(count).rest(inner) + 1 + self._least(count + 1, self.min_items)
+
+    def _least(self, first: int, end: int) -> int:
+        """The fewest characters of items ``first .. end - 1`` with their commas and the closing
+        bracket [characters]."""
+        return sum(self.item(i).shortest + 1 for i in range(first, end))
+
+
+class Sequence(_List):
+    """A fixed-length array of ``items``, ``[a,b]``."""
+
+    def __init__(self, items: tuple[Node, ...]) -> None:
+        if not items:
+            raise ValueError("a sequence needs at least one item")
+        self.items = items
+        self.min_items = self.max_items = len(items)
+
+    def item(self, index: int) -> Node:
+        return self.items[index]
 
     def alphabet(self) -> frozenset[str]:
-        return frozenset("[,]") | self.item.alphabet()
+        return frozenset("[,]").union(*(i.alphabet() for i in self.items))
 
     def describe(self) -> str:
-        return f"[{self.item.describe()}, ...] ({self.min_items} to {self.max_items})"
+        return "[" + ", ".join(i.describe() for i in self.items) + "]"
+
+
+class Array(_List):
+    """An array of ``item`` values, ``min_items`` to ``max_items`` of them (at least one)."""
+
+    def __init__(self, item: Node, min_items: int, max_items: int) -> None:
+        if not 1 <= min_items <= max_items:
+            raise ValueError("an array needs 1 <= min_items <= max_items")
+        self.value, self.min_items, self.max_items = item, min_items, max_items
+
+    def item(self, index: int) -> Node:
+        return self.value
+
+    def alphabet(self) -> frozenset[str]:
+        return frozenset("[,]") | self.value.alphabet()
+
+    def describe(self) -> str:
+        return f"[{self.value.describe()}, ...] ({self.min_items} to {self.max_items})"
 
 
 @dataclass(frozen=True)

@@ -204,17 +204,19 @@ class LocalModel:
                 field="max_tokens",
             )
         inputs = self.inputs(prompt)
-        reader = _Reader(constraint, int(inputs["input_ids"].shape[1]))
+        prompt_tokens = int(inputs["input_ids"].shape[1])
+        reader = _Reader(constraint, prompt_tokens)
         processors: list[LogitsProcessor] = [GrammarProcessor(reader, settings.max_tokens)]
         tokens, seconds = self._run(inputs, processors, settings, settings.max_tokens, GrammarStop(reader))
-        return Generation(constraint.text(tokens), len(tokens), seconds)
+        return Generation(constraint.text(tokens), len(tokens), seconds, prompt_tokens)
 
     def generate_free(self, prompt: Prompt, tokens: int, settings: PlannerSettings) -> Generation:
         """Exactly ``tokens`` tokens for ``prompt`` without the grammar (the speed baseline); the
         text is the tokenizer's decoding."""
         inputs = self.inputs(prompt)
         out, seconds = self._run(inputs, [], settings, tokens, None)
-        return Generation(self.tokenizer.decode(out, skip_special_tokens=True), len(out), seconds)
+        text = self.tokenizer.decode(out, skip_special_tokens=True)
+        return Generation(text, len(out), seconds, int(inputs["input_ids"].shape[1]))
 
     def _run(
         self,

@@ -5,6 +5,7 @@ that every output parses; the flat steps are then expanded into the composer's t
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from binomap_core.errors import ConfigError, ModelMissingError
@@ -12,9 +13,17 @@ from binomap_core.runtime.compose.keys import TaskFile
 from binomap_core.runtime.instruct.base import Critique, PlanRequest, TaskPlanner
 from binomap_core.runtime.instruct.language_model.expansion import expand
 from binomap_core.runtime.instruct.language_model.flat_form import FlatForm
-from binomap_core.runtime.instruct.language_model.generation import TextGenerator
+from binomap_core.runtime.instruct.language_model.generation import Generation, TextGenerator
 from binomap_core.runtime.instruct.language_model.prompt import build_prompt
 from binomap_core.runtime.instruct.language_model.settings import MODEL_ENV, PlannerSettings
+
+
+@dataclass(frozen=True)
+class Proposal:
+    """A proposed ``task`` and the ``generation`` it was expanded from."""
+
+    task: TaskFile
+    generation: Generation
 
 
 class LanguageModelPlanner(TaskPlanner):
@@ -37,7 +46,12 @@ class LanguageModelPlanner(TaskPlanner):
         self._models: dict[Path, TextGenerator] = {}
 
     def propose(self, request: PlanRequest, critiques: Sequence[Critique] = ()) -> TaskFile:
-        """The model's task for ``request``; ``critiques`` go into the prompt with their errors.
+        """The model's task for ``request``; ``critiques`` go into the prompt with their errors
+        (see :meth:`proposal`)."""
+        return self.proposal(request, critiques).task
+
+    def proposal(self, request: PlanRequest, critiques: Sequence[Critique] = ()) -> Proposal:
+        """The model's task for ``request`` with the generation it came from (its tokens and time).
 
         Raises:
             ConfigError: an unknown option, a value out of range, or no model folder given.
@@ -48,7 +62,7 @@ class LanguageModelPlanner(TaskPlanner):
         form = FlatForm.build(request.catalog, request.observation, settings.max_steps)
         generator = self.generator(settings)
         generation = generator.generate(build_prompt(request, form, critiques), form.grammar, settings)
-        return expand(form.parse(generation.text), request, settings.primitives)
+        return Proposal(expand(form.parse(generation.text), request, settings.primitives), generation)
 
     def generator(self, settings: PlannerSettings) -> TextGenerator:
         """The generator for ``settings``: the one given, else the model of its folder, loaded on
