@@ -179,7 +179,9 @@ def table(result: dict[str, Any]) -> str:
     return (
         f"Tiny random GPT-2 (2 layers, 32 wide, {result['vocabulary']}-token BPE), CPU, {a['threads']} "
         f"torch thread(s); {s['outputs']} proposals ({len(INSTRUCTIONS)} scenes, greedy and {a['seeds']} "
-        "sampled per instruction). Plumbing, not planning: the weights are random.\n\n"
+        "sampled per instruction). Plumbing, not planning: the weights are random. Tokens per second: the "
+        "tokens generated over the generation's wall time, the prompt's forward pass included; load: the "
+        "task passes `binomap validate`'s checks (no dry-run).\n\n"
         "| proposals | parsed | schema-valid | load (validate) | constrained tokens/s | unconstrained tokens/s "
         "| ratio | median prompt [tokens] | median output [tokens] | median steps | median proposal [s] |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|\n"

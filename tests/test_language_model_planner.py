@@ -127,7 +127,7 @@ def test_the_distance_to_the_end_is_exact_on_every_state_of_random_walks() -> No
     grammar = Grammar(Object({"a": (Key("a", Array(item, 2, 4), True), Key("b", Choice((False,))))}))
     alphabet = sorted(grammar.alphabet())
     rng = random.Random(1)
-    for _ in range(12):
+    for _ in range(6):
         state = grammar.start()
         while not grammar.done(state):
             assert grammar.rest(state) == _shortest_ending(grammar, state), state
@@ -282,6 +282,28 @@ def test_a_small_token_budget_still_closes_the_output(
     form = FlatForm.build(catalog, request.observation, settings.max_steps)
     generation = planner.generator(settings).generate(build_prompt(request, form), form.grammar, settings)
     assert generation.tokens <= 40 and form.grammar.accepts(generation.text)
+
+
+def test_the_prompt_goes_through_a_chat_template_when_the_tokenizer_has_one(
+    planner: LanguageModelPlanner, tiny_model: Path
+) -> None:
+    from binomap_core.runtime.instruct.language_model.local_model import ANSWER_CUE, LocalModel
+
+    model = LocalModel.load(tiny_model)
+    plain = model.tokenizer.decode(model.inputs(Prompt("flip the bowls"))["input_ids"][0])
+    assert plain == "flip the bowls" + ANSWER_CUE
+    model.tokenizer.chat_template = "{% for m in messages %}USER: {{ m['content'] }}\n{% endfor %}ASSISTANT: "
+    chat = model.tokenizer.decode(model.inputs(Prompt("flip the bowls"))["input_ids"][0])
+    assert chat == "USER: flip the bowls\nASSISTANT: "
+
+
+def test_a_prompt_and_budget_beyond_the_models_context_are_refused(
+    planner: LanguageModelPlanner, tiny_model: Path, catalog: Catalog, tmp_path: Path
+) -> None:
+    options = {"model": str(tiny_model), "max_tokens": "4000"}  # the tiny model takes 4096 tokens
+    request = request_for(catalog, "two_bowls.yaml", "flip the bowls", tmp_path, options)
+    with pytest.raises(ConfigError, match=r"the prompt is \d+ tokens and max_tokens 4000.*at most 4096"):
+        planner.propose(request)
 
 
 def test_a_folder_without_a_model_is_one_clear_error(

@@ -6,14 +6,13 @@ so that binomap without the ``vlm`` extra still imports and lists the planner.
 A folder whose ``config.json`` names a vision-language model type (one transformers loads with
 ``AutoModelForImageTextToText``: LLaVA, Qwen2-VL, Idefics3/SmolVLM, PaliGemma, ...) is loaded with
 its processor and given the scene camera's image; any other is loaded as a causal language model
-with its tokenizer. Nothing is downloaded: ``local_files_only`` and the Hugging Face offline
-switches are set.
+with its tokenizer. Nothing is downloaded: every load passes ``local_files_only`` (and the planner
+sets the Hugging Face offline switches before it imports this module).
 """
 
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,8 +39,6 @@ from binomap_core.runtime.instruct.language_model.grammar import Grammar, State
 from binomap_core.runtime.instruct.language_model.prompt import Prompt
 from binomap_core.runtime.instruct.language_model.settings import PlannerSettings
 
-OFFLINE_ENV = ("HF_HUB_OFFLINE", "TRANSFORMERS_OFFLINE")
-"""The Hugging Face switches that forbid the network, set before a model loads."""
 ANSWER_CUE = "\nTask (JSON): "
 """What follows the prompt for a model without a chat template."""
 
@@ -66,8 +63,8 @@ class _Reader:
 
 class GrammarProcessor(LogitsProcessor):
     """Masks every token that would leave the grammar, or leave too little of ``max_new_tokens``
-    to finish the document, to ``-inf``. If processors before it had already excluded all the
-    allowed tokens, the allowed ones are made equally likely rather than none."""
+    to finish the document, to ``-inf``. The model's own generation defaults are cleared when it
+    loads, so no processor before this one excludes tokens."""
 
     def __init__(self, reader: _Reader, max_new_tokens: int) -> None:
         self.reader = reader
@@ -80,8 +77,6 @@ class GrammarProcessor(LogitsProcessor):
         )
         masked = torch.full_like(scores, float("-inf"))
         masked[:, allowed] = scores[:, allowed]
-        if torch.isinf(masked[:, allowed]).all():
-            masked[:, allowed] = 0.0
         return masked
 
 
@@ -150,8 +145,6 @@ class LocalModel:
                 f"the transformers planner's model folder {folder} has no config.json: save a model and its "
                 "tokenizer (or processor) there with save_pretrained"
             )
-        for name in OFFLINE_ENV:
-            os.environ[name] = "1"
         try:
             model_type = json.loads(config.read_text()).get("model_type", "")
             if model_type in MODEL_FOR_IMAGE_TEXT_TO_TEXT_MAPPING_NAMES:
@@ -166,7 +159,7 @@ class LocalModel:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise ModelMissingError(f"cannot load a model from {folder}: {first}") from None
         model.eval()
-        model.generation_config = GenerationConfig()
+        model.generation_config = GenerationConfig()  # no defaults (top-k, penalties, forced tokens)
         return cls(folder, model, tokenizer, processor, token_texts(tokenizer, _vocab_size(model)))
 
     def inputs(self, prompt: Prompt) -> dict[str, torch.Tensor]:

@@ -4,6 +4,7 @@ that every output parses; the flat steps are then expanded into the composer's t
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +17,10 @@ from binomap_core.runtime.instruct.language_model.flat_form import FlatForm
 from binomap_core.runtime.instruct.language_model.generation import Generation, TextGenerator
 from binomap_core.runtime.instruct.language_model.prompt import build_prompt
 from binomap_core.runtime.instruct.language_model.settings import MODEL_ENV, PlannerSettings
+
+OFFLINE_ENV = ("HF_HUB_OFFLINE", "TRANSFORMERS_OFFLINE")
+"""The Hugging Face switches that forbid the network, set before transformers is imported (the hub
+reads them then); every load also passes ``local_files_only``."""
 
 
 @dataclass(frozen=True)
@@ -86,6 +91,8 @@ def load_model(folder: Path) -> TextGenerator:
     Raises:
         ModelMissingError: torch or transformers is not installed, or the folder holds no model.
     """
+    for name in OFFLINE_ENV:
+        os.environ[name] = "1"
     try:
         from binomap_core.runtime.instruct.language_model.local_model import LocalModel
     except ImportError as exc:
