@@ -30,7 +30,8 @@ from binomap_core.runtime.instruct.language_model import (
     Prompt,
     build_prompt,
 )
-from binomap_core.runtime.instruct.language_model.grammar import Array, Choice, Key, Number, Object, Sequence
+from binomap_core.runtime.instruct.language_model.containers import Array, Key, Object, Sequence
+from binomap_core.runtime.instruct.language_model.scalars import Choice, Number
 from binomap_core.scenes.model import load_scene
 
 REPO = Path(__file__).resolve().parents[1]

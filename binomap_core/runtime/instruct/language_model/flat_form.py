@@ -35,16 +35,9 @@ from binomap_core.runtime.compose.catalog import Catalog
 from binomap_core.runtime.compose.keys import COMMON_KEYS
 from binomap_core.runtime.compose.steps.world import NAMED_POSES
 from binomap_core.runtime.instruct.base import PlanRefused, SceneObservation
-from binomap_core.runtime.instruct.language_model.grammar import (
-    Array,
-    Choice,
-    Grammar,
-    Key,
-    Node,
-    Number,
-    Object,
-    Sequence,
-)
+from binomap_core.runtime.instruct.language_model.containers import Array, Key, Object, Sequence
+from binomap_core.runtime.instruct.language_model.grammar import Grammar, Node
+from binomap_core.runtime.instruct.language_model.scalars import Choice, Number
 
 STEPS_KEY = "steps"
 """The flat form's one top-level key."""
