@@ -174,7 +174,7 @@ def test_the_flat_form_offers_the_flat_step_types_over_perceived_names(catalog: 
         "release",
         "skill",
     }
-    assert form.vocabularies["OBJECT"] == ("bowl_large", "bowl_base", "bowl_small")
+    assert form.vocabularies["OBJECT"] == ("bowl_small", "bowl_large", "bowl_base")
     assert form.vocabularies["SKILL"] == ("pivoting",)  # the only skill with a task pair for a bowl
     skill = [k.name for k in form.step.variants["skill"]]
     assert skill == ["skill", "object", "retry"]  # the primitive is the expansion's
