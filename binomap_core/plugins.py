@@ -31,6 +31,7 @@ all; ``none`` loads only the built-ins."""
 
 BUILTIN_PLUGINS: tuple[str, ...] = (
     "binomap_core.runtime.builtin",
+    "binomap_core.runtime.instruct.plugin",
     "binomap_core.objects.plugin",
     "binomap_core.perception.plugin",
     "binomap_core.grasping.plugin",

@@ -6,9 +6,11 @@
 # its type (or skill) and its objects, as bench_planner.py reads them from the loaded task: a
 # `for_each` counts once per object it goes over; `perceive` and `check` steps are left out.
 #
-# `set: tuning` instructions were written first and the grammar planner was developed on them;
-# `set: held_out` ones were written at the same time, before the planner existed, and nothing in the
-# planner was changed after its figures on them were seen.
+# `set: tuning` instructions were written first and the grammar planner was developed on them (one
+# expectation was changed then: t10's grasp of bowl_small right after that bowl's flip has no
+# `move: home` before it, as pre_grasping.yaml's grasp of the basket after its wrap has none);
+# `set: held_out` ones were written at the same time, before the planner existed, and nothing in
+# the planner was changed after its figures on them were seen.
 scenes:
   rearrangement: ../../examples/tasks/rearrangement_scene.yaml
   pre_grasping: ../../examples/tasks/pre_grasping_scene.yaml
@@ -66,7 +68,7 @@ instructions:
     set: tuning
     scene: rearrangement
     text: "flip all the bowls, then stack the small bowl on the base bowl"
-    expect: [pivoting bowl_large, pivoting bowl_base, pivoting bowl_small, move home, grasp bowl_small, lift bowl_small, place bowl_small onto bowl_base, release bowl_small, move home]
+    expect: [pivoting bowl_large, pivoting bowl_base, pivoting bowl_small, grasp bowl_small, lift bowl_small, place bowl_small onto bowl_base, release bowl_small, move home]
   - {id: t11, set: tuning, scene: pre_grasping, text: "turn the basket over and pick it up with both hands", expect: pre_grasping}
   - {id: t12, set: tuning, scene: pre_grasping, text: "pick up the basket with both hands", expect: pre_grasping}
   - {id: t13, set: tuning, scene: pre_grasping, text: "wrap the basket upright, then lift it with both arms", expect: pre_grasping}

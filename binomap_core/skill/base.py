@@ -77,6 +77,12 @@ class Skill(ABC):
             ``size_rule`` hyperparameter names another (hook ``binomap_size_rules``).
         hyperparameters: the skill's hyperparameter model: :class:`Hyperparameters`, or a subclass
             that adds the skill's own keys or changes defaults (see :meth:`hyperparameter_values`).
+        verbs: the words a person uses for what the skill does (``flip``, ``turn over``): a verb
+            and the particles that go with it, lower case. The grammar task planner maps them to
+            the skill, and through the skill's task pairs to the object's category and state
+            (``docs/planners.md``). The verb of the skill's own name (``pivot``) names the skill
+            alone; another verb may be served by any skill that sets the object upright, when the
+            verb's own skills do not serve its category.
         override: replace a registration of the same name on purpose.
     """
 
@@ -87,6 +93,7 @@ class Skill(ABC):
     task_pairs: ClassVar[tuple[str, ...]] = ()
     size_rule: ClassVar[str]
     hyperparameters: ClassVar[type[Hyperparameters]] = Hyperparameters
+    verbs: ClassVar[tuple[str, ...]] = ()
     override: ClassVar[bool] = False
 
     def __init__(self) -> None:
@@ -103,6 +110,12 @@ class Skill(ABC):
                 f"skill '{self.name}': hyperparameters must be binomap_core.skill.Hyperparameters or a "
                 "subclass declaring the skill's own keys as fields",
                 field="hyperparameters",
+            )
+        bad = [v for v in self.verbs if not isinstance(v, str) or not v.strip() or v != " ".join(v.lower().split())]
+        if bad:
+            raise ConfigError(
+                f"skill '{self.name}': verbs must be lower-case words separated by single spaces, got {bad}",
+                field="verbs",
             )
         self.hyperparameter_values()  # the model checks its defaults' types
 

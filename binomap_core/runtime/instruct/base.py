@@ -10,9 +10,11 @@ of repairs. A planner registers through the ``binomap_task_planners`` hook (kind
 
 from __future__ import annotations
 
+import os
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +23,10 @@ import numpy as np
 from binomap_core.errors import InputError
 from binomap_core.runtime.compose.catalog import Catalog
 from binomap_core.runtime.compose.keys import TaskFile
+
+PRIMITIVES_DIR = Path("out") / "primitives"
+"""Where the examples keep learned primitives, under the working directory:
+``out/primitives/ROBOT/PAIR.json``, which ``binomap run`` learns on first use."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,10 @@ class ObservedObject:
         extent_m: its axis-aligned extent in the world frame, x, y, z [m].
         size: the category instance it matches (``small``, ``base``, ``large``), if known.
         colour: a colour word for it (``red``), if known.
+        scene_name: the scene object it stands for, which is what a task names (the composer
+            resolves a task's object names against its scene): with the ``sim`` backend, the
+            same as ``name``; with another one, the scene object it was matched to, ``None`` if
+            none.
     """
 
     name: str
@@ -46,6 +56,18 @@ class ObservedObject:
     extent_m: tuple[float, float, float]
     size: str | None = None
     colour: str | None = None
+    scene_name: str | None = None
+
+    @property
+    def task_name(self) -> str:
+        """The name a task gives it: :attr:`scene_name`, else :attr:`name`."""
+        return self.name if self.scene_name is None else self.scene_name
+
+    @property
+    def width_m(self) -> float:
+        """Its larger horizontal extent [m]: the measure by which objects of a category are
+        ranked by size and by which one fits into another."""
+        return max(self.extent_m[0], self.extent_m[1])
 
 
 @dataclass(frozen=True)
@@ -86,6 +108,8 @@ class PlanRequest:
             ``scene``, a skill's ``primitive``) are relative to it.
         options: the planner's own settings (``--planner-option KEY=VALUE``, such as a model
             folder); a planner raises ``ConfigError`` for a key it does not know.
+        primitives_dir: the folder of learned primitives, ``ROBOT/PAIR.json`` inside it
+            (default :data:`PRIMITIVES_DIR`, relative to the working directory).
     """
 
     instruction: str
@@ -94,6 +118,22 @@ class PlanRequest:
     schema: dict[str, Any]
     task_dir: Path
     options: Mapping[str, str] = field(default_factory=dict)
+    primitives_dir: Path = PRIMITIVES_DIR
+
+    def relative(self, path: Path) -> str:
+        """``path`` as the task file writes it: relative to :attr:`task_dir`, with ``/``."""
+        return Path(os.path.relpath(Path(path).resolve(), self.task_dir.resolve())).as_posix()
+
+    def primitive(self, pair: str) -> str:
+        """The ``primitive`` a skill step of task pair ``pair`` names:
+        ``PRIMITIVES/{robot}/PAIR.json`` relative to :attr:`task_dir`, ``{robot}`` standing for the
+        task's robot (``../../out/primitives/{robot}/pivoting-bowl.json`` from ``examples/tasks``)."""
+        return self.relative(self.primitives_dir / "{robot}" / f"{pair}.json")
+
+    @property
+    def scene(self) -> str:
+        """The task's ``scene``: the observed scene file relative to :attr:`task_dir`."""
+        return self.relative(self.observation.scene_path)
 
 
 @dataclass(frozen=True)
@@ -105,10 +145,30 @@ class Critique:
     errors: tuple[str, ...]
 
 
+class Refusal(StrEnum):
+    """Why an instruction was refused: a verb no skill or step knows, words that name nothing
+    perceived, words that name more than one object where one is meant, or what no skill or step
+    can do."""
+
+    UNKNOWN_VERB = "unknown_verb"
+    NOT_PERCEIVED = "not_perceived"
+    AMBIGUOUS = "ambiguous"
+    INFEASIBLE = "infeasible"
+
+
 class PlanRefused(InputError):
     """An instruction the planner will not turn into a task: it names nothing perceived, uses a
     verb no skill or step knows, or asks for what cannot be done (``stack the ball on the mug``).
-    The CLI prints the reason in one line and exits with code 2."""
+    The CLI prints the reason in one line and exits with code 2.
+
+    Args:
+        message: the reason, in words.
+        kind: which kind of reason it is (default: infeasible).
+    """
+
+    def __init__(self, message: str, *, kind: Refusal = Refusal.INFEASIBLE) -> None:
+        self.kind = kind
+        super().__init__(message)
 
 
 class TaskPlanner(ABC):

@@ -29,7 +29,7 @@ from binomap_core.runtime.world.rod import ROD_RADIUS_M, RodPush, drive_rod
 from binomap_core.runtime.world.stepping import Recorder, execute_recorded
 from binomap_core.scenes.predicates import SettleResult, settle
 from binomap_core.scenes.state import ObjectRecord, ObjectStatus, WorldState, arm_label, read_body
-from binomap_core.sensing import render_all
+from binomap_core.sensing import RGBDFrame, render_all
 
 ROD_CLEARANCE_M = 0.02
 """Gap between a disturbing rod's start and the object's bounding box [m]."""
@@ -296,6 +296,18 @@ class World:
         return drive_rod(self.backend, body, start, end, speed_m_s, frame_period_s, recorder)
 
     # ------------------------------------------------------------------ perception
+    def frames(self, seed: int = 0, limit: int | None = None) -> list[RGBDFrame]:
+        """The layout's cameras (the first ``limit`` of them; all if ``None``) rendered as the world
+        is now, the robot in view, each camera moved with the task frame into the robot's world."""
+        T = self.adapter.task_to_world()
+        cameras = [moved_camera(c, T[:3, :3], T[:3, 3]) for c in self.layout.cameras[:limit]]
+        return render_all(self.backend.client_id, cameras, None, seed)
+
+    @property
+    def labels(self) -> dict[str, int]:
+        """Object name -> its body id (the ``sim`` perception backend's labels)."""
+        return {n: s.body_id for n, s in self._objects.items()}
+
     def perceive(self, name: str, backend: str = "sim", seed: int = 0) -> SceneCloud:
         """Render the world's cameras as it is now (the robot in view) and segment object ``name``
         with perception ``backend``; the cloud comes in the task frame [m].
@@ -321,9 +333,8 @@ class World:
         """
         placed = {n: self.layout.object(n) for n in names}
         T = self.adapter.task_to_world()
-        cameras = [moved_camera(c, T[:3, :3], T[:3, 3]) for c in self.layout.cameras]
-        frames = render_all(self.backend.client_id, cameras, None, seed)
-        labels = {n: s.body_id for n, s in self._objects.items()}
+        frames = self.frames(seed)
+        labels = self.labels
         table_top = self.adapter.embodiment.table.top_height_m
         out: dict[str, SceneCloud] = {}
         for name, obj in placed.items():

@@ -32,6 +32,7 @@ class PushingSkill(Skill):
     category = SkillCategory.COOPERATIVE
     task_pairs = ("pushing-heavy_basket",)
     size_rule = "proportional"
+    verbs = ("push", "shove", "slide")
     hyperparameters = PushingHyperparameters
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:

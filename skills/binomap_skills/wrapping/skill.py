@@ -16,6 +16,7 @@ class WrappingSkill(Skill):
     category = SkillCategory.COOPERATIVE
     task_pairs = ("wrapping-ball", "wrapping-basket")
     size_rule = "symmetric"
+    verbs = ("wrap", "turn over", "turn face up", "turn upright")
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The arms start on opposite sides of o_base: the left arm on the side the base object's
