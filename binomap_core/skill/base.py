@@ -111,7 +111,11 @@ class Skill(ABC):
                 "subclass declaring the skill's own keys as fields",
                 field="hyperparameters",
             )
-        bad = [v for v in self.verbs if not isinstance(v, str) or not v.strip() or v != " ".join(v.lower().split())]
+        bad = [
+            v
+            for v in self.verbs
+            if not isinstance(v, str) or not v.strip() or v != " ".join(v.lower().split())
+        ]
         if bad:
             raise ConfigError(
                 f"skill '{self.name}': verbs must be lower-case words separated by single spaces, got {bad}",

@@ -32,6 +32,7 @@ COMMAND_MODULES: dict[str, tuple[str, ...]] = {
     "binomap_core.runtime.cli.nominal_cmd": ("nominal",),
     "binomap_core.runtime.cli.execute_cmd": ("execute",),
     "binomap_core.runtime.cli.run_cmd": ("run", "report"),
+    "binomap_core.runtime.cli.plan_cmd": ("plan",),
     "binomap_core.runtime.cli.bench_cmd": ("bench",),
     "binomap_core.runtime.cli.workspace_cmd": ("workspace",),
     "binomap_core.runtime.cli.evaluate_cmd": ("evaluate",),

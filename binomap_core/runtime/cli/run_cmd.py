@@ -40,8 +40,9 @@ def load_runnable(path: Path, robot: str | None) -> Task:
     return load_task(path, robot=robot)
 
 
-def _check_outputs(args: argparse.Namespace) -> None:
-    """Refuse before anything runs: options that do not go together, outputs that exist."""
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse before anything runs: options that do not go together, outputs that exist (``args``
+    as ``binomap run`` parses them)."""
     if args.plan_out is not None and not args.dry_run:
         raise ConfigError("--plan-out goes with --dry-run", field="--plan-out")
     if args.dry_run and (args.record is not None or args.video is not None or args.no_recovery):
@@ -116,14 +117,16 @@ def _closed_loop(args: argparse.Namespace, task: Task, world: World, runner: Rol
     )
 
 
-def _run(args: argparse.Namespace) -> CommandResult:
+def run_task(args: argparse.Namespace) -> CommandResult:
+    """``binomap run``: the task ``args.task`` planned (``--dry-run``) or run closed loop, with the
+    options as ``binomap run`` parses them (``binomap plan --run`` passes its own)."""
     from binomap_core import plugins
     from binomap_core.runtime.benchmark.gui import GuiRunner
     from binomap_core.runtime.compose.placement import placed_anew
     from binomap_core.runtime.execution.runner import RolloutRunner
     from binomap_core.runtime.world import WorldLayout
 
-    _check_outputs(args)
+    check_outputs(args)
     task = load_runnable(args.task, args.robot)
     if args.seed is not None:
         task = placed_anew(task, args.seed)
@@ -173,7 +176,7 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument("--gui", action="store_true", help="show the run in a PyBullet window")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON on stdout")
-    p.set_defaults(handler=_run)
+    p.set_defaults(handler=run_task)
 
     p = sub.add_parser("report", help="print the summary table of a task run from its JSONL record")
     p.add_argument("record", type=Path, help="a record written by 'binomap run --record'")

@@ -3,8 +3,9 @@
 and the checks every proposal goes through before it is written (:func:`plan_instruction`)
 (``docs/planners.md``).
 
-:func:`observe`, :func:`plan_instruction` and :class:`DryRunner` are imported on first use: they
-bring the physics, which a planner does not need.
+:func:`plan_instruction` and :class:`DryRunner` are imported on first use, and
+:func:`binomap_core.runtime.instruct.observe.observe` lives in its module: they bring the physics,
+which a planner does not need.
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ from binomap_core.runtime.instruct.base import (
 )
 
 _LAZY = {
-    "observe": "binomap_core.runtime.instruct.observe",
     "plan_instruction": "binomap_core.runtime.instruct.pipeline",
     "PlanResult": "binomap_core.runtime.instruct.pipeline",
     "PlanFailed": "binomap_core.runtime.instruct.pipeline",
@@ -53,6 +53,5 @@ __all__ = [
     "Refusal",
     "SceneObservation",
     "TaskPlanner",
-    "observe",
     "plan_instruction",
 ]

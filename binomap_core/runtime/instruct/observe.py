@@ -89,7 +89,9 @@ def observe(
     catalog = catalog or Catalog.build()
     name = robot or scene.robot
     if name not in catalog.robots:
-        raise ConfigError(f"unknown robot '{name}'", field="--robot", choices=catalog.robots.names(), value=name)
+        raise ConfigError(
+            f"unknown robot '{name}'", field="--robot", choices=catalog.robots.names(), value=name
+        )
     if backend not in catalog.perception:
         raise ConfigError(
             f"unknown perception backend '{backend}'",
@@ -98,7 +100,9 @@ def observe(
             value=backend,
         )
     if runner is not None and runner.adapter.name != name:
-        raise ConfigError(f"the runner is one of robot '{runner.adapter.name}', not of '{name}'", field="runner")
+        raise ConfigError(
+            f"the runner is one of robot '{runner.adapter.name}', not of '{name}'", field="runner"
+        )
     own = runner is None
     runner = runner or RolloutRunner(plugins.get("robot", name))
     try:
@@ -113,7 +117,9 @@ def observe(
     finally:
         if own:
             runner.close()
-    return SceneObservation(Path(scene_path), name, backend, objects, frames[0].rgb if image and frames else None)
+    return SceneObservation(
+        Path(scene_path), name, backend, objects, frames[0].rgb if image and frames else None
+    )
 
 
 def judged_state(T_task_link: np.ndarray, category: str, declared: str, catalog: Catalog) -> str:

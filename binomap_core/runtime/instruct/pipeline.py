@@ -211,7 +211,9 @@ def plan_instruction(
                 f"{_failed(attempts)} (the planner proposed the same task again): {'; '.join(last)}", attempts
             )
         checked = _checked(request, text, robot, dry_run, note, clock)
-        attempt = Attempt(mapping, checked.errors, checked.stage, propose_ms, checked.check_ms, checked.dry_run_s)
+        attempt = Attempt(
+            mapping, checked.errors, checked.stage, propose_ms, checked.check_ms, checked.dry_run_s
+        )
         attempts.append(attempt)
         if attempt.passed:
             assert checked.task is not None

@@ -27,7 +27,16 @@ class PivotingSkill(Skill):
     primary_arm = "right"
     task_pairs = ("pivoting-bowl", "pivoting-box", "pivoting-bottle")
     size_rule = "pivot_frame"
-    verbs = ("pivot", "flip", "flip over", "flip upright", "turn over", "turn upright", "turn right side up", "right")
+    verbs = (
+        "pivot",
+        "flip",
+        "flip over",
+        "flip upright",
+        "turn over",
+        "turn upright",
+        "turn right side up",
+        "right",
+    )
 
     def motion_constraints(self, primitive: BimanualPrimitive) -> list[str]:
         """The support arm travels no farther than the primary arm."""

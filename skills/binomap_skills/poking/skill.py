@@ -36,7 +36,17 @@ class PokingSkill(Skill):
     primary_arm = "right"
     task_pairs = ("poking-cup", "poking-mug")
     size_rule = "approach_shift"
-    verbs = ("poke", "poke upright", "stand up", "stand upright", "set upright", "put upright", "upright", "right", "tip up")
+    verbs = (
+        "poke",
+        "poke upright",
+        "stand up",
+        "stand upright",
+        "set upright",
+        "put upright",
+        "upright",
+        "right",
+        "tip up",
+    )
     hyperparameters = PokingHyperparameters
 
     def yaw_matters(self, category: str | None) -> bool:

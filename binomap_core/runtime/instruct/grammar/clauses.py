@@ -227,10 +227,7 @@ def _unknown_verb(word: str, lexicon: Lexicon) -> PlanRefused:
     """The refusal of an unknown verb, with the closest known ones (difflib)."""
     verbs = lexicon.verb_texts
     close = difflib.get_close_matches(word, verbs, n=CLOSEST_VERBS, cutoff=0.5)
-    if close:
-        hint = f"the closest known: {', '.join(close)}"
-    else:
-        hint = f"known verbs: {', '.join(sorted(lexicon.heads))}"
+    hint = f"the closest known: {', '.join(close)}" if close else f"known verbs: {', '.join(verbs)}"
     return PlanRefused(f"unknown verb '{word}' ({hint})", kind=Refusal.UNKNOWN_VERB)
 
 
@@ -396,4 +393,3 @@ def _role(
         found += [o for o in group if o not in found]
         discourse.add(group)
     return tuple(found), False
-

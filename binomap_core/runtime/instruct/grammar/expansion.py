@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 from typing import Any
 
 from binomap_core.runtime.instruct.base import ObservedObject, PlanRefused, PlanRequest, Refusal
@@ -70,7 +71,8 @@ class _Object:
 
     @property
     def label(self) -> str:
-        return f"the {self.seen.category.replace('_', ' ')} {self.name}"
+        category = self.seen.category.replace("_", " ")
+        return f"the {category}" if self.name == self.seen.category else self.name
 
 
 @dataclass
@@ -115,7 +117,9 @@ class Expansion:
         }
         for action in actions:
             if not action.objects and action.intent not in {Intent.HOME, Intent.FILL, Intent.POUR}:
-                raise PlanRefused(f"'{action.text}' names no object to {action.verb.text}", kind=Refusal.AMBIGUOUS)
+                raise PlanRefused(
+                    f"'{action.text}' names no object to {action.verb.text}", kind=Refusal.AMBIGUOUS
+                )
             handlers[action.intent](action)
         if not self.steps:
             raise PlanRefused(f"nothing to do: {'; '.join(self.skipped) or 'no step'}")
@@ -156,7 +160,9 @@ class Expansion:
         skills = action.verb.skills
         pairs = [e.obj for e in self.request.catalog.task_pairs]
         category = obj.seen.category
-        exact = [p for p in pairs if p.skill in skills and p.category == category and p.initial_state == obj.state]
+        exact = [
+            p for p in pairs if p.skill in skills and p.category == category and p.initial_state == obj.state
+        ]
         if exact:
             return exact[0]
         served = [p for p in pairs if p.skill in skills and p.category == category]
@@ -207,7 +213,9 @@ class Expansion:
         category = objects[0].seen.category
         many = self._binding(plural(category))
         one = self._binding(category)
-        perceive: dict[str, Any] = {"perceive": f"the {objects[0].state} {plural(category.replace('_', ' '))}"}
+        perceive: dict[str, Any] = {
+            "perceive": f"the {objects[0].state} {plural(category.replace('_', ' '))}"
+        }
         if self.request.observation.backend != "sim":
             perceive["backend"] = self.request.observation.backend
         perceive |= {"category": category, "as": many, "all": True}
@@ -310,7 +318,9 @@ class Expansion:
         """A grasp and a lift, judged by ``lifted``."""
         obj = self._one(action, "a pick-up takes")
         self._grasp(obj, action.arms, action.approach)
-        self._lift(obj, action.height_m or PICK_LIFT_M, PICK_HOLD_S if action.hold_s is None else action.hold_s, True)
+        self._lift(
+            obj, action.height_m or PICK_LIFT_M, PICK_HOLD_S if action.hold_s is None else action.hold_s, True
+        )
 
     def place(self, action: Action) -> None:
         """An object set into another (grasped, lifted, placed onto, released); several, or into
@@ -378,11 +388,11 @@ class Expansion:
         tower = base + ranked
         if len(tower) < 2:
             raise PlanRefused(f"'{action.text}': a stack needs two objects or more")
-        for lower, upper in zip(tower, tower[1:], strict=False):
+        for lower, upper in pairwise(tower):
             self._check_fits(upper, lower)
         for obj in [*objects, *base]:
             self.upright(obj, "a stack needs it upright")
-        for lower, upper in zip(tower, tower[1:], strict=False):
+        for lower, upper in pairwise(tower):
             self._carry_onto(upper, lower, action.arms)
         self.home()
         self.steps.append({"check": "upright", "object": tower[0].name})

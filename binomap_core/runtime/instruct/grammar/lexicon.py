@@ -438,7 +438,13 @@ def lemma(word: str, known: Iterable[str] | Mapping[str, object]) -> str | None:
     no form of it is known."""
     base = IRREGULAR.get(word, word)
     candidates = [base]
-    for suffix, extra in (("ing", ("", "e")), ("ied", ("y",)), ("ed", ("", "e")), ("es", ("",)), ("s", ("",))):
+    for suffix, extra in (
+        ("ing", ("", "e")),
+        ("ied", ("y",)),
+        ("ed", ("", "e")),
+        ("es", ("",)),
+        ("s", ("",)),
+    ):
         if not word.endswith(suffix) or len(word) <= len(suffix) + 1:
             continue
         stem = word[: -len(suffix)]

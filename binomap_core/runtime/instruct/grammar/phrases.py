@@ -307,12 +307,16 @@ def _candidates(
         known = {o.name: o for o in objects}
         missing = [n for n in phrase.names if n not in known]
         if missing:
-            raise PlanRefused(f"nothing perceived is called '{missing[0]}' {perceived}", kind=Refusal.NOT_PERCEIVED)
+            raise PlanRefused(
+                f"nothing perceived is called '{missing[0]}' {perceived}", kind=Refusal.NOT_PERCEIVED
+            )
         return [known[n] for n in phrase.names], "object"
     if phrase.contents:
         holders = [o for o in objects if facts.holds_liquid(o)]
         if not holders:
-            raise PlanRefused(f"nothing perceived holds {phrase.text} {perceived}", kind=Refusal.NOT_PERCEIVED)
+            raise PlanRefused(
+                f"nothing perceived holds {phrase.text} {perceived}", kind=Refusal.NOT_PERCEIVED
+            )
         return holders, "container"
     if phrase.noun is not None:
         for table in (lexicon.nouns, lexicon.related):
@@ -336,7 +340,10 @@ def _sized(
     exact = [o for o in candidates if o.size == instance]
     if exact:
         return exact
-    if len(candidates) > 1 and max(o.width_m for o in candidates) - min(o.width_m for o in candidates) > TIE_M:
+    if (
+        len(candidates) > 1
+        and max(o.width_m for o in candidates) - min(o.width_m for o in candidates) > TIE_M
+    ):
         return [_extreme(phrase, candidates, lambda o: o.width_m, end, "size")]
     sizes = sorted({o.size or "of unknown size" for o in candidates})
     raise _unseen(f"no {what} perceived is {word} (the {what}s are {', '.join(sizes)})", candidates, "size")
@@ -370,13 +377,14 @@ def _extreme(
     if end == 0:
         if len(ranked) % 2 == 0:
             raise PlanRefused(
-                f"'{phrase.text}': no one of {_listed(ranked)} is in the middle by {by}", kind=Refusal.AMBIGUOUS
+                f"'{phrase.text}': no one of {_listed(ranked)} is in the middle by {by}",
+                kind=Refusal.AMBIGUOUS,
             )
         i = len(ranked) // 2
         if min(values[i] - values[i - 1], values[i + 1] - values[i]) < TIE_M:
             raise _tied(phrase, ranked, by)
         return ranked[i]
-    if end > 0 and values[-1] - values[-2] < TIE_M or end < 0 and values[1] - values[0] < TIE_M:
+    if (end > 0 and values[-1] - values[-2] < TIE_M) or (end < 0 and values[1] - values[0] < TIE_M):
         raise _tied(phrase, ranked, by)
     return ranked[-1] if end > 0 else ranked[0]
 

@@ -93,4 +93,6 @@ class GrammarPlanner(TaskPlanner):
             raise PlanRefused(f"cannot plan '{request.instruction}': {exc.message}", kind=exc.kind) from None
         observed = request.observation
         robot = None if load_scene(observed.scene_path).robot == observed.robot else observed.robot
-        return TaskFile(name=task_name(request.instruction), scene=request.scene, robot=robot, steps=tuple(steps))
+        return TaskFile(
+            name=task_name(request.instruction), scene=request.scene, robot=robot, steps=tuple(steps)
+        )
