@@ -39,8 +39,11 @@ class ObservedObject:
         category: the registered object category it was recognised as.
         state: the pose class judged from its settled pose (``upright``, ``inverted``,
             ``toppled``, ...; the scene's ``ObjectState`` names).
-        position_xy_m: its centre on the table, in the world frame [m].
-        extent_m: its axis-aligned extent in the world frame, x, y, z [m].
+        position_xy_m: where it is on the table, in the scene's coordinates (as the scene's
+            ``position_xy_m``) [m]: with the ``sim`` backend its body origin (the middle of its
+            footprint when it stands upright, where the scene places it); with another backend
+            the middle of the found cloud's extent.
+        extent_m: its axis-aligned extent along the scene's x, y and z [m].
         size: the category instance it matches (``small``, ``base``, ``large``), if known.
         colour: a colour word for it (``red``), if known.
         scene_name: the scene object it stands for, which is what a task names (the composer

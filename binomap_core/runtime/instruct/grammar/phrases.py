@@ -187,7 +187,7 @@ class _Reading:
     def word(self, word: str, after: str | None, lexicon: Lexicon, names: set[str]) -> None:
         """Take ``word`` (``after`` is the word after it)."""
         noun = lexicon.noun(word)
-        if word in names:
+        if word in names and noun is None:  # an object called ``cup`` is read as the noun
             self.names.append(word)
         elif word in PRONOUNS_ONE:
             self.pronoun = "it"
