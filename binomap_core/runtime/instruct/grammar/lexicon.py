@@ -404,6 +404,8 @@ IRREGULAR: dict[str, str] = {
 }
 """Irregular verb forms -> their base form."""
 
+_PHRASES = sorted((p.split() for p in MULTIWORD), key=len, reverse=True)
+"""The multi-word phrases as word lists, longest first."""
 _TOKEN = re.compile(r"\d+(?:\.\d+)?|[a-z_][a-z0-9_]*(?:'[a-z]+)?|[,;.!?]")
 
 
@@ -412,7 +414,7 @@ def tokenize(text: str, names: Iterable[str] = ()) -> list[str]:
     and ``!`` and ``?`` read as ``.``; object ``names`` (``bowl_a``) stay one word."""
     words = _TOKEN.findall(text.lower().replace("\u2019", "'").replace("-", " "))
     words = ["." if w in "!?" else w for w in words]
-    phrases = sorted((p.split() for p in MULTIWORD), key=len, reverse=True)
+    phrases = _PHRASES
     known = {n.lower() for n in names}
     out: list[str] = []
     i = 0
