@@ -32,6 +32,7 @@ Run: ``.venv/bin/python benchmarks/bench_planner.py [--no-dry-run] [--only t01,h
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -49,7 +50,14 @@ from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.compose import Catalog, task_json_schema
 from binomap_core.runtime.compose.planning import TaskPlan
 from binomap_core.runtime.compose.task import Task
-from binomap_core.runtime.instruct import DryRunner, PlanFailed, PlanRefused, PlanRequest, Refusal, SceneObservation
+from binomap_core.runtime.instruct import (
+    DryRunner,
+    PlanFailed,
+    PlanRefused,
+    PlanRequest,
+    Refusal,
+    SceneObservation,
+)
 from binomap_core.runtime.instruct.grammar import GrammarPlanner
 from binomap_core.runtime.instruct.observe import observe
 from binomap_core.runtime.instruct.pipeline import PlanResult, plan_instruction
@@ -155,7 +163,12 @@ class CachedDryRun:
 
 
 def _plan(
-    item: Instruction, seen: SceneObservation, catalog: Catalog, schema: dict[str, Any], task_dir: Path, dry: Any
+    item: Instruction,
+    seen: SceneObservation,
+    catalog: Catalog,
+    schema: dict[str, Any],
+    task_dir: Path,
+    dry: Any,
 ) -> Row:
     request = PlanRequest(item.text, seen, catalog, schema, task_dir, primitives_dir=PRIMITIVES)
     tic = time.perf_counter()
@@ -202,34 +215,35 @@ def _cli_sample(rows: list[Row], spec: InstructionSet, base: Path) -> list[dict[
     return out
 
 
-def _share(rows: list[Row], spec: InstructionSet) -> tuple[int, int]:
-    return sum(r.correct(spec.expected(r.item)) for r in rows), len(rows)
+def _share(rows: list[dict[str, Any]]) -> tuple[int, int]:
+    return sum(r["correct"] for r in rows), len(rows)
 
 
 def _percent(hit: int, total: int) -> str:
     return f"{hit}/{total} ({100.0 * hit / total:.0f} %)" if total else "-"
 
 
-def _summary(rows: list[Row], spec: InstructionSet, dry_run: bool, cli: list[dict[str, Any]]) -> dict[str, Any]:
+def summarize(rows: list[dict[str, Any]], dry_run: bool, cli: list[dict[str, Any]]) -> dict[str, Any]:
+    """The figures of the instructions' records ``rows`` (:meth:`Row.to_dict`), per set and in all."""
     summary: dict[str, Any] = {"sets": []}
     for name in ("tuning", "held_out", "all"):
-        chosen = [r for r in rows if name in ("all", r.item.set)]
+        chosen = [r for r in rows if name in ("all", r["set"])]
         if not chosen:
             continue
         summary["sets"].append(name)
-        feasible = [r for r in chosen if r.item.refuse is None]
-        infeasible = [r for r in chosen if r.item.refuse is not None]
-        times = [r.plan_ms for r in chosen]
+        feasible = [r for r in chosen if isinstance(r["expected"], list)]
+        infeasible = [r for r in chosen if isinstance(r["expected"], str)]
+        times = [r["plan_ms"] for r in chosen]
         summary[name] = {
-            "feasible": _share(feasible, spec),
-            "infeasible_refused": (sum(r.refused is not None for r in infeasible), len(infeasible)),
-            "infeasible_right_kind": _share(infeasible, spec),
-            "feasible_refused": sum(r.refused is not None for r in feasible),
+            "feasible": _share(feasible),
+            "infeasible_refused": (sum(r["refused"] is not None for r in infeasible), len(infeasible)),
+            "infeasible_right_kind": _share(infeasible),
+            "feasible_refused": sum(r["refused"] is not None for r in feasible),
             "plan_ms_median": statistics.median(times),
             "plan_ms_max": max(times),
             "over_target_ms": sum(t > TARGET_MS for t in times),
         }
-    dry = [r.dry_run_s for r in rows if r.dry_run_s is not None and not r.reused]
+    dry = [r["dry_run_s"] for r in rows if r["dry_run_s"] is not None and not r["dry_run_reused"]]
     summary["dry_run"] = dry_run
     summary["distinct_dry_runs"] = len(dry)
     summary["dry_run_s_median"] = statistics.median(dry) if dry else None
@@ -238,9 +252,34 @@ def _summary(rows: list[Row], spec: InstructionSet, dry_run: bool, cli: list[dic
     return summary
 
 
-def _table(rows: list[Row], spec: InstructionSet, summary: dict[str, Any], cli: list[dict[str, Any]]) -> str:
-    env = environment.describe()
-    checked = "with the dry-run" if summary["dry_run"] else "WITHOUT the dry-run (--no-dry-run): not the reported figures"
+def _result(row: dict[str, Any]) -> str:
+    """An instruction's result in words."""
+    expected, refused = row["expected"], row["refused"]
+    if isinstance(expected, str):
+        if row["correct"]:
+            return f"ok, refused ({refused})"
+        got = f"refused ({refused})" if refused else f"planned: {', '.join(row['sequence'] or [])}"
+        return f"expected a refusal ({expected}), {got}"
+    if row["correct"]:
+        return "ok" + ("" if row["dry_run_feasible"] is None else ", dry-run feasible")
+    if refused is not None:
+        return f"refused ({refused}): {row['reason']}"
+    if row["sequence"] is None:
+        return f"failed: {row['reason']}"
+    feasible = {None: "", True: " (dry-run feasible)", False: " (dry-run NOT feasible)"}[
+        row["dry_run_feasible"]
+    ]
+    return f"got {', '.join(row['sequence'])}{feasible}"
+
+
+def table(results: dict[str, Any]) -> str:
+    """``table.md`` of a ``results.json`` record."""
+    summary, env = results["summary"], results["environment"]
+    checked = (
+        "with the dry-run"
+        if summary["dry_run"]
+        else "WITHOUT the dry-run (--no-dry-run): not the reported figures"
+    )
     lines = [
         "# Planner benchmark: the grammar planner over benchmarks/planner/instructions.yaml",
         "",
@@ -265,24 +304,17 @@ def _table(rows: list[Row], spec: InstructionSet, summary: dict[str, Any], cli: 
             f"{summary['dry_run_s_total']:.0f} s in all (a task planned from several phrasings is dry-run once).",
         ]
     ok, total = summary["cli_sample_ok"]
-    lines += ["", f"Through `binomap plan` in a process of its own: {ok}/{total} refused with exit code 2 and one line.", ""]
-    lines += ["| id | set | instruction | result | plan + checks [ms] |", "|---|---|---|---|---|"]
-    for row in rows:
-        expected = spec.expected(row.item)
-        if row.item.refuse is not None:
-            got = f"refused ({row.refused.value})" if row.refused else f"planned: {', '.join(row.sequence or [])}"
-            verdict = "ok" if row.correct(expected) else f"expected refusal ({row.item.refuse.value})"
-            result = f"{verdict}: {got}" if verdict != "ok" else f"ok, refused ({row.refused.value if row.refused else ''})"
-        elif row.correct(expected):
-            result = "ok" + ("" if row.feasible is None else ", dry-run feasible")
-        elif row.refused is not None:
-            result = f"refused ({row.refused.value}): {row.reason}"
-        elif row.sequence is None:
-            result = f"failed: {row.reason}"
-        else:
-            feasible = "" if row.feasible is None else (" (dry-run feasible)" if row.feasible else " (dry-run NOT feasible)")
-            result = f"got {', '.join(row.sequence)}{feasible}"
-        lines.append(f"| {row.item.id} | {row.item.set} | {row.item.text} | {result} | {row.plan_ms:.1f} |")
+    lines += [
+        "",
+        f"Through `binomap plan` in a process of its own: {ok}/{total} refused with exit code 2 and one line.",
+        "",
+        "| id | set | instruction | result | plan + checks [ms] |",
+        "|---|---|---|---|---|",
+    ]
+    for row in results["instructions"]:
+        lines.append(
+            f"| {row['id']} | {row['set']} | {row['text']} | {_result(row)} | {row['plan_ms']:.1f} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -312,20 +344,23 @@ def main() -> int:
             rows.append(_plan(item, seen[item.scene], catalog, schema, Path(tmp), dry))
             print(f"{item.id}: {rows[-1].to_dict(spec.expected(item))['correct']}", file=sys.stderr)
     cli = _cli_sample(rows, spec, base)
-    summary = _summary(rows, spec, not args.no_dry_run, cli)
+    records = [r.to_dict(spec.expected(r.item)) for r in rows]
+    summary = summarize(records, not args.no_dry_run, cli)
     summary["wall_s"] = time.perf_counter() - tic
-    write_json(
-        args.out / "results.json",
-        {
-            "arguments": {"instructions": str(args.instructions), "dry_run": not args.no_dry_run, "only": args.only},
-            "environment": environment.describe(),
-            "summary": summary,
-            "cli_sample": cli,
-            "instructions": [r.to_dict(spec.expected(r.item)) for r in rows],
-        },
-        force=True,
-    )
-    text = _table(rows, spec, summary, cli)
+    arguments = {
+        "instructions": os.path.relpath(args.instructions, ROOT),
+        "dry_run": not args.no_dry_run,
+        "only": args.only,
+    }
+    results = {
+        "arguments": arguments,
+        "environment": environment.describe(),
+        "summary": summary,
+        "cli_sample": cli,
+        "instructions": records,
+    }
+    write_json(args.out / "results.json", results, force=True)
+    text = table(results)
     write_text(args.out / "table.md", text, force=True)
     sys.stdout.write(text)
     return 0

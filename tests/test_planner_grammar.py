@@ -97,9 +97,17 @@ def declared(scene_path: Path, **states: str) -> SceneObservation:
     return replace(seen, objects=objects)
 
 
-def request(text: str, scene: str | Path | SceneObservation, task_dir: Path = EXAMPLES, **kw: Any) -> PlanRequest:
-    observation = scene if isinstance(scene, SceneObservation) else declared(Path(scene) if isinstance(scene, Path) else EXAMPLES / scene)
-    return PlanRequest(text, observation, kw.pop("catalog", CATALOG), SCHEMA, task_dir, primitives_dir=PRIMITIVES, **kw)
+def request(
+    text: str, scene: str | Path | SceneObservation, task_dir: Path = EXAMPLES, **kw: Any
+) -> PlanRequest:
+    observation = (
+        scene
+        if isinstance(scene, SceneObservation)
+        else declared(Path(scene) if isinstance(scene, Path) else EXAMPLES / scene)
+    )
+    return PlanRequest(
+        text, observation, kw.pop("catalog", CATALOG), SCHEMA, task_dir, primitives_dir=PRIMITIVES, **kw
+    )
 
 
 def proposed(text: str, scene: str | Path | SceneObservation) -> list[dict[str, Any]]:
@@ -122,7 +130,11 @@ def refusal(text: str, scene: str | Path | SceneObservation) -> PlanRefused:
     ("instruction", "scene", "example"),
     [
         ("flip all the bowls and stack them", "rearrangement_scene.yaml", "rearrangement.yaml"),
-        ("turn the basket over and pick it up with both hands", "pre_grasping_scene.yaml", "pre_grasping.yaml"),
+        (
+            "turn the basket over and pick it up with both hands",
+            "pre_grasping_scene.yaml",
+            "pre_grasping.yaml",
+        ),
         ("stand the mug up and pour the pitcher into it", "mug_and_pitcher.yaml", "error_recovery.yaml"),
     ],
 )
@@ -140,9 +152,21 @@ def test_the_applications_become_their_hand_written_tasks(instruction: str, scen
         ("stack the bowls after flipping them", "rearrangement_scene.yaml", REARRANGEMENT),
         ("before stacking the bowls, flip them", "rearrangement_scene.yaml", REARRANGEMENT),
         ("first flip each bowl, then nest them into each other", "rearrangement_scene.yaml", REARRANGEMENT),
-        ("flip the bowls over, then stack them with the largest at the bottom", "rearrangement_scene.yaml", REARRANGEMENT),
-        ("turn over the small and the large bowl", "rearrangement_scene.yaml", ["pivoting bowl_small", "pivoting bowl_large"]),
-        ("flip the medium bowl and the little one", "rearrangement_scene.yaml", ["pivoting bowl_base", "pivoting bowl_small"]),
+        (
+            "flip the bowls over, then stack them with the largest at the bottom",
+            "rearrangement_scene.yaml",
+            REARRANGEMENT,
+        ),
+        (
+            "turn over the small and the large bowl",
+            "rearrangement_scene.yaml",
+            ["pivoting bowl_small", "pivoting bowl_large"],
+        ),
+        (
+            "flip the medium bowl and the little one",
+            "rearrangement_scene.yaml",
+            ["pivoting bowl_base", "pivoting bowl_small"],
+        ),
         ("flip the biggest orange bowl", "rearrangement_scene.yaml", ["pivoting bowl_large"]),
         ("flip the bowl in the middle", "three_bowls.yaml", ["pivoting bowl_b"]),
         ("flip the far bowl, then the near one", "three_bowls.yaml", ["pivoting bowl_a", "pivoting bowl_c"]),
@@ -164,7 +188,9 @@ def test_phrasings_become_their_step_sequence(
 def test_a_grasp_of_an_inverted_basket_is_preceded_by_the_wrap_that_turns_it_up() -> None:
     steps = proposed("grasp the basket", "pre_grasping_scene.yaml")
     assert [next(iter(s)) for s in steps] == ["skill", "grasp"]
-    assert steps[0]["skill"] == "wrapping" and steps[0]["post"] == [{"predicate": "upright", "object": "basket"}]
+    assert steps[0]["skill"] == "wrapping" and steps[0]["post"] == [
+        {"predicate": "upright", "object": "basket"}
+    ]
     assert steps[1] == {"grasp": "basket", "force_n": 8.0, "retry": 1}  # soft walls: a gentle squeeze
 
 
@@ -212,7 +238,12 @@ def test_an_upright_object_is_skipped_and_refused_when_nothing_is_left() -> None
         ("pour the pitcher into the ball", BALL_SCENE, Refusal.INFEASIBLE, "not an open container"),
         ("push the mug", "mug_and_pitcher.yaml", Refusal.INFEASIBLE, "it serves: heavy_basket"),
         ("poke the bowls", "rearrangement_scene.yaml", Refusal.INFEASIBLE, "it serves: cup, mug"),
-        ("stack the bowls with the smallest at the bottom", "rearrangement_scene.yaml", Refusal.INFEASIBLE, "does not fit"),
+        (
+            "stack the bowls with the smallest at the bottom",
+            "rearrangement_scene.yaml",
+            Refusal.INFEASIBLE,
+            "does not fit",
+        ),
         ("flip the pitcher", "mug_and_pitcher.yaml", Refusal.INFEASIBLE, "upright already"),
         ("release the mug", "mug_and_pitcher.yaml", Refusal.INFEASIBLE, "not held"),
     ],
@@ -277,8 +308,17 @@ def test_a_skill_plugin_adds_its_own_verbs() -> None:
         verbs = ("bonk", "knock upright")
 
     pair = TaskPair(
-        "bonking-cup", "bonking", SkillCategory.SINGLE_ARM, "right", "cup", "toppled", UprightGoal(), NARROW, "bonk"
+        "bonking-cup",
+        "bonking",
+        SkillCategory.SINGLE_ARM,
+        "right",
+        "cup",
+        "toppled",
+        UprightGoal(),
+        NARROW,
+        "bonk",
     )
+
     def binomap_skills() -> list[Any]:
         return [Bonking()]
 

@@ -85,7 +85,9 @@ class _ByCategory(SimBackend):
     def perceive(self, request: PerceptionRequest) -> PerceptionResult:
         if request.query != "cup":
             raise PerceptionError(f"no {request.query}")
-        found = super().perceive(PerceptionRequest(request.frames, "cup", request.labels, occluded=request.occluded))
+        found = super().perceive(
+            PerceptionRequest(request.frames, "cup", request.labels, occluded=request.occluded)
+        )
         return PerceptionResult(request.query, self.name, found.masks, found.cloud)
 
 
@@ -96,6 +98,12 @@ def test_another_backend_names_what_it_finds_and_matches_it_to_a_scene_object(
     seen = observe(EXAMPLES / "toppled_cup.yaml", backend="geometric", image=False)
     assert [o.name for o in seen.objects] == ["cup_1"]  # asked again with it left out: nothing more
     (cup,) = seen.objects
-    assert (cup.category, cup.task_name, cup.state, cup.size, cup.colour) == ("cup", "cup", "toppled", None, "blue")
+    assert (cup.category, cup.task_name, cup.state, cup.size, cup.colour) == (
+        "cup",
+        "cup",
+        "toppled",
+        None,
+        "blue",
+    )
     assert np.allclose(cup.position_xy_m, (0.55, -0.0475), atol=0.01)  # the middle of what was seen:
     # the toppled cup's bottom stands at its placement (0.55, 0), its mouth 9.5 cm along -y

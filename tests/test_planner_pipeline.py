@@ -84,7 +84,9 @@ def test_an_object_perception_did_not_find_is_an_error() -> None:
     planner = Scripted(flip("bowl_a", "bowl_b"), flip("bowl_a"))
     result = plan_instruction(planner, req)
     assert result.attempts[0].stage == "perceived"
-    assert "names 'bowl_b', which perception (sim) did not find (found: bowl_a)" in result.attempts[0].errors[0]
+    assert (
+        "names 'bowl_b', which perception (sim) did not find (found: bowl_a)" in result.attempts[0].errors[0]
+    )
 
 
 def test_a_dry_run_failure_goes_back_to_the_planner() -> None:
@@ -106,7 +108,9 @@ def test_a_dry_run_needs_the_primitives_unless_they_may_be_learned() -> None:
     )
     assert plan_instruction(Scripted(missing), scripted_request()).attempts[-1].passed  # not dry-run
     with pytest.raises(PlanFailed, match=r"primitive .*none/dual_panda/x.json is not learned yet"):
-        plan_instruction(Scripted(missing), scripted_request(), max_repairs=0, dry_run=lambda t: TaskPlan("", "", (), 0))
+        plan_instruction(
+            Scripted(missing), scripted_request(), max_repairs=0, dry_run=lambda t: TaskPlan("", "", (), 0)
+        )
 
 
 # ------------------------------------------------------------------ the command line
@@ -143,7 +147,9 @@ def test_plan_refuses_bad_instructions_in_one_line(
     assert not (tmp_path / "t.yaml").exists()
 
 
-def test_plan_refuses_bad_options_and_files_in_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+def test_plan_refuses_bad_options_and_files_in_one_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     out = str(tmp_path / "t.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("kind: scene\nschema_version: 1\nname: [unclosed\n")
@@ -168,7 +174,9 @@ def test_plan_refuses_bad_options_and_files_in_one_line(capsys: pytest.CaptureFi
 def test_plan_exits_2_when_the_repairs_run_out(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    broken = TaskFile(name="x", scene=str(CUP), steps=({"skill": "pivoting", "object": "cup_z", "primitive": "p"},))
+    broken = TaskFile(
+        name="x", scene=str(CUP), steps=({"skill": "pivoting", "object": "cup_z", "primitive": "p"},)
+    )
     original = plugins.registry
 
     def registry(kind: str) -> Registry[Any]:
@@ -177,30 +185,60 @@ def test_plan_exits_2_when_the_repairs_run_out(
         return Registry(kind, [Registration(kind, "scripted", Scripted(broken), "test", "local")])
 
     monkeypatch.setattr(plugins, "registry", registry)
-    argv = ["plan", "poke the cup", "--scene", str(CUP), "--out", str(tmp_path / "t.yaml"), "--planner", "scripted"]
+    argv = [
+        "plan",
+        "poke the cup",
+        "--scene",
+        str(CUP),
+        "--out",
+        str(tmp_path / "t.yaml"),
+        "--planner",
+        "scripted",
+    ]
     code, _, err = cli(capsys, *argv, "--no-dry-run")
     assert code == 2 and "proposed the same task again" in one_line_error(err) and "cup_z" in err
 
 
-def test_plan_writes_a_task_that_loads_and_prints_it(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+def test_plan_writes_a_task_that_loads_and_prints_it(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     out = tmp_path / "tasks" / "poke.yaml"
-    code, text, _ = cli(capsys, "plan", "poke the cup", "--scene", str(CUP), "--out", str(out), "--no-dry-run")
+    code, text, _ = cli(
+        capsys, "plan", "poke the cup", "--scene", str(CUP), "--out", str(out), "--no-dry-run"
+    )
     assert code == 0 and out.read_text() in text and f"wrote {out}" in text
-    assert out.read_text().startswith("# Planned by `binomap plan` (planner: grammar) from the instruction:\n")
+    assert out.read_text().startswith(
+        "# Planned by `binomap plan` (planner: grammar) from the instruction:\n"
+    )
     assert "not dry-run (--no-dry-run)" in out.read_text()
     task = load_task(out, require_primitives=False)
     assert [s.type for s in task.steps] == ["skill"] and task.scene_path.resolve() == CUP.resolve()
-    code, text, _ = cli(capsys, "plan", "poke the cup", "--scene", str(CUP), "--out", str(out), "--no-dry-run", "--json", "--force")
+    code, text, _ = cli(
+        capsys,
+        "plan",
+        "poke the cup",
+        "--scene",
+        str(CUP),
+        "--out",
+        str(out),
+        "--no-dry-run",
+        "--json",
+        "--force",
+    )
     data = yaml.safe_load(text)
     assert code == 0 and data["sequence"] == ["poking cup"] and data["attempts"][0]["stage"] == "passed"
 
 
 def test_plan_dry_runs_before_it_writes(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     out = tmp_path / "poke.yaml"
-    code, text, err = cli(capsys, "plan", "stand the cup up", "--scene", str(CUP), "--out", str(out), "--json")
+    code, text, err = cli(
+        capsys, "plan", "stand the cup up", "--scene", str(CUP), "--out", str(out), "--json"
+    )
     data = yaml.safe_load(text)
     assert code == 0, err
-    assert data["dry_run"]["feasible"] and [m["action"].split()[0] for m in data["dry_run"]["motions"]] == ["poking"]
+    assert data["dry_run"]["feasible"] and [m["action"].split()[0] for m in data["dry_run"]["motions"]] == [
+        "poking"
+    ]
     assert data["attempts"][0]["dry_run_s"] > 0.0 and out.is_file()
 
 
@@ -210,7 +248,16 @@ def test_plan_makes_the_rearrangement_of_flip_all_the_bowls_and_stack_them(
 ) -> None:
     out = tmp_path / "rearrangement.yaml"
     scene = EXAMPLES / "rearrangement_scene.yaml"
-    code, text, err = cli(capsys, "plan", "flip all the bowls and stack them", "--scene", str(scene), "--out", str(out), "--json")
+    code, text, err = cli(
+        capsys,
+        "plan",
+        "flip all the bowls and stack them",
+        "--scene",
+        str(scene),
+        "--out",
+        str(out),
+        "--json",
+    )
     assert code == 0, err
     data = yaml.safe_load(text)
     written = yaml.safe_load((EXAMPLES / "rearrangement.yaml").read_text())["steps"]

@@ -253,8 +253,8 @@ def _entry(words: Sequence[str], at: int, lexicon: Lexicon) -> tuple[VerbEntry, 
     if best is None:
         known = sorted(e.text for e in lexicon.verbs if e.head == head)
         raise PlanRefused(
-            f"'{words[at]}' is not used so here (known: {', '.join(known)}; 'put' and 'place' need "
-            "a place such as 'into the large bowl')",
+            f"cannot read '{words[at]}' here: its verbs are {', '.join(known)}, and put, place, set, lay "
+            "and move need a place ('into the large bowl')",
             kind=Refusal.UNKNOWN_VERB,
         )
     entry, left = best

@@ -104,6 +104,19 @@ goes back where it stood."""
 TARGET_INTENTS = frozenset({Intent.PLACE})
 """Intents whose verb needs a place to put the object."""
 
+POLITE: tuple[str, ...] = (
+    "could you",
+    "can you",
+    "would you",
+    "will you",
+    "i want you to",
+    "i would like you to",
+    "i'd like you to",
+    "go ahead and",
+    "try to",
+)
+"""Polite openings of a request (``could you``), which say nothing about what to do."""
+
 MULTIWORD: tuple[str, ...] = (
     # order words
     "and then",
@@ -115,16 +128,7 @@ MULTIWORD: tuple[str, ...] = (
     "followed by",
     "first of all",
     "to begin with",
-    # politeness
-    "could you",
-    "can you",
-    "would you",
-    "will you",
-    "i want you to",
-    "i would like you to",
-    "i'd like you to",
-    "go ahead and",
-    "try to",
+    *POLITE,
     # verbs whose head is several words
     "take hold of",
     "let go of",
@@ -190,15 +194,7 @@ OPENERS = frozenset(
         "please",
         "kindly",
         "just",
-        "could you",
-        "can you",
-        "would you",
-        "will you",
-        "i want you to",
-        "i would like you to",
-        "i'd like you to",
-        "go ahead and",
-        "try to",
+        *POLITE,
     }
 )
 """Words at a clause's start that say nothing about what to do (``first``, ``please``)."""
