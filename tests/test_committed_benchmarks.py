@@ -75,3 +75,15 @@ def test_the_committed_application_tables_are_what_their_records_give() -> None:
         for r in records:
             assert r["case"] in bench.APPLICATIONS
             assert r["success"] == all(r["criteria"].values())
+
+
+def test_the_committed_planner_table_is_what_its_results_give() -> None:
+    bench = _bench("bench_planner")
+    results = json.loads((ROOT / "benchmarks" / "results" / "planner" / "results.json").read_text())
+    assert (ROOT / "benchmarks" / "results" / "planner" / "table.md").read_text() == bench.table(results)
+    rows = results["instructions"]
+    summary = bench.summarize(rows, results["summary"]["dry_run"], results["cli_sample"])
+    assert json.loads(json.dumps(summary)) == {k: v for k, v in results["summary"].items() if k != "wall_s"}
+    # every instruction of the shipped set was run, once
+    spec = bench.load_model(bench.InstructionSet, ROOT / "benchmarks" / "planner" / "instructions.yaml")
+    assert [r["id"] for r in rows] == [i.id for i in spec.instructions]
