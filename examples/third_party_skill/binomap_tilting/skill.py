@@ -29,6 +29,7 @@ class TiltingSkill(Skill):
     primary_arm = "right"
     task_pairs = ("tilting-box",)
     size_rule = "stroke_scale"
+    verbs = ("tilt", "tip over")
     hyperparameters = TiltingHyperparameters
 
     def measuring_direction(self, primitive: BimanualPrimitive) -> np.ndarray:
