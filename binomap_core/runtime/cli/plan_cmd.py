@@ -80,17 +80,21 @@ def _header(args: argparse.Namespace, planner: str, backend: str) -> list[str]:
     ]
 
 
+def _counted(n: int, word: str) -> str:
+    return f"{n} {word}{'s' if n != 1 else ''}"
+
+
 def _summary(args: argparse.Namespace, result: PlanResult) -> str:
     last = result.attempts[-1]
     planned = (
         "not dry-run"
         if result.dry_run is None
-        else f"dry-run feasible ({len(result.dry_run.motions)} motions planned in {result.dry_run.wall_s:.1f} s)"
+        else f"dry-run feasible ({_counted(len(result.dry_run.motions), 'motion')} planned in "
+        f"{result.dry_run.wall_s:.1f} s)"
     )
-    proposals = len(result.attempts)
     return (
-        f"wrote {args.task_out}: {len(result.sequence)} motions; planned in {last.propose_ms:.0f} ms, checked in "
-        f"{last.check_ms:.0f} ms, {planned}; {proposals} proposal{'s' if proposals != 1 else ''}"
+        f"wrote {args.task_out}: {_counted(len(result.sequence), 'motion')}; planned in {last.propose_ms:.0f} ms, "
+        f"checked in {last.check_ms:.0f} ms, {planned}; {_counted(len(result.attempts), 'proposal')}"
     )
 
 
