@@ -67,7 +67,7 @@ def test_hook_binomap_grasp_generators() -> None:
 def test_hook_binomap_task_planners() -> None:
     _roundtrip("binomap_task_planners")
     builtin = plugins.collect("task_planner", plugins.build_plugin_manager(load_entry_points=False))
-    assert builtin.names() == ["grammar"]
+    assert builtin.names() == ["grammar", "transformers"]
 
 
 def test_hook_binomap_hand_trackers() -> None:

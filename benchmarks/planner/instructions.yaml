@@ -21,12 +21,14 @@ scenes:
   ball_mug_pitcher: scenes/ball_mug_pitcher.yaml
 
 sequences:
-  # examples/tasks/rearrangement.yaml
+  # examples/tasks/rearrangement.yaml, the bowls flipped near end first as its scene lists them,
+  # without the `move: home` after the flips: the arms last flipped bowl_base, which the first
+  # grasp takes (the planner goes home before a grasp only when the arms last acted on another
+  # object or let one go)
   rearrangement:
+    - pivoting bowl_small
     - pivoting bowl_large
     - pivoting bowl_base
-    - pivoting bowl_small
-    - move home
     - grasp bowl_base
     - lift bowl_base
     - place bowl_base onto bowl_large

@@ -113,7 +113,7 @@ def vocabularies(catalog: Catalog, observation: SceneObservation) -> dict[str, C
     skill serves a perceived object) is left out, and with it any step type that requires it."""
     categories = tuple(dict.fromkeys(o.category for o in observation.objects))
     skills = tuple(s for s in catalog.skills.names() if any(catalog.task_pair(s, c) for c in categories))
-    objects = Choice(tuple(o.name for o in observation.objects), "OBJECT")
+    objects = Choice(tuple(o.task_name for o in observation.objects), "OBJECT")
     named: dict[str, Choice] = dict.fromkeys(OBJECT_KEYS, objects)
     sets: dict[str, tuple[tuple[str, ...], str | None]] = {
         "skill": (skills, "SKILL"),

@@ -67,7 +67,7 @@ class LanguageModelPlanner(TaskPlanner):
         form = FlatForm.build(request.catalog, request.observation, settings.max_steps)
         generator = self.generator(settings)
         generation = generator.generate(build_prompt(request, form, critiques), form.grammar, settings)
-        return Proposal(expand(form.parse(generation.text), request, settings.primitives), generation)
+        return Proposal(expand(form.parse(generation.text), request), generation)
 
     def generator(self, settings: PlannerSettings) -> TextGenerator:
         """The generator for ``settings``: the one given, else the model of its folder, loaded on

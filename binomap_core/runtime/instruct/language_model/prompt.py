@@ -89,7 +89,7 @@ def describe_object(obj: ObservedObject) -> str:
     what = " ".join(w for w in (obj.colour, obj.category) if w) + (f" (size {obj.size})" if obj.size else "")
     x, y = obj.position_xy_m
     dx, dy, dz = obj.extent_m
-    return f"{obj.name}: {what}, {obj.state}, at x {x:.2f}, y {y:.2f}, {dx:.2f} x {dy:.2f} x {dz:.2f} m"
+    return f"{obj.task_name}: {what}, {obj.state}, at x {x:.2f}, y {y:.2f}, {dx:.2f} x {dy:.2f} x {dz:.2f} m"
 
 
 def _repair(critiques: Sequence[Critique]) -> str:

@@ -29,8 +29,6 @@ class PlannerSettings(FrozenModel):
         temperature: 0 chooses the likeliest allowed token at every step (the same task for the
             same prompt); above 0, tokens are sampled from the allowed ones at this temperature.
         seed: the seed of that sampling.
-        primitives: the folder of learned primitives, ``ROBOT/PAIR.json`` in it (a relative path is
-            taken from the working directory); a skill step names its file there.
     """
 
     model: Path | None = None
@@ -38,7 +36,6 @@ class PlannerSettings(FrozenModel):
     max_steps: int = Field(default=16, ge=1, le=64)
     temperature: float = Field(default=0.0, ge=0.0, le=5.0)
     seed: int = Field(default=0, ge=0)
-    primitives: Path = Path("out/primitives")
 
     @classmethod
     def from_options(cls, options: Mapping[str, str]) -> PlannerSettings:
