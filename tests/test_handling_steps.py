@@ -13,7 +13,9 @@ from scipy.spatial.transform import Rotation
 from binomap_core import plugins
 from binomap_core.errors import InputError
 from binomap_core.grasping import GripperGeometry
+from binomap_core.io import save_model
 from binomap_core.models import Pose
+from binomap_core.models.outcome import Outcome
 from binomap_core.objects import get_category
 from binomap_core.objects.surface import surface_points
 from binomap_core.runtime.cli.main import main
@@ -24,6 +26,7 @@ from binomap_core.runtime.compose.planning import plan
 from binomap_core.runtime.compose.pouring import hand_points, pour_direction, pour_legs, rim_overlap_m
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.world import WorldLayout
+from tests.test_bench_support import fixture_primitive
 
 SCENE = """kind: scene
 schema_version: 1
@@ -216,3 +219,27 @@ def test_a_pour_lifts_the_hand_clear_of_the_receiving_rim() -> None:
             assert rim_overlap_m(pose, hand, into) < 1e-3  # checked at the turn's waypoints
     assert heights[0.13, "hand"] > heights[0.13, "no hand"] + 0.03
     assert heights[0.25, "hand"] == heights[0.25, "no hand"]
+
+
+@pytest.mark.slow
+def test_a_skill_lets_go_of_what_the_hands_still_carry(tmp_path: Path) -> None:
+    """An object the hands carry (here lifted by a grasp; after a failed flip, a bowl wedged between
+    the hands) cannot be measured for the skill's re-adaptation: the jaws open, the arms go home, it
+    drops onto the table, and the skill perceives it there."""
+    save_model(fixture_primitive("pivoting-bowl"), tmp_path / "pivoting-bowl.json")
+    steps = (
+        "  - grasp: small\n  - lift: small\n"
+        "  - skill: pivoting\n    object: small\n    primitive: pivoting-bowl.json\n"
+    )
+    task = load_task(_task(tmp_path, steps))
+    runner = RolloutRunner(plugins.get("robot", "dual_panda"))
+    try:
+        world = runner.world(WorldLayout.from_scene(task.scene))
+        record = run(task, world, runner, recovery=False)
+        status = world.status("small")
+    finally:
+        runner.close()
+    assert [s.verdict.success for s in record.steps[:2]] == [True, True]
+    flip = record.steps[2].attempts[0]
+    assert flip.verdict.outcome is not Outcome.PERCEPTION_FAILED, flip.verdict.reason
+    assert not status.held

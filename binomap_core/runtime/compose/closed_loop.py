@@ -40,7 +40,7 @@ import numpy as np
 import pluggy
 
 from binomap_core.errors import PerceptionError, UnsafeTrajectory
-from binomap_core.models import JointTrajectory
+from binomap_core.models import ARMS, JointTrajectory
 from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.runtime.compose.bindings import NO_NAMES, Names, bind, object_of
 from binomap_core.runtime.compose.catalog import Catalog
@@ -542,10 +542,14 @@ class _Executor:
 
     def replan_skill(self, step: Step, run: SkillRun, names: Names) -> _Tried:
         """The ``re_adapt`` rung: ``run``'s motion adapted to its object as seen now and planned from
-        the arms' configuration now."""
+        the arms' configuration now. An object the hands still carry (a failed squeeze-and-carry
+        leaves a bowl wedged between them, above the table, where the cameras cannot measure it) is
+        let go first (:meth:`let_go`)."""
         name = object_of(run.object, names)
         if name is None:
             return _Tried(_unbound(run.object.text))
+        if self.world.status(name).held:
+            self.let_go(step, name)
         motion = self.planner.skill(step, run, name, self.world.joint_positions(), None)
         return _Tried(motion.verdict, motion)
 
@@ -571,6 +575,16 @@ class _Executor:
             return self.runner.settle_and_judge(self.world, pair, name, initial, peak)
 
         return _Tried(judge_goal(), motion, judge_goal)
+
+    def let_go(self, step: Step, name: str) -> None:
+        """Let go of object ``name``: the jaws of a grasp that holds it open (the grasp is over),
+        both arms go home from where they are and the world settles, so that it drops where it is.
+        A home move that cannot be planned or is refused leaves the arms where they are."""
+        hold = self.holds.pop(name, None)
+        for arm in () if hold is None else hold.arms:
+            self.world.open_gripper(arm)
+        self.move(step, Move("home", ARMS))
+        self.settle()
 
     def move(self, step: Step, move: Move) -> _Tried:
         """Plan the move from the arms' configuration now and execute it."""
