@@ -577,13 +577,20 @@ class _Executor:
         return _Tried(judge_goal(), motion, judge_goal)
 
     def let_go(self, step: Step, name: str) -> None:
-        """Let go of object ``name``: the jaws of a grasp that holds it open (the grasp is over),
-        both arms go home from where they are and the world settles, so that it drops where it is.
-        A home move that cannot be planned or is refused leaves the arms where they are."""
+        """Let go of object ``name``: the jaws of every arm touching it open (a grasp that held it
+        is over; a rim jammed between closed fingers comes free), both arms go home from where they
+        are, the jaws that were not a grasp's close again (as skills run them) and the world
+        settles, so that it drops where it is. A home move that cannot be planned or is refused
+        leaves the arms where they are."""
         hold = self.holds.pop(name, None)
-        for arm in () if hold is None else hold.arms:
+        grasping = () if hold is None else hold.arms
+        touching = self.world.status(name).touching_arms
+        for arm in dict.fromkeys((*grasping, *touching)):
             self.world.open_gripper(arm)
         self.move(step, Move("home", ARMS))
+        for arm in touching:
+            if arm not in grasping:
+                self.world.close_gripper(arm)
         self.settle()
 
     def move(self, step: Step, move: Move) -> _Tried:
