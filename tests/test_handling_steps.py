@@ -24,8 +24,10 @@ from binomap_core.runtime.compose.closed_loop import run
 from binomap_core.runtime.compose.handling import Footprint, Hold
 from binomap_core.runtime.compose.planning import plan
 from binomap_core.runtime.compose.pouring import hand_points, pour_direction, pour_legs, rim_overlap_m
+from binomap_core.runtime.compose.record import Record
 from binomap_core.runtime.execution.runner import RolloutRunner
 from binomap_core.runtime.world import WorldLayout
+from binomap_core.scenes.state import ObjectStatus
 from tests.test_bench_support import fixture_primitive
 
 SCENE = """kind: scene
@@ -47,6 +49,18 @@ def _task(folder: Path, steps: str, name: str = "task.yaml") -> Path:
     path = folder / name
     path.write_text(HEAD + steps)
     return path
+
+
+def _run_without_recovery(folder: Path, steps: str) -> tuple[Record, ObjectStatus]:
+    """The task of ``steps`` on the handling scene run closed loop without recovery: its record and
+    the small bowl's status at the end."""
+    task = load_task(_task(folder, steps))
+    runner = RolloutRunner(plugins.get("robot", "dual_panda"))
+    try:
+        world = runner.world(WorldLayout.from_scene(task.scene))
+        return run(task, world, runner, recovery=False), world.status("small")
+    finally:
+        runner.close()
 
 
 def _refused(capsys: pytest.CaptureFixture[str], path: Path, line: int, *words: str) -> None:
@@ -132,14 +146,7 @@ def test_a_real_grasp_lifts_places_and_releases_a_bowl(tmp_path: Path) -> None:
         "  - place: small\n    onto: large\n"
         "  - release: small\n    post:\n      - {predicate: on_top, object: small, other: large}\n"
     )
-    task = load_task(_task(tmp_path, steps))
-    runner = RolloutRunner(plugins.get("robot", "dual_panda"))
-    try:
-        world = runner.world(WorldLayout.from_scene(task.scene))
-        record = run(task, world, runner, recovery=False)
-        status = world.status("small")
-    finally:
-        runner.close()
+    record, status = _run_without_recovery(tmp_path, steps)
     assert record.success, [(s.step, s.verdict.reason) for s in record.steps]
     assert [s.verdict.success for s in record.steps] == [True] * 4
     assert status.touching_arms == () and "large" in status.supported_by
@@ -231,14 +238,7 @@ def test_a_skill_lets_go_of_what_the_hands_still_carry(tmp_path: Path) -> None:
         "  - grasp: small\n  - lift: small\n"
         "  - skill: pivoting\n    object: small\n    primitive: pivoting-bowl.json\n"
     )
-    task = load_task(_task(tmp_path, steps))
-    runner = RolloutRunner(plugins.get("robot", "dual_panda"))
-    try:
-        world = runner.world(WorldLayout.from_scene(task.scene))
-        record = run(task, world, runner, recovery=False)
-        status = world.status("small")
-    finally:
-        runner.close()
+    record, status = _run_without_recovery(tmp_path, steps)
     assert [s.verdict.success for s in record.steps[:2]] == [True, True]
     flip = record.steps[2].attempts[0]
     assert flip.verdict.outcome is not Outcome.PERCEPTION_FAILED, flip.verdict.reason
