@@ -43,13 +43,10 @@ import yaml
 
 from binomap_core.errors import InputError
 from binomap_core.io import write_json, write_text
-from binomap_core.objects import get_category
-from binomap_core.objects.category import STATE_ROTATIONS
-from binomap_core.objects.pieces import aabb
 from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.compose import Catalog, load_task, task_json_schema
 from binomap_core.runtime.doctor import dist_version
-from binomap_core.runtime.instruct import ObservedObject, PlanRequest, SceneObservation
+from binomap_core.runtime.instruct import PlanRequest, SceneObservation
 from binomap_core.runtime.instruct.language_model import (
     FlatForm,
     LanguageModelPlanner,
@@ -58,7 +55,7 @@ from binomap_core.runtime.instruct.language_model import (
 )
 from binomap_core.runtime.instruct.language_model.local_model import LocalModel
 from binomap_core.runtime.instruct.language_model.tiny import build_tiny_model
-from binomap_core.scenes.model import load_scene
+from binomap_core.runtime.instruct.observe import declared_observation
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ROOT / "examples" / "tasks"
@@ -81,19 +78,8 @@ the prompt."""
 
 
 def observation(scene: str) -> SceneObservation:
-    """The objects of the scene file ``scene`` as the ``sim`` backend would name them."""
-    path = TASKS / scene
-    file = load_scene(path)
-    objects = []
-    for obj in file.objects:
-        category = get_category(obj.category)
-        size = category.resolve_size(obj.size)
-        lower, upper = aabb(category.pieces(size.size), STATE_ROTATIONS[obj.state].as_matrix())
-        dx, dy, dz = (float(v) for v in upper - lower)
-        x, y = (float(v) for v in obj.position_xy_m)
-        named = obj.size if isinstance(obj.size, str) else None
-        objects.append(ObservedObject(obj.name, obj.category, obj.state, (x, y), (dx, dy, dz), named))
-    return SceneObservation(path, file.robot, "sim", tuple(objects))
+    """The objects of the example scene file ``scene`` as the ``sim`` backend would name them."""
+    return declared_observation(TASKS / scene)
 
 
 def loads(task: dict[str, Any], folder: Path) -> str | None:

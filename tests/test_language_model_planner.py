@@ -19,7 +19,7 @@ import yaml
 from binomap_core.errors import ConfigError, InputError, ModelMissingError
 from binomap_core.runtime.compose import Catalog, load_task, task_json_schema
 from binomap_core.runtime.compose.keys import TaskFile
-from binomap_core.runtime.instruct import Critique, ObservedObject, PlanRefused, PlanRequest, SceneObservation
+from binomap_core.runtime.instruct import Critique, PlanRefused, PlanRequest, SceneObservation
 from binomap_core.runtime.instruct.language_model import (
     MODEL_ENV,
     FlatForm,
@@ -32,7 +32,7 @@ from binomap_core.runtime.instruct.language_model import (
 )
 from binomap_core.runtime.instruct.language_model.containers import Array, Key, Object, Sequence
 from binomap_core.runtime.instruct.language_model.scalars import Choice, Number
-from binomap_core.scenes.model import load_scene
+from binomap_core.runtime.instruct.observe import declared_observation
 
 REPO = Path(__file__).resolve().parents[1]
 TASKS = REPO / "examples" / "tasks"
@@ -45,21 +45,8 @@ INSTRUCTIONS = (
 
 
 def observe(scene: str) -> SceneObservation:
-    """The scene file's objects as the ``sim`` backend reports them (no physics: their names,
-    categories, states and positions from the file; a nominal extent)."""
-    path = TASKS / scene
-    objects = tuple(
-        ObservedObject(
-            o.name,
-            o.category,
-            o.state,
-            (float(o.position_xy_m[0]), float(o.position_xy_m[1])),
-            (0.1, 0.1, 0.1),
-            o.size if isinstance(o.size, str) else None,
-        )
-        for o in load_scene(path).objects
-    )
-    return SceneObservation(path, load_scene(path).robot, "sim", objects)
+    """The scene file's objects as the ``sim`` backend reports them, without physics."""
+    return declared_observation(TASKS / scene)
 
 
 @pytest.fixture(scope="module")

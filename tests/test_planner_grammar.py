@@ -10,22 +10,19 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
-import numpy as np
 import pytest
 import yaml
 
 from binomap_core import plugins
 from binomap_core.errors import ConfigError
-from binomap_core.models import Pose, SkillCategory
-from binomap_core.objects import get_category
+from binomap_core.models import SkillCategory
 from binomap_core.plugins import hookimpl
 from binomap_core.runtime.compose import Catalog, load_task, task_json_schema
-from binomap_core.runtime.instruct import Critique, ObservedObject, PlanRefused, PlanRequest, Refusal
+from binomap_core.runtime.instruct import Critique, PlanRefused, PlanRequest, Refusal
 from binomap_core.runtime.instruct.base import SceneObservation
-from binomap_core.runtime.instruct.colours import colour_word
 from binomap_core.runtime.instruct.grammar import GrammarPlanner
+from binomap_core.runtime.instruct.observe import declared_observation
 from binomap_core.runtime.instruct.pipeline import plan_instruction
-from binomap_core.scenes.model import load_scene
 from binomap_core.tasks.model import NARROW, TaskPair
 from binomap_core.tasks.predicates import UprightGoal
 from binomap_skills.pivoting.skill import PivotingSkill
@@ -66,26 +63,7 @@ ERROR_RECOVERY = [
 
 @cache
 def _as_written(scene_path: Path) -> SceneObservation:
-    scene = load_scene(scene_path)
-    objects = []
-    for obj in scene.objects:
-        category = get_category(obj.category)
-        size = category.resolve_size(obj.size)
-        pose = category.spawn_pose_matrix(size.size, Pose.from_matrix(np.eye(4)), obj.state)
-        lo, hi = category.world_bounds(size.size, pose)
-        objects.append(
-            ObservedObject(
-                obj.name,
-                obj.category,
-                obj.state,
-                (float(obj.position_xy_m[0]), float(obj.position_xy_m[1])),
-                (float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(hi[2] - lo[2])),
-                size.name,
-                colour_word(category.rgba),
-                obj.name,
-            )
-        )
-    return SceneObservation(scene_path, scene.robot, "sim", tuple(objects))
+    return declared_observation(scene_path)
 
 
 def declared(scene_path: Path, **states: str) -> SceneObservation:

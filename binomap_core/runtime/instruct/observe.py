@@ -30,6 +30,7 @@ import numpy as np
 
 from binomap_core import plugins
 from binomap_core.errors import ConfigError, PerceptionError
+from binomap_core.models import Pose
 from binomap_core.objects import STATE_ROTATIONS, ObjectCategory, get_category
 from binomap_core.perception import PerceptionRequest, get_backend
 from binomap_core.runtime.compose.catalog import Catalog
@@ -146,6 +147,33 @@ def judged_state(T_task_link: np.ndarray, category: str, declared: str, catalog:
 def _task_pose(world: World, name: str) -> np.ndarray:
     """Object ``name``'s link pose in the task frame (4x4) [m]."""
     return np.linalg.inv(world.adapter.task_to_world()) @ world.pose(name)
+
+
+def declared_observation(scene_path: Path) -> SceneObservation:
+    """The scene file's objects as the ``sim`` backend would observe them before anything moves, with
+    no physics: each object's name, category, declared state and position as the file writes them,
+    its extent from its category's geometry in that state, its instance name and its colour (for
+    planning without building a World, as the planner benchmarks' and tests' fixtures do)."""
+    scene = load_scene(scene_path)
+    objects = []
+    for obj in scene.objects:
+        category = get_category(obj.category)
+        size = category.resolve_size(obj.size)
+        pose = category.spawn_pose_matrix(size.size, Pose.from_matrix(np.eye(4)), obj.state)
+        lo, hi = category.world_bounds(size.size, pose)
+        objects.append(
+            ObservedObject(
+                obj.name,
+                obj.category,
+                obj.state,
+                (float(obj.position_xy_m[0]), float(obj.position_xy_m[1])),
+                (float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(hi[2] - lo[2])),
+                size=None if size.name == "custom" else size.name,
+                colour=colour_word(category.rgba) if _own_colour(category) else None,
+                scene_name=obj.name,
+            )
+        )
+    return SceneObservation(Path(scene_path), scene.robot, "sim", tuple(objects))
 
 
 def _own_colour(category: ObjectCategory) -> bool:
