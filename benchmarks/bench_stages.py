@@ -10,10 +10,15 @@
   :class:`~binomap_core.runtime.demo_synth.TrackerNoise`, recorded with the results
   (``--out``, default ``benchmarks/results/stages/accuracy.json``);
 - with ``--learn PAIR``: one full ``binomap learn`` with simulated verification; target < 60 s
-  (``--workers N``: the verifier's rollouts in N processes).
+  (``--workers N``: the verifier's rollouts in N processes);
+- with ``--learn-seeds N``: every pair (or ``--pairs``) learned from N demonstrator seeds from
+  ``--seed-base``, each learn in one process (``--workers`` learns at a time): how many verify, the
+  iterations each used, every failed candidate's outcome and the wall time; target: at least 9 of
+  10 per pair verify, each in under 60 s. Resumable: the run folder (``--out``, default
+  ``benchmarks/results/stages/learn-seeds-<seed-base>``) keeps each finished learn.
 
 Run: ``.venv/bin/python benchmarks/bench_stages.py [--width 640 --height 480] [--accuracy [--seeds 20]
-[--workers 2]] [--learn wrapping-ball]``.
+[--workers 2]] [--learn wrapping-ball] [--learn-seeds 10 --seed-base 5000 --workers 2]``.
 """
 
 from __future__ import annotations
@@ -45,14 +50,33 @@ def main() -> None:
     parser.add_argument("--accuracy", action="store_true", help="raw vs refined RMSE per task pair")
     parser.add_argument("--seeds", type=int, default=20, help="seeds per pair for --accuracy")
     parser.add_argument("--seed-base", type=int, default=1000, help="first seed for --accuracy")
-    parser.add_argument("--out", type=Path, default=ACCURACY_OUT, help="the --accuracy results file")
+    parser.add_argument(
+        "--out", type=Path, help="the --accuracy results file, or the --learn-seeds run folder"
+    )
     parser.add_argument("--learn", metavar="PAIR", help="time one full learn with the sim verifier")
     parser.add_argument(
-        "--workers", type=int, default=1, help="processes for --accuracy, verifier ones for --learn"
+        "--learn-seeds", type=int, metavar="N", help="learn every pair from N demonstrator seeds"
+    )
+    parser.add_argument("--pairs", help="comma-separated task pairs for --learn-seeds (default: all)")
+    parser.add_argument("--schedule", default="bracket", help="contact schedule for --learn-seeds")
+    parser.add_argument("--force", action="store_true", help="--learn-seeds: start over")
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="processes for --accuracy and --learn-seeds, verifier ones for --learn",
     )
     args = parser.parse_args()
     if args.accuracy:
-        accuracy(range(args.seed_base, args.seed_base + args.seeds), args.workers, args.out)
+        accuracy(range(args.seed_base, args.seed_base + args.seeds), args.workers, args.out or ACCURACY_OUT)
+    if args.learn_seeds:
+        from learn_sweep import sweep
+
+        out = args.out or RESULTS / f"learn-seeds-{args.seed_base}"
+        pairs = [p for p in (args.pairs or "").split(",") if p] or None
+        seeds = range(args.seed_base, args.seed_base + args.learn_seeds)
+        sweep(pairs, seeds, args.schedule, args.workers, out, args.force)
+        return
     if args.learn:
         time_learn(args.learn, args.workers)
     with tempfile.TemporaryDirectory() as tmp:
@@ -88,7 +112,8 @@ def main() -> None:
 
 POSITION_TARGET_M = 0.003
 ORIENTATION_TARGET_DEG = 5.0
-ACCURACY_OUT = Path(__file__).resolve().parent / "results" / "stages" / "accuracy.json"
+RESULTS = Path(__file__).resolve().parent / "results" / "stages"
+ACCURACY_OUT = RESULTS / "accuracy.json"
 
 
 def accuracy_row(job: tuple[str, int]) -> dict[str, Any]:
