@@ -6,7 +6,10 @@
   demonstrator seeds from ``--seed-base`` (20 from 1000 by default: seeds stage 2 was never tuned
   on; its settings were chosen on seeds 0-2). Per pair: the median and the worst seed, raw and
   refined, the seeds meeting the targets (position <= 3 mm, orientation <= 5 deg) and every seed
-  where refining made either error worse. The demonstrator's noise model is the default
+  where refining made either error worse. "Refined" is stage 2's smoothing; a pair with a grip
+  rule (the bowl's ``level_grip``) also gets the errors with the rule applied, which moves the hands
+  off the demonstrated path on purpose. ``--pairs`` reruns some pairs and keeps the others' rows.
+  The demonstrator's noise model is the default
   :class:`~binomap_core.runtime.demo_synth.TrackerNoise`, recorded with the results
   (``--out``, default ``benchmarks/results/stages/accuracy.json``);
 - with ``--learn PAIR``: one full ``binomap learn`` with simulated verification; target < 60 s
@@ -57,7 +60,9 @@ def main() -> None:
     parser.add_argument(
         "--learn-seeds", type=int, metavar="N", help="learn every pair from N demonstrator seeds"
     )
-    parser.add_argument("--pairs", help="comma-separated task pairs for --learn-seeds (default: all)")
+    parser.add_argument(
+        "--pairs", help="comma-separated task pairs for --accuracy and --learn-seeds (default: all)"
+    )
     parser.add_argument("--schedule", default="bracket", help="contact schedule for --learn-seeds")
     parser.add_argument("--force", action="store_true", help="--learn-seeds: start over")
     parser.add_argument(
@@ -68,7 +73,10 @@ def main() -> None:
     )
     args = parser.parse_args()
     if args.accuracy:
-        accuracy(range(args.seed_base, args.seed_base + args.seeds), args.workers, args.out or ACCURACY_OUT)
+        pairs = [p for p in (args.pairs or "").split(",") if p] or None
+        accuracy(
+            range(args.seed_base, args.seed_base + args.seeds), args.workers, args.out or ACCURACY_OUT, pairs
+        )
     if args.learn_seeds:
         from learn_sweep import sweep
 
@@ -131,9 +139,12 @@ def accuracy_row(job: tuple[str, int]) -> dict[str, Any]:
         coarse = extract(load_demo(synth.folder))
         task = plugins.get("task_pair", pair)
         settings = skill_settings(task.skill, task.category)
-        refined = refine(coarse, settings).refined
+        result = refine(coarse, settings)
         raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in ARMS})
-        ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in ARMS})
+        ref = trajectory_errors(synth.truth, {a: result.smoothed.arm(a) for a in ARMS})
+        grip = None
+        if result.refined is not result.smoothed:
+            grip = trajectory_errors(synth.truth, {a: result.refined.arm(a) for a in ARMS}).as_dict()
     return {
         "pair": pair,
         "seed": seed,
@@ -141,6 +152,7 @@ def accuracy_row(job: tuple[str, int]) -> dict[str, Any]:
         "synth_s": round(t1 - t0, 2),
         "raw": raw.as_dict(),
         "refined": ref.as_dict(),
+        **({} if grip is None else {"grip": grip}),
     }
 
 
@@ -156,6 +168,11 @@ def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         and r["refined"]["orientation_rmse_deg"] <= ORIENTATION_TARGET_DEG
         for r in rows
     )
+    grips = [r["grip"] for r in rows if "grip" in r]
+    if grips:
+        for key in ("position_rmse_m", "orientation_rmse_deg"):
+            values = [g[key] for g in grips]
+            out[f"grip_{key}"] = {"median": statistics.median(values), "worst": max(values)}
     out["worse_than_raw"] = [
         {"seed": r["seed"], "errors": [k for k in r["raw"] if r["refined"][k] > r["raw"][k]]}
         for r in rows
@@ -184,25 +201,46 @@ def accuracy_table(summary: dict[str, dict[str, Any]]) -> str:
             f"| {s['refined_orientation_rmse_deg']['median']:.2f} / {s['refined_orientation_rmse_deg']['worst']:.2f} "
             f"| {s['refined_meets_targets']}/{s['seeds']} | {worse or 'none'} |"
         )
+    grips = {pair: s for pair, s in summary.items() if "grip_position_rmse_m" in s}
+    if grips:
+        lines += [
+            "",
+            "| pair with a grip rule | refined + grip rule, position median / worst [mm] "
+            "| refined + grip rule, orientation median / worst [deg] |",
+            "|---|---|---|",
+        ]
+        for pair, s in grips.items():
+            pos, ang = s["grip_position_rmse_m"], s["grip_orientation_rmse_deg"]
+            lines.append(
+                f"| {pair} | {pos['median'] * 1000:.2f} / {pos['worst'] * 1000:.2f} "
+                f"| {ang['median']:.2f} / {ang['worst']:.2f} |"
+            )
     return "\n".join(lines) + "\n"
 
 
-def accuracy(seeds: range, workers: int, out: Path) -> None:
-    """Every pair with a nominal motion at every seed (:func:`accuracy_row`, ``workers``
-    processes); writes ``out`` (rows, per-pair summary, the noise model, the machine) and prints
-    the table."""
+def accuracy(seeds: range, workers: int, out: Path, pairs: list[str] | None = None) -> None:
+    """Every pair with a nominal motion (or those of ``pairs``) at every seed
+    (:func:`accuracy_row`, ``workers`` processes); writes ``out`` (rows, per-pair summary, the
+    noise model, the machine) and prints the table. With ``pairs``, the other pairs' rows of an
+    existing ``out`` over the same seeds are kept."""
     from binomap_core import plugins
     from binomap_core.io import write_json, write_text
     from binomap_core.runtime.benchmark import environment
     from binomap_core.runtime.demo_synth import TrackerNoise
     from binomap_core.runtime.evaluate.executors import LocalExecutor
 
-    jobs = [(pair, seed) for pair in plugins.registry("nominal_motion").names() for seed in seeds]
+    names = list(plugins.registry("nominal_motion").names())
+    jobs = [(pair, seed) for pair in pairs or names for seed in seeds]
+    kept: list[dict[str, Any]] = []
+    if pairs and out.is_file():
+        before = json.loads(out.read_text(encoding="utf-8"))
+        if before.get("seeds") == [seeds.start, seeds.stop - 1]:
+            kept = [r for r in before["rows"] if r["pair"] not in pairs]
     with LocalExecutor(workers) as executor:
-        rows = sorted(executor.map_unordered(accuracy_row, jobs), key=lambda r: (r["pair"], r["seed"]))
-    summary = {
-        pair: _summary([r for r in rows if r["pair"] == pair]) for pair in dict.fromkeys(p for p, _ in jobs)
-    }
+        rows = sorted(
+            [*kept, *executor.map_unordered(accuracy_row, jobs)], key=lambda r: (r["pair"], r["seed"])
+        )
+    summary = {pair: _summary(group) for pair in names if (group := [r for r in rows if r["pair"] == pair])}
     noise = TrackerNoise()
     write_json(
         out,

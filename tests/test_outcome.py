@@ -37,6 +37,8 @@ def test_every_outcome_has_its_own_label() -> None:
         (False, "not on the table", Outcome.NOT_ON_TABLE),
         (False, "unsafe plan (self_collision)", Outcome.UNSAFE_PLAN),
         (False, "unsafe plan (inter_arm_gap)", Outcome.INTER_ARM_GAP),
+        (False, "unsafe plan (inter_arm_gap, both arms at t = 1.25 s)", Outcome.INTER_ARM_GAP),
+        (False, "unsafe plan (table_collision, right arm at t = 3.42 s)", Outcome.UNSAFE_PLAN),
         (False, "unreachable (left arm) at offset (+1.5, -1.0) cm", Outcome.UNREACHABLE),
         (False, "perception failed (no object matches 'bowl')", Outcome.PERCEPTION_FAILED),
         (False, "not lying flat (30 deg)", Outcome.GOAL_MISSED),
@@ -81,7 +83,10 @@ def test_evidence_serialises_only_what_applies() -> None:
 
 def test_refusals_carry_the_errors_evidence() -> None:
     unreachable = refusal_verdict(UnreachablePose("left", 7, np.eye(4), 0.012, 0.05))
-    assert unreachable.outcome is Outcome.UNREACHABLE and unreachable.reason == "unreachable (left arm)"
+    assert (
+        unreachable.outcome is Outcome.UNREACHABLE
+        and unreachable.reason == "unreachable (left arm, waypoint 7)"
+    )
     assert unreachable.evidence.to_dict() == {
         "arms": ["left"],
         "waypoint": 7,
@@ -89,7 +94,10 @@ def test_refusals_carry_the_errors_evidence() -> None:
         "orientation_residual_rad": 0.05,
     }
     gap = refusal_verdict(UnsafeTrajectory("inter_arm_gap", "both", 1.25, 0.0046, 0.005))
-    assert gap.outcome is Outcome.INTER_ARM_GAP and gap.reason == "unsafe plan (inter_arm_gap)"
+    assert (
+        gap.outcome is Outcome.INTER_ARM_GAP
+        and gap.reason == "unsafe plan (inter_arm_gap, both arms at t = 1.25 s)"
+    )
     assert gap.evidence.arms == ("left", "right") and gap.evidence.value == 0.0046
     assert gap.evidence.limit == 0.005 and gap.evidence.time_s == 1.25
     unsafe = refusal_verdict(UnsafeTrajectory("self_collision", "right", 0.5, 0.001, 0.002))

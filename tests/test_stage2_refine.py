@@ -177,6 +177,10 @@ def test_level_grip_gives_both_hands_their_mean_height() -> None:
     change = np.abs(la.positions[:, 2] - a.positions[:, 2]).max()
     assert level.reports["left"].levelled_m == pytest.approx(change) and change > 0.002
     assert free.reports["left"].levelled_m == 0.0
+    # the smoothing before the grip rule is kept: the demonstrated path, as without the rule
+    assert free.smoothed is free.refined and level.smoothed is not level.refined
+    assert level.smoothed.left is not None and free.smoothed.left is not None
+    assert np.array_equal(level.smoothed.left.positions, free.smoothed.left.positions)
     # a single arm has nothing to level against
     single = refine(_coarse(raised), RefineSettings(level_grip=True))
     assert single.reports["left"].levelled_m == 0.0

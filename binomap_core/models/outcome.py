@@ -93,7 +93,7 @@ class Outcome(StrEnum):
         if success:
             return cls.SUCCESS
         words = reason.split(" (", 1)[0]
-        if words == _LABELS[cls.UNSAFE_PLAN] and reason.endswith("(inter_arm_gap)"):
+        if words == _LABELS[cls.UNSAFE_PLAN] and "(inter_arm_gap" in reason:
             return cls.INTER_ARM_GAP
         return _BY_LABEL.get(words, cls.GOAL_MISSED)
 

@@ -22,7 +22,9 @@ from binomap_core.runtime.learn import LearnResult
 
 def ground_truth_report(demo_folder: str | Path, result: LearnResult) -> dict[str, Any] | None:
     """The errors of ``result`` against the ground truth of the demo in ``demo_folder``: the
-    trajectories' RMS errors (``raw``, ``refined``: position [m], orientation [deg]) and the
+    trajectories' RMS errors (``raw``: stage 1; ``refined``: stage 2's smoothing; ``grip``, when
+    the pair declares a grip rule: the smoothing with that rule applied, which departs from the
+    demonstrated path on purpose; position [m], orientation [deg]) and the
     object's (``object``: each size parameter's estimate minus truth [m], the placement's x, y [m]
     and yaw [deg], wrapped); ``None`` when the demo has no ground truth.
 
@@ -38,7 +40,14 @@ def ground_truth_report(demo_folder: str | Path, result: LearnResult) -> dict[st
     dyaw = est.placement.yaw - truth.placement.yaw
     return {
         "raw": trajectory_errors(truth, {a: result.coarse.arm(a) for a in ARMS}).as_dict(),
-        "refined": trajectory_errors(truth, {a: result.refined.refined.arm(a) for a in ARMS}).as_dict(),
+        "refined": trajectory_errors(truth, {a: result.refined.smoothed.arm(a) for a in ARMS}).as_dict(),
+        **(
+            {}
+            if result.refined.refined is result.refined.smoothed
+            else {
+                "grip": trajectory_errors(truth, {a: result.refined.refined.arm(a) for a in ARMS}).as_dict()
+            }
+        ),
         "object": {
             "size_error_m": {k: est.size[k] - v for k, v in truth.size.items() if k in est.size},
             "placement_error": {

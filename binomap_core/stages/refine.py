@@ -143,10 +143,18 @@ class ArmReport:
 
 @dataclass(frozen=True)
 class RefineResult:
-    """Stage 2's output: the refined trajectory and a report per present arm."""
+    """Stage 2's output: the refined trajectory, a report per present arm, and the smoothing alone.
+
+    ``smoothed`` is stage 2's estimate of the demonstrated hands: plane fit, spline and SLERP,
+    before any grip rule. ``refined`` is what the robot is to do: ``smoothed`` with the grip rule
+    of the settings applied (``level_grip``), which moves the hands off the demonstrated path on
+    purpose. Without a grip rule the two are the same trajectory. Accuracy against a
+    demonstrator's ground truth is a measure of ``smoothed``.
+    """
 
     refined: RefinedTrajectory
     reports: dict[str, ArmReport]
+    smoothed: RefinedTrajectory
 
 
 def fit_plane(points: np.ndarray) -> Plane:
@@ -343,20 +351,22 @@ def refine(coarse: CoarseTrajectory, settings: RefineSettings | None = None) -> 
         assert raw is not None
         arms[arm], reports[arm] = refine_arm(raw, timeline, settings)
     left, right = arms["left"], arms["right"]
-    if settings.level_grip and left is not None and right is not None:
-        arms["left"], arms["right"] = level_heights(left, right)
-        for arm, before in (("left", left), ("right", right)):
-            after = arms[arm]
-            assert after is not None
-            change = float(np.abs(after.positions[:, 2] - before.positions[:, 2]).max())
-            reports[arm] = replace(reports[arm], levelled_m=change)
-    refined = RefinedTrajectory(
+    smoothed = RefinedTrajectory(
         times=timeline,
-        left=arms["left"],
-        right=arms["right"],
+        left=left,
+        right=right,
         source=coarse.source,
         skill=coarse.skill,
         object_cloud=coarse.object_cloud,
         settings=settings.as_hyperparameters(),
     )
-    return RefineResult(refined, reports)
+    if not (settings.level_grip and left is not None and right is not None):
+        return RefineResult(smoothed, reports, smoothed)
+    arms["left"], arms["right"] = level_heights(left, right)
+    for arm, before in (("left", left), ("right", right)):
+        after = arms[arm]
+        assert after is not None
+        change = float(np.abs(after.positions[:, 2] - before.positions[:, 2]).max())
+        reports[arm] = replace(reports[arm], levelled_m=change)
+    refined = smoothed.model_copy(update={"left": arms["left"], "right": arms["right"]})
+    return RefineResult(refined, reports, smoothed)

@@ -204,6 +204,9 @@ def _learn(args: argparse.Namespace) -> CommandResult:
         f"{len(steps)} iteration(s) (d_k = {steps[-1].distance_m * 1000:.2f} mm, s_k = {steps[-1].scale:.3f}); "
         f"{report['timings_s']['total']:.1f} s"
     )
+    if not result.adjustment.success:
+        outcomes = "; ".join(f"d = {s.distance_m * 1000:.2f} mm: {s.reason}" for s in steps)
+        text += f"\nthe candidates failed as: {outcomes}"
     if truth is not None:
         place = truth["object"]["placement_error"]
         sizes = ", ".join(f"{k} {v * 1000:+.1f}" for k, v in truth["object"]["size_error_m"].items())
@@ -214,6 +217,11 @@ def _learn(args: argparse.Namespace) -> CommandResult:
             f" object size {sizes} mm, placement {place['x_m'] * 1000:+.1f}, {place['y_m'] * 1000:+.1f} mm,"
             f" {place['yaw_deg']:+.1f} deg"
         )
+        if "grip" in truth:
+            text += (
+                f"\nthe grip rule moves the refined hands to {truth['grip']['position_rmse_m'] * 1000:.1f} mm / "
+                f"{truth['grip']['orientation_rmse_deg']:.1f} deg from the demonstrated path, on purpose"
+            )
     return CommandResult(report, text, write_out=write_out, exit_code=0 if result.adjustment.success else 1)
 
 

@@ -25,7 +25,7 @@ def refusal_verdict(exc: Refusal) -> Verdict:
     if isinstance(exc, UnreachablePose):
         return Verdict.failed(
             Outcome.UNREACHABLE,
-            f"unreachable ({exc.arm} arm)",
+            f"unreachable ({exc.arm} arm, waypoint {exc.index})",
             Evidence(
                 arms=_arms(exc.arm),
                 waypoint=exc.index,
@@ -42,7 +42,10 @@ def refusal_verdict(exc: Refusal) -> Verdict:
             value=float(exc.value),
             limit=float(exc.limit),
         )
-        return Verdict.failed(outcome, f"unsafe plan ({exc.check})", evidence)
+        where = "both arms" if exc.arm == "both" else f"{exc.arm} arm"
+        return Verdict.failed(
+            outcome, f"unsafe plan ({exc.check}, {where} at t = {exc.time_s:.2f} s)", evidence
+        )
     evidence = Evidence(
         arms=exc.arms,
         waypoint=exc.segment,
