@@ -63,7 +63,12 @@ def main() -> None:
     parser.add_argument(
         "--pairs", help="comma-separated task pairs for --accuracy and --learn-seeds (default: all)"
     )
-    parser.add_argument("--schedule", default="bracket", help="contact schedule for --learn-seeds")
+    parser.add_argument(
+        "--schedule",
+        default="bracket",
+        choices=("bracket", "monotone"),
+        help="the contact schedule of --learn-seeds (default bracket)",
+    )
     parser.add_argument("--force", action="store_true", help="--learn-seeds: start over")
     parser.add_argument(
         "--workers",

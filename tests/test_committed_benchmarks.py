@@ -87,3 +87,25 @@ def test_the_committed_planner_table_is_what_its_results_give() -> None:
     # every instruction of the shipped set was run, once
     spec = bench.load_model(bench.InstructionSet, ROOT / "benchmarks" / "planner" / "instructions.yaml")
     assert [r["id"] for r in rows] == [i.id for i in spec.instructions]
+
+
+def test_the_committed_learn_sweep_table_is_what_its_records_give() -> None:
+    """``bench_stages.py --learn-seeds 10 --seed-base 5000``: every pair at every seed, once, and
+    the table and summary are the records' (``benchmarks/results/stages/learn-seeds-5000``)."""
+    sweep = _bench("learn_sweep")
+    folder = ROOT / "benchmarks" / "results" / "stages" / "learn-seeds-5000"
+    first, last = json.loads((folder / "run.json").read_text())["arguments"]["seeds"]
+    records = [json.loads(line) for line in (folder / "trials.jsonl").read_text().splitlines()]
+    keys = [r["key"] for r in records]
+    assert len(keys) == len(set(keys))
+    pairs = {r["pair"] for r in records}
+    for pair in pairs:
+        assert sorted(r["seed"] for r in records if r["pair"] == pair) == list(range(first, last + 1))
+    text, summary = sweep.summarise(records, sweep._walls(folder))
+    assert (folder / "table.md").read_text() == text
+    assert json.loads((folder / "summary.json").read_text())["pairs"] == json.loads(json.dumps(summary))
+    # a verified learn ends on its one successful candidate
+    for r in records:
+        if "candidates" in r:
+            assert r["verified"] == r["candidates"][-1]["success"]
+            assert sum(c["success"] for c in r["candidates"]) == int(r["verified"])

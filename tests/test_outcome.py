@@ -83,10 +83,7 @@ def test_evidence_serialises_only_what_applies() -> None:
 
 def test_refusals_carry_the_errors_evidence() -> None:
     unreachable = refusal_verdict(UnreachablePose("left", 7, np.eye(4), 0.012, 0.05))
-    assert (
-        unreachable.outcome is Outcome.UNREACHABLE
-        and unreachable.reason == "unreachable (left arm, waypoint 7)"
-    )
+    assert unreachable.outcome is Outcome.UNREACHABLE and unreachable.reason == "unreachable (left arm)"
     assert unreachable.evidence.to_dict() == {
         "arms": ["left"],
         "waypoint": 7,

@@ -47,10 +47,11 @@ def test_synth_extract_refine_meets_the_accuracy_targets(
     synth = synth_demos[pair]
     coarse = extract(load_demo(synth.folder))
     task = plugins.get("task_pair", pair)
-    refined = refine(coarse, skill_settings(task.skill, task.category)).refined
+    refined = refine(coarse, skill_settings(task.skill, task.category)).smoothed
     raw = trajectory_errors(synth.truth, {a: coarse.arm(a) for a in ("left", "right")})
     ref = trajectory_errors(synth.truth, {a: refined.arm(a) for a in ("left", "right")})
     assert ref.position_rmse_m <= 0.003 and ref.orientation_rmse_deg <= 5.0, (raw, ref)
+    assert ref.position_rmse_m < raw.position_rmse_m and ref.orientation_rmse_deg < raw.orientation_rmse_deg
     assert 0.003 <= raw.position_rmse_m <= 0.015 and 5.0 <= raw.orientation_rmse_deg <= 15.0, raw
     assert coarse.relabelled > 0  # the mislabels were undone by continuity
 

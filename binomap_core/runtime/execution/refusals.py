@@ -25,7 +25,7 @@ def refusal_verdict(exc: Refusal) -> Verdict:
     if isinstance(exc, UnreachablePose):
         return Verdict.failed(
             Outcome.UNREACHABLE,
-            f"unreachable ({exc.arm} arm, waypoint {exc.index})",
+            f"unreachable ({exc.arm} arm)",
             Evidence(
                 arms=_arms(exc.arm),
                 waypoint=exc.index,
