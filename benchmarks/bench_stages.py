@@ -69,6 +69,13 @@ def main() -> None:
         choices=("bracket", "monotone"),
         help="the contact schedule of --learn-seeds (default bracket)",
     )
+    parser.add_argument(
+        "--hyper",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="--learn-seeds: a hyperparameter override, VALUE in JSON (face_grip=true); repeatable",
+    )
     parser.add_argument("--force", action="store_true", help="--learn-seeds: start over")
     parser.add_argument(
         "--workers",
@@ -88,7 +95,13 @@ def main() -> None:
         out = args.out or RESULTS / f"learn-seeds-{args.seed_base}"
         pairs = [p for p in (args.pairs or "").split(",") if p] or None
         seeds = range(args.seed_base, args.seed_base + args.learn_seeds)
-        sweep(pairs, seeds, args.schedule, args.workers, out, args.force)
+        hyper = {}
+        for item in args.hyper:
+            key, sep, value = item.partition("=")
+            if not sep:
+                parser.error(f"--hyper expects KEY=VALUE, got '{item}'")
+            hyper[key] = json.loads(value)
+        sweep(pairs, seeds, args.schedule, args.workers, out, args.force, hyper)
         return
     if args.learn:
         time_learn(args.learn, args.workers)

@@ -21,6 +21,7 @@ from typing import Any
 from tqdm import tqdm
 
 from binomap_core.io import write_json, write_text
+from binomap_core.models.primitive import HyperValue
 
 TARGET_VERIFIED = 9
 """Of 10 seeds, at least this many give a verified primitive."""
@@ -30,11 +31,13 @@ TARGET_WALL_S = 60.0
 
 @dataclass(frozen=True)
 class LearnJob:
-    """One pair learned from the demonstrator's seed ``seed`` with contact schedule ``schedule``."""
+    """One pair learned from the demonstrator's seed ``seed`` with contact schedule ``schedule`` and
+    the hyperparameter overrides ``hyper`` (over the skill's and the pair's)."""
 
     pair: str
     seed: int
     schedule: str
+    hyper: tuple[tuple[str, HyperValue], ...] = ()
 
     @property
     def key(self) -> str:
@@ -58,7 +61,7 @@ def learn_row(job: LearnJob) -> tuple[LearnJob, dict[str, Any], float]:
             result = learn(
                 synth.folder,
                 verifier,
-                settings=LearnSettings(contact_schedule=job.schedule),  # type: ignore[arg-type]
+                settings=LearnSettings(contact_schedule=job.schedule, hyperparameters=dict(job.hyper)),  # type: ignore[arg-type]
             )
         except BinomapError as error:
             wall = time.perf_counter() - t0
@@ -138,18 +141,30 @@ def summarise(records: list[dict[str, Any]], walls: dict[str, float]) -> tuple[s
     return "\n".join(lines) + "\n", summary
 
 
-def sweep(pairs: list[str] | None, seeds: range, schedule: str, workers: int, out: Path, force: bool) -> None:
-    """Learn every pair of ``pairs`` (default: all with a nominal motion) at every seed, ``workers``
-    learns at a time, into the run folder ``out``; writes ``table.md`` and ``summary.json`` there."""
+def sweep(
+    pairs: list[str] | None,
+    seeds: range,
+    schedule: str,
+    workers: int,
+    out: Path,
+    force: bool,
+    hyper: dict[str, HyperValue] | None = None,
+) -> None:
+    """Learn every pair of ``pairs`` (default: all with a nominal motion) at every seed with the
+    hyperparameter overrides ``hyper``, ``workers`` learns at a time, into the run folder ``out``;
+    writes ``table.md`` and ``summary.json`` there."""
     from binomap_core import plugins
     from binomap_core.runtime.benchmark import environment
     from binomap_core.runtime.evaluate.executors import LocalExecutor
     from binomap_core.runtime.evaluate.store import RunStore
 
     names = pairs or list(plugins.registry("nominal_motion").names())
-    arguments = {"seeds": [seeds.start, seeds.stop - 1], "schedule": schedule}
+    overrides = tuple(sorted((hyper or {}).items()))
+    arguments: dict[str, Any] = {"seeds": [seeds.start, seeds.stop - 1], "schedule": schedule}
+    if overrides:
+        arguments["hyperparameters"] = dict(overrides)
     store = RunStore(out, arguments, environment.describe(), force=force)
-    jobs = [LearnJob(p, s, schedule) for p in names for s in seeds]
+    jobs = [LearnJob(p, s, schedule, overrides) for p in names for s in seeds]
     todo = [j for j in jobs if j.key not in store.records]
     print(f"learn sweep: {len(todo)} of {len(jobs)} learns to do", file=sys.stderr)
     with LocalExecutor(workers) as executor:

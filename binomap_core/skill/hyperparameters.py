@@ -64,6 +64,7 @@ class Hyperparameters(BaseModel):
     reject_spikes: bool = _REFINE.reject_spikes
     rate_hz: float = _REFINE.rate_hz
     level_grip: bool = _REFINE.level_grip
+    face_grip: bool = _REFINE.face_grip
     # the rules
     contact_rule: str | None = None
     size_rule: str | None = None

@@ -23,7 +23,7 @@ from scipy.interpolate import splev, splprep
 from scipy.spatial.transform import Rotation, Slerp
 
 from binomap_core.errors import ConfigError
-from binomap_core.models import Arm, PoseTrajectory
+from binomap_core.models import ARMS, Arm, PoseTrajectory
 from binomap_core.models.primitive import HyperValue
 from binomap_core.stages.filters import position_inliers
 from binomap_core.stages.trajectories import CoarseTrajectory, RefinedTrajectory
@@ -59,6 +59,12 @@ class RefineSettings:
             a squeeze that carries a body between the hands at one height (declared by the bowl
             flip, see :data:`binomap_skills.pivoting.pairs.BOWL_LEVEL_GRIP`). Only two-arm
             trajectories are levelled.
+        face_grip: turn each hand of a two-arm trajectory by one constant rotation in its own
+            frame, so that at the first sample its axis nearest the inter-arm line lies along that
+            line, towards the other hand. A human hand's frame is some degrees off a gripper's
+            (the synthetic demonstrator's is 6 deg, plus a 1.5 deg wobble); where both hands press
+            towards each other, that tilt swings the fingertip about the TCP and so sets how deep
+            it presses, which the contact adjustment's distance along the line cannot undo.
     """
 
     smooth_points: bool = True
@@ -73,6 +79,7 @@ class RefineSettings:
     reject_spikes: bool = True
     rate_hz: float = 0.0
     level_grip: bool = False
+    face_grip: bool = False
 
     def __post_init__(self) -> None:
         if self.n_anchors < 0 or self.anchor_half_window < 0:
@@ -122,6 +129,7 @@ class ArmReport:
         rejected_spikes: raw samples rejected as position spikes.
         anchor_times_s: times of the orientation anchors [s].
         levelled_m: the largest height change ``level_grip`` made to the arm (0: not levelled) [m].
+        faced_deg: the turn ``face_grip`` gave the hand (0: not turned) [deg].
     """
 
     max_position_step_m: float
@@ -135,6 +143,7 @@ class ArmReport:
     rejected_spikes: int
     anchor_times_s: list[float]
     levelled_m: float = 0.0
+    faced_deg: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         """The figures as JSON-ready values."""
@@ -337,6 +346,32 @@ def level_heights(left: PoseTrajectory, right: PoseTrajectory) -> tuple[PoseTraj
     return out[0], out[1]
 
 
+def face_hands(
+    left: PoseTrajectory, right: PoseTrajectory
+) -> tuple[PoseTrajectory, PoseTrajectory, list[float]]:
+    """Both arms with ``face_grip`` applied (:class:`RefineSettings`), and each hand's turn [deg].
+
+    Each hand's rotation R(t) becomes R(t) C, with C constant in the hand frame: the smallest turn
+    that takes the hand axis most aligned with the inter-arm line at the first sample onto that line,
+    towards the other hand. Positions are unchanged.
+    """
+    line = right.positions[0] - left.positions[0]
+    unit = line / max(float(np.linalg.norm(line)), 1e-12)
+    out: list[PoseTrajectory] = []
+    turns: list[float] = []
+    for arm, target in ((left, unit), (right, -unit)):
+        rotations = arm.rotations()
+        frame = rotations[0].as_matrix()
+        dots = frame.T @ target
+        k = int(np.argmax(np.abs(dots)))
+        axis = frame[:, k] * np.sign(dots[k])
+        turn = Rotation.align_vectors(target[None, :], axis[None, :])[0]
+        correction = rotations[0].inv() * turn * rotations[0]
+        out.append(arm.model_copy(update={"quaternions": (rotations * correction).as_quat()}))
+        turns.append(float(np.degrees(turn.magnitude())))
+    return out[0], out[1], turns
+
+
 def refine(coarse: CoarseTrajectory, settings: RefineSettings | None = None) -> RefineResult:
     """Stage 2 on both arms: the refined trajectory on one uniform timeline, and the reports.
 
@@ -360,13 +395,17 @@ def refine(coarse: CoarseTrajectory, settings: RefineSettings | None = None) -> 
         object_cloud=coarse.object_cloud,
         settings=settings.as_hyperparameters(),
     )
-    if not (settings.level_grip and left is not None and right is not None):
+    if not ((settings.level_grip or settings.face_grip) and left is not None and right is not None):
         return RefineResult(smoothed, reports, smoothed)
-    arms["left"], arms["right"] = level_heights(left, right)
-    for arm, before in (("left", left), ("right", right)):
-        after = arms[arm]
-        assert after is not None
-        change = float(np.abs(after.positions[:, 2] - before.positions[:, 2]).max())
-        reports[arm] = replace(reports[arm], levelled_m=change)
-    refined = smoothed.model_copy(update={"left": arms["left"], "right": arms["right"]})
+    if settings.level_grip:
+        levelled = level_heights(left, right)
+        for arm, before, after in zip(ARMS, (left, right), levelled, strict=True):
+            change = float(np.abs(after.positions[:, 2] - before.positions[:, 2]).max())
+            reports[arm] = replace(reports[arm], levelled_m=change)
+        left, right = levelled
+    if settings.face_grip:
+        left, right, turns = face_hands(left, right)
+        for arm, turn in zip(ARMS, turns, strict=True):
+            reports[arm] = replace(reports[arm], faced_deg=turn)
+    refined = smoothed.model_copy(update={"left": left, "right": right})
     return RefineResult(refined, reports, smoothed)
