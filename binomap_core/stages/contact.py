@@ -23,7 +23,10 @@ candidate:
   the nearest point of o_base) until it is at d_k.
 
 The inter-arm gap is bounded below, so that scaling cannot drive the grippers into each other or
-through the object. Each candidate is judged by a :class:`~binomap_core.verifiers.ContactVerifier`
+through the object. A candidate that the safety layer refuses because an arm meets the table is
+repaired where the fix is geometric: both arms are lifted by the penetration plus
+``table_clearance_m``, and the same d_k is tried again (each try is an iteration). A human hand
+that grazes the table is not a gripper's clearance; the lift stays for every later candidate. Each candidate is judged by a :class:`~binomap_core.verifiers.ContactVerifier`
 and the history of (k, d_k, s_k, verdict) is stored in the primitive's provenance.
 """
 
@@ -46,7 +49,7 @@ from binomap_core.models import (
     other_arm,
 )
 from binomap_core.models.outcome import Outcome
-from binomap_core.verifiers import ContactVerifier, VerificationContext
+from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
 Schedule = Literal["monotone", "bracket"]
 SCHEDULES: tuple[Schedule, ...] = ("monotone", "bracket")
@@ -84,6 +87,9 @@ class ContactSettings:
             pressed; a task pair declares its press through its hyperparameters.
         schedule: how d_k follows from the earlier candidates (module docstring): ``monotone``
             (Eq. 4 as written) or ``bracket``.
+        table_clearance_m: clearance above the table beyond a refused candidate's arm-table
+            penetration by which both arms are lifted [m].
+        max_table_lift_m: largest total lift; a candidate refused beyond it is left refused [m].
     """
 
     d1_m: float = 0.005
@@ -96,14 +102,16 @@ class ContactSettings:
     correct_support: bool = True
     press_m: float = 0.0
     schedule: Schedule = "monotone"
+    table_clearance_m: float = 0.003
+    max_table_lift_m: float = 0.02
 
     def __post_init__(self) -> None:
         if self.d1_m <= 0.0 or not 0.0 < self.gamma < 1.0 or self.max_iterations < 1:
             raise ConfigError("need d1_m > 0, 0 < gamma < 1 and max_iterations >= 1")
         if self.surface_offset_m < 0.0 or self.ray_radius_m <= 0.0 or self.min_gap_m < 0.0:
             raise ConfigError("surface_offset_m >= 0, ray_radius_m > 0 and min_gap_m >= 0 are required")
-        if self.press_m < 0.0:
-            raise ConfigError("press_m must be non-negative")
+        if self.press_m < 0.0 or self.table_clearance_m < 0.0 or self.max_table_lift_m < 0.0:
+            raise ConfigError("press_m, table_clearance_m and max_table_lift_m must be non-negative")
         if not 0.0 < self.max_scale_change < 1.0:
             raise ConfigError("max_scale_change must be in (0, 1)")
         if self.schedule not in SCHEDULES:
@@ -330,6 +338,28 @@ def make_candidate(
     )
 
 
+def lifted(primitive: BimanualPrimitive, height_m: float) -> BimanualPrimitive:
+    """Both arms' trajectories raised by ``height_m`` [m] (the primitive itself at zero)."""
+    if height_m == 0.0:
+        return primitive
+    up = np.array([0.0, 0.0, height_m])
+    return primitive.model_copy(
+        update={a: primitive.arm(a).with_positions(primitive.arm(a).positions + up) for a in ARMS}
+    )
+
+
+def table_lift(verdict: Verdict, lift_m: float, s: ContactSettings) -> float | None:
+    """The total lift [m] after a refused candidate at lift ``lift_m`` [m], when the refusal is an
+    arm meeting the table and the new lift stays within ``max_table_lift_m``; else None."""
+    e = verdict.evidence
+    if verdict.outcome is not Outcome.UNSAFE_PLAN or e.check != "arm_table_collision":
+        return None
+    if e.value is None or e.limit is None:
+        return None
+    new = lift_m + max(e.limit - e.value, 0.0) + s.table_clearance_m
+    return new if new <= s.max_table_lift_m else None
+
+
 def adjust_contact(
     primitive: BimanualPrimitive,
     verifier: ContactVerifier,
@@ -369,10 +399,13 @@ def adjust_contact(
     d_k = s.distance(1)
     too_close: float | None = None
     too_far: float | None = None
+    lift = 0.0
     for k in range(1, s.max_iterations + 1):
-        made = make_candidate(primitive, points, d_k - s.press_m, rule, s)
+        made = make_candidate(lifted(primitive, lift), points, d_k - s.press_m, rule, s)
         verdict = verifier.verify(made.primitive, VerificationContext(task_pair, robot, k, d_k, seed))
         reason = verdict.reason + (" (scale clamped by the gap bounds)" if made.clamped else "")
+        if lift:
+            reason += f" (both arms lifted {lift * 1000:.1f} mm off the table)"
         steps.append(
             ContactAdjustmentStep(
                 k=k, distance_m=d_k, scale=made.scale, success=verdict.success, reason=reason
@@ -382,6 +415,10 @@ def adjust_contact(
         if verdict.success:
             success = True
             break
+        raised = table_lift(verdict, lift, s)
+        if raised is not None:
+            lift = raised
+            continue
         if verdict.outcome is Outcome.OVER_COMPRESSION:
             too_close = d_k if too_close is None else max(too_close, d_k)
         else:
@@ -401,6 +438,7 @@ def adjust_contact(
                     "surface_offset_m": s.surface_offset_m,
                     "press_m": s.press_m,
                     **({} if s.schedule == "monotone" else {"schedule": s.schedule}),
+                    **({"table_lift_m": lift} if lift else {}),
                 },
             },
         }
