@@ -7,7 +7,7 @@ import pytest
 
 from binomap_core.errors import ConfigError
 from binomap_core.models import BimanualPrimitive, ObjectGeometry, PoseTrajectory
-from binomap_core.models.outcome import Outcome
+from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.stages.contact import (
     ContactSettings,
     adjust_contact,
@@ -262,3 +262,44 @@ def test_until_a_candidate_over_compresses_the_bracket_is_eq4_to_the_bit() -> No
 def test_an_unknown_schedule_is_refused() -> None:
     with pytest.raises(ConfigError, match="unknown contact schedule 'bisect'"):
         ContactSettings(schedule="bisect")  # type: ignore[arg-type]
+
+
+class TableVerifier(ContactVerifier):
+    """Refuses a candidate whose lowest hand sample is under ``floor`` [m] as an arm meeting the
+    table, by how far it is under; any other candidate succeeds."""
+
+    name = "table"
+
+    def __init__(self, floor: float) -> None:
+        self.floor = floor
+        self.lows: list[float] = []
+
+    def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
+        low = min(float(candidate.arm(a).positions[:, 2].min()) for a in ("left", "right"))
+        self.lows.append(low)
+        if low < self.floor:
+            evidence = Evidence(
+                arms=("left",), check="arm_table_collision", value=low - self.floor, limit=0.0
+            )
+            return Verdict.failed(Outcome.UNSAFE_PLAN, "unsafe plan (arm_table_collision)", evidence)
+        return Verdict(True, "success")
+
+
+def test_an_arm_that_meets_the_table_is_lifted_and_the_same_distance_tried_again() -> None:
+    verifier = TableVerifier(floor=0.0005)  # the hands start at z = 0: 0.5 mm into the "table"
+    result = adjust_contact(_primitive(), verifier, task_pair="p", robot="fake")
+    assert result.success and len(result.steps) == 2
+    assert result.steps[0].distance_m == result.steps[1].distance_m == 0.005
+    assert verifier.lows[1] == pytest.approx(0.0005 + 0.003)  # the penetration plus 3 mm
+    assert "lifted 3.5 mm" in result.steps[1].reason
+    assert result.primitive.provenance.stage_settings["contact"]["table_lift_m"] == pytest.approx(0.0035)
+    # a refusal deeper than the largest lift is left refused: k_max tries, none lifted
+    deep = adjust_contact(
+        _primitive(),
+        TableVerifier(floor=0.05),
+        task_pair="p",
+        robot="fake",
+        settings=ContactSettings(max_iterations=3),
+    )
+    assert not deep.success and all("lifted" not in s.reason for s in deep.steps)
+    assert "table_lift_m" not in deep.primitive.provenance.stage_settings["contact"]

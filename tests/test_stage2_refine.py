@@ -184,3 +184,26 @@ def test_level_grip_gives_both_hands_their_mean_height() -> None:
     # a single arm has nothing to level against
     single = refine(_coarse(raised), RefineSettings(level_grip=True))
     assert single.reports["left"].levelled_m == 0.0
+
+
+def test_face_grip_turns_each_hand_to_face_the_other_along_the_line() -> None:
+    _, left = _noisy_arc(seed=6)
+    _, right = _noisy_arc(seed=7)
+    right = right.with_positions(right.positions + np.array([0.0, -0.15, 0.0]))  # 15 cm apart along y
+    coarse = _coarse(left, right)
+    free = refine(coarse)
+    faced = refine(coarse, RefineSettings(face_grip=True))
+    assert faced.smoothed is not faced.refined
+    unit = faced.refined.right.positions[0] - faced.refined.left.positions[0]  # type: ignore[union-attr]
+    unit /= np.linalg.norm(unit)
+    for arm, target in (("left", unit), ("right", -unit)):
+        before, after = free.refined.arm(arm), faced.refined.arm(arm)
+        assert before is not None and after is not None
+        assert np.array_equal(after.positions, before.positions)  # only the orientations change
+        frame = after.rotations()[0].as_matrix()
+        assert np.max(np.abs(frame.T @ target)) == pytest.approx(1.0, abs=1e-9)  # one hand axis on the line
+        # one constant turn in the hand frame: R_after(t) = R_before(t) C for every t
+        c = before.rotations().inv() * after.rotations()
+        assert np.allclose((c[0].inv() * c).magnitude(), 0.0, atol=1e-9)
+        assert faced.reports[arm].faced_deg == pytest.approx(np.degrees(c[0].magnitude()))
+        assert faced.reports[arm].faced_deg > 0.5 and free.reports[arm].faced_deg == 0.0
