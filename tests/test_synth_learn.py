@@ -226,6 +226,21 @@ def test_learning_with_a_worker_pool_gives_the_same_primitive(
         SimVerifier(workers=0)
 
 
+def test_learn_hyper_overrides_are_checked_before_any_work(
+    synth_demos: dict[str, SynthResult], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    demo, out = str(synth_demos["wrapping-ball"].folder), str(tmp_path / "p.json")
+    for flag, words in (
+        ("nonsense=1", "unknown hyperparameter"),
+        ("face_grip=maybe", "valid boolean"),
+        ("face_grip", "expected KEY=VALUE"),
+    ):
+        assert main(["learn", demo, "--out", out, "--hyper", flag]) == 2
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not Path(out).exists()
+
+
 def test_the_absent_arm_of_a_single_arm_skill_waits_above_its_own_side() -> None:
     from binomap_core.runtime.learn import IDLE_HEIGHT_M, _idle_pose
 

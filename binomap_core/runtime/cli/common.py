@@ -41,6 +41,23 @@ class CommandResult:
 Handler = Callable[[argparse.Namespace], CommandResult]
 
 
+def key_values(pairs: list[str], flag: str) -> dict[str, str]:
+    """``KEY=VALUE`` pairs given with ``flag`` (``--planner-option``, ``--hyper``) as a mapping.
+
+    Raises:
+        ConfigError: a pair without ``=`` or with an empty key, or a key given twice.
+    """
+    options: dict[str, str] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"expected KEY=VALUE, got '{pair}'", field=flag)
+        if key.strip() in options:
+            raise ConfigError(f"'{key.strip()}' is given twice", field=flag)
+        options[key.strip()] = value
+    return options
+
+
 def add_output_options(
     parser: argparse.ArgumentParser, out_help: str = "write the result to this file"
 ) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -12,7 +13,8 @@ from binomap_core import plugins
 from binomap_core.errors import InputError, OutputExistsError
 from binomap_core.io import load_model, save_model, write_json
 from binomap_core.models import BimanualPrimitive
-from binomap_core.runtime.cli.common import CommandResult, add_output_options, progress
+from binomap_core.models.primitive import HyperValue
+from binomap_core.runtime.cli.common import CommandResult, add_output_options, key_values, progress
 from binomap_core.stages.arm_use import ARM_CHOICES, ArmChoice, ArmUse
 from binomap_core.stages.contact import SCHEDULES
 from binomap_core.stages.trajectories import CoarseTrajectory
@@ -155,7 +157,11 @@ def _learn(args: argparse.Namespace) -> CommandResult:
         for path in (args.out, report_path, plot_path):
             if path.exists():
                 raise OutputExistsError(path)
-    hyper = {} if args.max_iterations is None else {"max_iterations": args.max_iterations}
+    hyper: dict[str, HyperValue] = {
+        key: _hyper_value(v) for key, v in key_values(args.hyper, "--hyper").items()
+    }
+    if args.max_iterations is not None:
+        hyper["max_iterations"] = args.max_iterations
     if args.workers < 1:
         raise InputError("--workers must be at least 1", field="--workers")
     inner: ContactVerifier = plugins.get("contact_verifier", args.verifier)
@@ -223,6 +229,15 @@ def _learn(args: argparse.Namespace) -> CommandResult:
                 f"{truth['grip']['orientation_rmse_deg']:.1f} deg from the demonstrated path, on purpose"
             )
     return CommandResult(report, text, write_out=write_out, exit_code=0 if result.adjustment.success else 1)
+
+
+def _hyper_value(text: str) -> HyperValue:
+    """A ``--hyper`` value: JSON (``true``, ``0.004``, ``8``), else the text itself (a rule's name)."""
+    try:
+        value = json.loads(text)
+    except ValueError:
+        return text
+    return value if isinstance(value, bool | int | float | str) else text
 
 
 def _perception_option(p: argparse.ArgumentParser) -> None:
@@ -300,6 +315,14 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     )
     p.add_argument(
         "--max-iterations", type=int, help="k_max of the contact adjustment (default: the skill's)"
+    )
+    p.add_argument(
+        "--hyper",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a hyperparameter over the skill's and the task pair's, VALUE in JSON (face_grip=true, "
+        "d1_m=0.004); repeatable",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the verifier's trials (default: 0)")
     p.add_argument(

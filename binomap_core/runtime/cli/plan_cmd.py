@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from binomap_core.errors import ConfigError, OutputExistsError
-from binomap_core.runtime.cli.common import CommandResult
+from binomap_core.runtime.cli.common import CommandResult, key_values
 from binomap_core.runtime.cli.run_cmd import check_outputs, run_task
 
 if TYPE_CHECKING:
@@ -20,23 +20,6 @@ if TYPE_CHECKING:
 def _note(text: str) -> None:
     sys.stderr.write(f"binomap: {text}\n")
     sys.stderr.flush()
-
-
-def planner_options(pairs: list[str]) -> dict[str, str]:
-    """``KEY=VALUE`` pairs (``--planner-option``) as a mapping.
-
-    Raises:
-        ConfigError: a pair without ``=`` or with an empty key, or a key given twice.
-    """
-    options: dict[str, str] = {}
-    for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"expected KEY=VALUE, got '{pair}'", field="--planner-option")
-        if key.strip() in options:
-            raise ConfigError(f"option '{key.strip()}' is given twice", field="--planner-option")
-        options[key.strip()] = value
-    return options
 
 
 def _run_args(args: argparse.Namespace) -> argparse.Namespace:
@@ -107,7 +90,7 @@ def _plan(args: argparse.Namespace) -> CommandResult:
     from binomap_core.scenes.model import load_scene
 
     _check(args)
-    options = planner_options(args.planner_option)
+    options = key_values(args.planner_option, "--planner-option")
     planners = plugins.registry("task_planner")
     if args.planner not in planners:
         raise ConfigError(
