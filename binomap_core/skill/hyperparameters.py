@@ -79,6 +79,8 @@ class Hyperparameters(BaseModel):
     max_scale_change: float = _CONTACT.max_scale_change
     correct_support: bool = _CONTACT.correct_support
     press_m: float = _CONTACT.press_m
+    table_clearance_m: float = _CONTACT.table_clearance_m
+    max_table_lift_m: float = _CONTACT.max_table_lift_m
     # stage 3 (AdaptSettings)
     slice_thickness_m: float = _ADAPT.slice_thickness_m
     icp_yaw_candidates: int = _ADAPT.icp_yaw_candidates
