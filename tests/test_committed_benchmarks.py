@@ -9,6 +9,8 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "tasks"
 
@@ -89,11 +91,14 @@ def test_the_committed_planner_table_is_what_its_results_give() -> None:
     assert [r["id"] for r in rows] == [i.id for i in spec.instructions]
 
 
-def test_the_committed_learn_sweep_table_is_what_its_records_give() -> None:
-    """``bench_stages.py --learn-seeds 10 --seed-base 5000``: every pair at every seed, once, and
-    the table and summary are the records' (``benchmarks/results/stages/learn-seeds-5000``)."""
+LEARN_SWEEPS = sorted((ROOT / "benchmarks" / "results" / "stages").glob("learn-seeds-*"))
+
+
+@pytest.mark.parametrize("folder", LEARN_SWEEPS, ids=[f.name for f in LEARN_SWEEPS])
+def test_the_committed_learn_sweep_tables_are_what_their_records_give(folder: Path) -> None:
+    """``bench_stages.py --learn-seeds 10 --seed-base S``: every pair at every seed, once, and the
+    table and summary are the records' (``benchmarks/results/stages/learn-seeds-*``)."""
     sweep = _bench("learn_sweep")
-    folder = ROOT / "benchmarks" / "results" / "stages" / "learn-seeds-5000"
     first, last = json.loads((folder / "run.json").read_text())["arguments"]["seeds"]
     records = [json.loads(line) for line in (folder / "trials.jsonl").read_text().splitlines()]
     keys = [r["key"] for r in records]
@@ -109,3 +114,8 @@ def test_the_committed_learn_sweep_table_is_what_its_records_give() -> None:
         if "candidates" in r:
             assert r["verified"] == r["candidates"][-1]["success"]
             assert sum(c["success"] for c in r["candidates"]) == int(r["verified"])
+
+
+def test_the_learn_sweeps_behind_the_readme_are_committed() -> None:
+    names = {f.name for f in LEARN_SWEEPS}
+    assert {"learn-seeds-5000", "learn-seeds-6000", "learn-seeds-6000-face_grip"} <= names
