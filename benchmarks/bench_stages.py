@@ -95,13 +95,9 @@ def main() -> None:
         out = args.out or RESULTS / f"learn-seeds-{args.seed_base}"
         pairs = [p for p in (args.pairs or "").split(",") if p] or None
         seeds = range(args.seed_base, args.seed_base + args.learn_seeds)
-        hyper = {}
-        for item in args.hyper:
-            key, sep, value = item.partition("=")
-            if not sep:
-                parser.error(f"--hyper expects KEY=VALUE, got '{item}'")
-            hyper[key] = json.loads(value)
-        sweep(pairs, seeds, args.schedule, args.workers, out, args.force, hyper)
+        from binomap_core.runtime.cli.common import hyper_values
+
+        sweep(pairs, seeds, args.schedule, args.workers, out, args.force, hyper_values(args.hyper))
         return
     if args.learn:
         time_learn(args.learn, args.workers)

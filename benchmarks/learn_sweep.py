@@ -154,11 +154,21 @@ def sweep(
     hyperparameter overrides ``hyper``, ``workers`` learns at a time, into the run folder ``out``;
     writes ``table.md`` and ``summary.json`` there."""
     from binomap_core import plugins
+    from binomap_core.errors import BinomapError
     from binomap_core.runtime.benchmark import environment
     from binomap_core.runtime.evaluate.executors import LocalExecutor
     from binomap_core.runtime.evaluate.store import RunStore
 
     names = pairs or list(plugins.registry("nominal_motion").names())
+    for name in names:  # a bad pair or override stops the sweep before any learn, in one line
+        try:
+            pair = plugins.get("task_pair", name)
+            plugins.get("skill", pair.skill).hyperparameter_values(
+                {**pair.hyperparameter_overrides(), **(hyper or {})}
+            )
+        except BinomapError as error:
+            print(f"learn sweep: {error}", file=sys.stderr)
+            raise SystemExit(2) from None
     overrides = tuple(sorted((hyper or {}).items()))
     arguments: dict[str, Any] = {"seeds": [seeds.start, seeds.stop - 1], "schedule": schedule}
     if overrides:

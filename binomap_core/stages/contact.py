@@ -26,8 +26,9 @@ The inter-arm gap is bounded below, so that scaling cannot drive the grippers in
 through the object. A candidate that the safety layer refuses because an arm meets the table is
 repaired where the fix is geometric: both arms are lifted by the penetration plus
 ``table_clearance_m``, and the same d_k is tried again (each try is an iteration). A human hand
-that grazes the table is not a gripper's clearance; the lift stays for every later candidate. Each candidate is judged by a :class:`~binomap_core.verifiers.ContactVerifier`
-and the history of (k, d_k, s_k, verdict) is stored in the primitive's provenance.
+that grazes the table is not a gripper's clearance; the lift stays for every later candidate.
+Each candidate is judged by a :class:`~binomap_core.verifiers.ContactVerifier` and the history of
+(k, d_k, s_k, verdict) is stored in the primitive's provenance.
 """
 
 from __future__ import annotations

@@ -155,9 +155,9 @@ class RefineResult:
     """Stage 2's output: the refined trajectory, a report per present arm, and the smoothing alone.
 
     ``smoothed`` is stage 2's estimate of the demonstrated hands: plane fit, spline and SLERP,
-    before any grip rule. ``refined`` is what the robot is to do: ``smoothed`` with the grip rule
-    of the settings applied (``level_grip``), which moves the hands off the demonstrated path on
-    purpose. Without a grip rule the two are the same trajectory. Accuracy against a
+    before any grip rule. ``refined`` is what the robot is to do: ``smoothed`` with the grip rules
+    of the settings applied (``level_grip``, then ``face_grip``), which move the hands off the
+    demonstrated path on purpose. Without a grip rule the two are the same object. Accuracy against a
     demonstrator's ground truth is a measure of ``smoothed``.
     """
 

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 from binomap_core.errors import ConfigError
 from binomap_core.io import load_model, write_json
 from binomap_core.models import BimanualPrimitive
+from binomap_core.models.primitive import HyperValue
 
 if TYPE_CHECKING:
     from binomap_core.skill.base import Skill
@@ -56,6 +57,23 @@ def key_values(pairs: list[str], flag: str) -> dict[str, str]:
             raise ConfigError(f"'{key.strip()}' is given twice", field=flag)
         options[key.strip()] = value
     return options
+
+
+def hyper_values(pairs: list[str], flag: str = "--hyper") -> dict[str, HyperValue]:
+    """``KEY=VALUE`` hyperparameter overrides (:func:`key_values`), each VALUE read as JSON
+    (``true``, ``0.004``, ``8``) and kept as text when it is not a JSON scalar (a rule's name).
+
+    Raises:
+        ConfigError: what :func:`key_values` raises.
+    """
+    out: dict[str, HyperValue] = {}
+    for key, text in key_values(pairs, flag).items():
+        try:
+            value = json.loads(text)
+        except ValueError:
+            value = text
+        out[key] = value if isinstance(value, bool | int | float | str) else text
+    return out
 
 
 def add_output_options(

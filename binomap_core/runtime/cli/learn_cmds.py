@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -13,8 +12,7 @@ from binomap_core import plugins
 from binomap_core.errors import InputError, OutputExistsError
 from binomap_core.io import load_model, save_model, write_json
 from binomap_core.models import BimanualPrimitive
-from binomap_core.models.primitive import HyperValue
-from binomap_core.runtime.cli.common import CommandResult, add_output_options, key_values, progress
+from binomap_core.runtime.cli.common import CommandResult, add_output_options, hyper_values, progress
 from binomap_core.stages.arm_use import ARM_CHOICES, ArmChoice, ArmUse
 from binomap_core.stages.contact import SCHEDULES
 from binomap_core.stages.trajectories import CoarseTrajectory
@@ -157,9 +155,7 @@ def _learn(args: argparse.Namespace) -> CommandResult:
         for path in (args.out, report_path, plot_path):
             if path.exists():
                 raise OutputExistsError(path)
-    hyper: dict[str, HyperValue] = {
-        key: _hyper_value(v) for key, v in key_values(args.hyper, "--hyper").items()
-    }
+    hyper = hyper_values(args.hyper)
     if args.max_iterations is not None:
         hyper["max_iterations"] = args.max_iterations
     if args.workers < 1:
@@ -229,15 +225,6 @@ def _learn(args: argparse.Namespace) -> CommandResult:
                 f"{truth['grip']['orientation_rmse_deg']:.1f} deg from the demonstrated path, on purpose"
             )
     return CommandResult(report, text, write_out=write_out, exit_code=0 if result.adjustment.success else 1)
-
-
-def _hyper_value(text: str) -> HyperValue:
-    """A ``--hyper`` value: JSON (``true``, ``0.004``, ``8``), else the text itself (a rule's name)."""
-    try:
-        value = json.loads(text)
-    except ValueError:
-        return text
-    return value if isinstance(value, bool | int | float | str) else text
 
 
 def _perception_option(p: argparse.ArgumentParser) -> None:
