@@ -50,6 +50,7 @@ from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.compose import Catalog, task_json_schema
 from binomap_core.runtime.compose.planning import TaskPlan
 from binomap_core.runtime.compose.task import Task
+from binomap_core.runtime.heap import freeze_long_lived
 from binomap_core.runtime.instruct import (
     DryRunner,
     PlanFailed,
@@ -337,6 +338,7 @@ def main() -> int:
             for key, path in spec.scenes.items()
             if any(i.scene == key for i in items)
         }
+        freeze_long_lived()  # as binomap plan does after its observation
         dry = None if args.no_dry_run else CachedDryRun(runner)
         warm = items[0]
         _plan(warm, seen[warm.scene], catalog, schema, Path(tmp), None)

@@ -7,8 +7,9 @@ import json
 import numpy as np
 import pytest
 
+from binomap_core import io as binomap_io
 from binomap_core.errors import InputError, OutputExistsError
-from binomap_core.io import load_model, save_model
+from binomap_core.io import load_model, parse_model, read_json, save_model
 from binomap_core.models import ArmJoints, BimanualPrimitive, JointTrajectory, Pose, PoseTrajectory
 from binomap_core.models.primitive import SkillCategory
 
@@ -92,6 +93,51 @@ def test_primitive_round_trip_is_exact(primitive: BimanualPrimitive, tmp_path, s
     assert (tmp_path / "p.npz").exists() is sidecar
     text = json.loads(path.read_text())
     assert text["kind"] == "primitive" and text["schema_version"] == 1
+
+
+def _unused(path: object) -> None:
+    raise AssertionError(f"read_json({path}) was called")
+
+
+def _bytes_of(value: object) -> object:
+    """``value`` with every array replaced by its dtype, shape and bytes (a bit-exact comparison)."""
+    if isinstance(value, np.ndarray):
+        return (value.dtype.str, value.shape, value.tobytes())
+    if isinstance(value, dict):
+        return {k: _bytes_of(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_bytes_of(v) for v in value]
+    return value
+
+
+def test_loading_from_bytes_gives_the_slow_path_model(
+    primitive: BimanualPrimitive, tmp_path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """load_model validates JSON from its bytes; the result matches json.loads then validation, bit
+    for bit, on a primitive written by save_model and on one with awkward floats."""
+    path = tmp_path / "p.json"
+    save_model(primitive, path)
+    data = json.loads(path.read_text())
+    data["left"]["positions"][0] = [1e-300, 0.1 + 0.2, -2.5e-17]
+    data["hyperparameters"] = {"ratio": 0.30000000000000004, "count": 3, "name": "x", "flag": True}
+    path.write_text(json.dumps(data))
+    slow = parse_model(BimanualPrimitive, read_json(path), path)
+    with monkeypatch.context() as patch:  # the bytes path must not need the slow reader
+        patch.setattr(binomap_io, "read_json", _unused)
+        fast = load_model(BimanualPrimitive, path)
+    assert _bytes_of(fast.model_dump()) == _bytes_of(slow.model_dump())
+    assert type(fast.hyperparameters["count"]) is int and type(fast.hyperparameters["flag"]) is bool
+
+
+def test_a_file_without_kind_is_still_refused(primitive: BimanualPrimitive, tmp_path) -> None:
+    path = tmp_path / "p.json"
+    save_model(primitive, path)
+    data = json.loads(path.read_text())
+    del data["kind"]
+    path.write_text(json.dumps(data))
+    with pytest.raises(InputError, match="missing") as info:
+        load_model(BimanualPrimitive, path)
+    assert info.value.field == "kind"
 
 
 def test_save_refuses_to_overwrite_without_force(primitive: BimanualPrimitive, tmp_path) -> None:

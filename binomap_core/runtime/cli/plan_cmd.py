@@ -85,6 +85,7 @@ def _plan(args: argparse.Namespace) -> CommandResult:
     from binomap_core import plugins
     from binomap_core.io import write_text
     from binomap_core.runtime.compose import Catalog, task_json_schema
+    from binomap_core.runtime.heap import freeze_long_lived
     from binomap_core.runtime.instruct import DryRunner, PlanRequest, plan_instruction
     from binomap_core.runtime.instruct.observe import observe
     from binomap_core.scenes.model import load_scene
@@ -108,6 +109,7 @@ def _plan(args: argparse.Namespace) -> CommandResult:
         )
     with DryRunner() as dry_run:
         observation = observe(args.scene, robot, args.backend, runner=dry_run.runner(robot), catalog=catalog)
+        freeze_long_lived()  # no full collection walks the start-up heap during the checks
         request = PlanRequest(
             args.instruction, observation, catalog, task_json_schema(), args.task_out.parent, options
         )
