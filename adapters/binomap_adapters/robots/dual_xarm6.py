@@ -1,16 +1,26 @@
-"""``dual_xarm6``: two xArm6 with grippers side by side on a torso, both facing forward
+"""``dual_xarm6``: two xArm6 with grippers on the shoulders of a torso, both facing forward
 (humanoid-style platform).
 
 World frame (the torso's): origin on the floor under the torso, x to the robot's right, y
 forward, z up. The task frame's x (forward) is therefore world +y and its y (left) world -x:
 axis order ``+y -x +z``, the paper's axis-order adjustment for a humanoid mount.
+
+Each arm's base sits on a shoulder 25 cm above the table, rolled 60 deg outward and pitched 35 deg
+forward, towards the table: the arms hang forward and down like a humanoid's, and reach the
+face-down basket's second turn, whose hands point back towards the torso 22-24 cm above the
+table. Upright on the table's height (5 cm above it, as the Panda's bases are), no IK branch of an
+xArm6 reaches that part of the turn: its waypoints are out of reach one by one, from 40 random
+starts each. The mount was chosen by IK reach alone, before any trial ran on it
+(``docs/nominal-motions.md``, "The xArm's mount").
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from binomap_adapters.robots.common import data_path, translation, yaw_pose
+from binomap_core.models import Pose
 from binomap_core.robot.description import (
     ArmSpec,
     BoxSpec,
@@ -28,10 +38,17 @@ TABLE_SIZE_M = (0.60, 0.80, 0.05)
 """Table extents along world x (sideways), world y (forward) and thickness [m]."""
 TASK_FORWARD_M = 0.38
 """Distance of the task-frame origin in front of the torso [m]."""
-SHOULDER_HALF_WIDTH_M = 0.28
+SHOULDER_HALF_WIDTH_M = 0.22
 """Half the distance between the two arm bases [m]."""
-BASE_ABOVE_TABLE_M = 0.05
-"""Height of the arm bases above the table top [m]."""
+BASE_ABOVE_TABLE_M = 0.25
+"""Height of the arm bases (the shoulders) above the table top [m]."""
+BASE_ROLL_RAD = np.radians(60.0)
+"""How far each arm base is rolled outward, away from the torso's middle, about the forward axis
+[rad]."""
+BASE_PITCH_RAD = np.radians(35.0)
+"""How far each arm base is pitched forward, towards the table [rad]."""
+SHOULDER_DROP_M = 0.08
+"""How far the torso's top lies below the arm bases: the rolled bases overhang it [m]."""
 XARM_TCP_M = 0.172
 """Flange to the centre between the closed fingertips of the xArm gripper [m]."""
 FINGER_HALF_EXTENTS_M = (0.015, 0.017, 0.0)
@@ -115,8 +132,20 @@ def xarm6_arm() -> ArmSpec:
     )
 
 
+def shoulder_pose(side: float, z: float) -> Pose:
+    """The base pose of the arm on the robot's ``side`` (-1 left, +1 right) at height ``z`` [m]:
+    facing forward (world +y), rolled :data:`BASE_ROLL_RAD` outward about world y and pitched
+    :data:`BASE_PITCH_RAD` towards the table."""
+    rotation = (
+        Rotation.from_euler("y", side * BASE_ROLL_RAD)
+        * Rotation.from_euler("x", -BASE_PITCH_RAD)
+        * Rotation.from_euler("z", np.pi / 2)
+    )
+    return Pose(position=np.array([side * SHOULDER_HALF_WIDTH_M, 0.0, z]), quaternion=rotation.as_quat())
+
+
 class DualXarm6(RobotAdapter):
-    """Two xArm6 side by side on a torso, facing forward."""
+    """Two xArm6 on the shoulders of a torso, facing forward and hanging towards the table."""
 
     name = "dual_xarm6"
 
@@ -129,14 +158,16 @@ class DualXarm6(RobotAdapter):
         table = BoxSpec(
             "table", np.array(TABLE_SIZE_M), yaw_pose(0.0, table_y, TABLE_TOP_M - TABLE_SIZE_M[2] / 2.0, 0.0)
         )
-        torso = BoxSpec("torso", np.array([0.72, 0.16, z_base]), yaw_pose(0.0, -0.03, z_base / 2.0, 0.0))
+        torso_top = z_base - SHOULDER_DROP_M
+        torso = BoxSpec(
+            "torso",
+            np.array([2.0 * SHOULDER_HALF_WIDTH_M - 0.14, 0.16, torso_top]),
+            yaw_pose(0.0, -0.08, torso_top / 2.0, 0.0),
+        )
         return Embodiment(
             name=self.name,
             urdfs={"left": urdf, "right": urdf},
-            base_poses={
-                "left": yaw_pose(-SHOULDER_HALF_WIDTH_M, 0.0, z_base, np.pi / 2),
-                "right": yaw_pose(SHOULDER_HALF_WIDTH_M, 0.0, z_base, np.pi / 2),
-            },
+            base_poses={"left": shoulder_pose(-1.0, z_base), "right": shoulder_pose(1.0, z_base)},
             arms={"left": xarm6_arm(), "right": xarm6_arm()},
             table=table,
             mounts=(torso,),
