@@ -11,10 +11,12 @@ face-down basket's second turn, whose hands point back towards the torso 22-24 c
 table. Upright on the table's height (5 cm above it, as the Panda's bases are), no IK branch of an
 xArm6 reaches that part of the turn: its waypoints are out of reach one by one, from 40 random
 starts each. The mount was chosen by IK reach alone, before any trial ran on it
-(``docs/nominal-motions.md``, "The xArm's mount").
+(``benchmarks/bench_mounts.py``; the README's cross-embodiment section).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -38,17 +40,50 @@ TABLE_SIZE_M = (0.60, 0.80, 0.05)
 """Table extents along world x (sideways), world y (forward) and thickness [m]."""
 TASK_FORWARD_M = 0.38
 """Distance of the task-frame origin in front of the torso [m]."""
-SHOULDER_HALF_WIDTH_M = 0.22
-"""Half the distance between the two arm bases [m]."""
-BASE_ABOVE_TABLE_M = 0.25
-"""Height of the arm bases (the shoulders) above the table top [m]."""
-BASE_ROLL_RAD = np.radians(60.0)
-"""How far each arm base is rolled outward, away from the torso's middle, about the forward axis
-[rad]."""
-BASE_PITCH_RAD = np.radians(35.0)
-"""How far each arm base is pitched forward, towards the table [rad]."""
 SHOULDER_DROP_M = 0.08
 """How far the torso's top lies below the arm bases: the rolled bases overhang it [m]."""
+
+
+@dataclass(frozen=True)
+class ShoulderMount:
+    """Where the two arm bases sit on the torso: mirror images about its middle.
+
+    Fields:
+        height_m: height of the bases (the shoulders) above the table top [m].
+        half_width_m: half the distance between the two bases [m].
+        roll_rad: how far each base is rolled outward, away from the torso's middle, about the
+            forward axis [rad].
+        pitch_rad: how far each base is pitched forward, towards the table [rad].
+    """
+
+    height_m: float = 0.25
+    half_width_m: float = 0.22
+    roll_rad: float = float(np.radians(60.0))
+    pitch_rad: float = float(np.radians(35.0))
+
+    def base_pose(self, side: float) -> Pose:
+        """The base pose of the arm on the robot's ``side`` (-1 left, +1 right): facing forward
+        (world +y), rolled outward about world y and pitched towards the table."""
+        rotation = (
+            Rotation.from_euler("y", side * self.roll_rad)
+            * Rotation.from_euler("x", -self.pitch_rad)
+            * Rotation.from_euler("z", np.pi / 2)
+        )
+        position = np.array([side * self.half_width_m, 0.0, TABLE_TOP_M + self.height_m])
+        return Pose(position=position, quaternion=rotation.as_quat())
+
+    def torso(self) -> BoxSpec:
+        """The torso under the shoulders: its top :data:`SHOULDER_DROP_M` below the bases,
+        narrower than they are apart, behind them."""
+        top = TABLE_TOP_M + self.height_m - SHOULDER_DROP_M
+        width = max(0.1, 2.0 * self.half_width_m - 0.14)
+        return BoxSpec("torso", np.array([width, 0.16, top]), yaw_pose(0.0, -0.08, top / 2.0, 0.0))
+
+
+UPRIGHT_MOUNT = ShoulderMount(height_m=0.05, half_width_m=0.28, roll_rad=0.0, pitch_rad=0.0)
+"""The bases upright 5 cm above the table and 56 cm apart, as the Panda's are: no IK branch
+reaches the face-down basket's second turn (``benchmarks/bench_mounts.py``)."""
+
 XARM_TCP_M = 0.172
 """Flange to the centre between the closed fingertips of the xArm gripper [m]."""
 FINGER_HALF_EXTENTS_M = (0.015, 0.017, 0.0)
@@ -132,45 +167,33 @@ def xarm6_arm() -> ArmSpec:
     )
 
 
-def shoulder_pose(side: float, z: float) -> Pose:
-    """The base pose of the arm on the robot's ``side`` (-1 left, +1 right) at height ``z`` [m]:
-    facing forward (world +y), rolled :data:`BASE_ROLL_RAD` outward about world y and pitched
-    :data:`BASE_PITCH_RAD` towards the table."""
-    rotation = (
-        Rotation.from_euler("y", side * BASE_ROLL_RAD)
-        * Rotation.from_euler("x", -BASE_PITCH_RAD)
-        * Rotation.from_euler("z", np.pi / 2)
-    )
-    return Pose(position=np.array([side * SHOULDER_HALF_WIDTH_M, 0.0, z]), quaternion=rotation.as_quat())
-
-
 class DualXarm6(RobotAdapter):
-    """Two xArm6 on the shoulders of a torso, facing forward and hanging towards the table."""
+    """Two xArm6 on the shoulders of a torso, facing forward and hanging towards the table.
+
+    Args:
+        mount: where the arm bases sit (default: the humanoid-style shoulders of the module).
+    """
 
     name = "dual_xarm6"
 
+    def __init__(self, mount: ShoulderMount | None = None) -> None:
+        self.mount = mount or ShoulderMount()
+
     def build_embodiment(self) -> Embodiment:
         urdf = data_path("xarm/xarm6_with_gripper.urdf")
-        z_base = TABLE_TOP_M + BASE_ABOVE_TABLE_M
         # Task x (forward) = world +y, task y (left) = world -x, z = z.
         R_world_task = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
         table_y = TASK_FORWARD_M + 0.08
         table = BoxSpec(
             "table", np.array(TABLE_SIZE_M), yaw_pose(0.0, table_y, TABLE_TOP_M - TABLE_SIZE_M[2] / 2.0, 0.0)
         )
-        torso_top = z_base - SHOULDER_DROP_M
-        torso = BoxSpec(
-            "torso",
-            np.array([2.0 * SHOULDER_HALF_WIDTH_M - 0.14, 0.16, torso_top]),
-            yaw_pose(0.0, -0.08, torso_top / 2.0, 0.0),
-        )
         return Embodiment(
             name=self.name,
             urdfs={"left": urdf, "right": urdf},
-            base_poses={"left": shoulder_pose(-1.0, z_base), "right": shoulder_pose(1.0, z_base)},
+            base_poses={"left": self.mount.base_pose(-1.0), "right": self.mount.base_pose(1.0)},
             arms={"left": xarm6_arm(), "right": xarm6_arm()},
             table=table,
-            mounts=(torso,),
+            mounts=(self.mount.torso(),),
             workspaces={
                 "left": WorkspaceBox(np.array([-0.15, 0.0, 0.02]), np.array([0.15, 0.20, 0.25])),
                 "right": WorkspaceBox(np.array([-0.15, -0.20, 0.02]), np.array([0.15, 0.0, 0.25])),
