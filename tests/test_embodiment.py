@@ -55,3 +55,22 @@ def test_thicker_fingers_move_both_contact_arms_out_along_the_inter_arm_line() -
     )
     assert thicker > 0.0
     assert spread == pytest.approx(2.0 * thicker, abs=1e-3)
+
+
+def test_the_xarm_stands_on_mirrored_shoulders_above_its_torso() -> None:
+    """dual_xarm6's bases are mirror images about the torso's middle, 25 cm above the table, each
+    base's axis (its z) tipped outward and towards the table; the torso's top is below both."""
+    from binomap_adapters.robots.dual_xarm6 import TABLE_TOP_M, UPRIGHT_MOUNT, DualXarm6
+
+    emb = DualXarm6().embodiment
+    left, right = (emb.base_poses[a] for a in ("left", "right"))
+    assert np.allclose(left.position * [-1.0, 1.0, 1.0], right.position)
+    assert left.position[2] == pytest.approx(TABLE_TOP_M + 0.25)
+    axes = {a: emb.base_poses[a].matrix()[:3, 2] for a in ("left", "right")}
+    assert axes["left"][0] < -0.5 and axes["right"][0] > 0.5  # rolled outward (world x is the right)
+    assert axes["left"][1] > 0.3 and axes["right"][1] > 0.3  # pitched forward, towards the table
+    (torso,) = emb.mounts
+    assert torso.pose.position[2] + 0.5 * torso.size[2] < left.position[2]
+    upright = DualXarm6(UPRIGHT_MOUNT).embodiment.base_poses["right"]
+    assert np.allclose(upright.matrix()[:3, 2], [0.0, 0.0, 1.0])
+    assert upright.position[2] == pytest.approx(TABLE_TOP_M + 0.05)
