@@ -81,8 +81,10 @@ class ShoulderMount:
 
 
 UPRIGHT_MOUNT = ShoulderMount(height_m=0.05, half_width_m=0.28, roll_rad=0.0, pitch_rad=0.0)
-"""The bases upright 5 cm above the table and 56 cm apart, as the Panda's are: no IK branch
-reaches the face-down basket's second turn (``benchmarks/bench_mounts.py``)."""
+"""The bases as dual_xarm6 had them before its shoulders: upright, 5 cm above the table (as the
+Panda's are) and 56 cm apart. No IK branch reaches the face-down basket's second turn from them
+(``benchmarks/bench_mounts.py``). The torso then was a 72 cm wide box up to the bases; this one
+is :meth:`ShoulderMount.torso`'s, which the reach check does not see."""
 
 XARM_TCP_M = 0.172
 """Flange to the centre between the closed fingertips of the xArm gripper [m]."""
