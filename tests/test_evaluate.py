@@ -164,13 +164,28 @@ def test_killed_run_resumes_to_the_same_tables_and_ray_gives_the_same_trials(tmp
     assert _tables(on_ray) == reference
 
 
-@pytest.mark.parametrize("suite_name", ["table-a", "table-b", "table-c", "table-d", "cross-embodiment"])
-def test_the_committed_tables_are_what_their_trial_records_give(suite_name: str):
+COMMITTED_RUNS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "evaluate"
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "table-a",
+        "table-b",
+        "table-c",
+        "table-d",
+        "cross-embodiment",
+        "cross-embodiment-seed7000",
+        "table-a-seed7000",
+        *(f"instance-seeds/{p.name}" for p in sorted((COMMITTED_RUNS / "instance-seeds").iterdir())),
+    ],
+)
+def test_the_committed_tables_are_what_their_trial_records_give(name: str):
     """The run records behind the README's tables: every committed table (and its failures) is the
     tally of the committed trials, and every row has all its trials."""
-    folder = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "evaluate" / suite_name
+    folder = COMMITTED_RUNS / name
     args = json.loads((folder / "run.json").read_text())["arguments"]
-    suite = get_suite(suite_name, args["baselines"], args["only"])
+    suite = get_suite(args["suite"], args["baselines"], args["only"])
     records = [json.loads(line) for line in (folder / "trials.jsonl").read_text().splitlines()]
     results = tally(suite, records)
     for row in suite.rows:
