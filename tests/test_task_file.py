@@ -338,7 +338,10 @@ def test_the_examples_need_their_primitives_by_default(examples: Path) -> None:
 def test_the_robot_override_selects_the_primitive_folder() -> None:
     task = load_task(EXAMPLES / "poke_cup.yaml", robot="dual_xarm6", require_primitives=False)
     assert task.robot == "dual_xarm6"
-    assert task.missing_primitives[0].parent.name == "dual_xarm6"
+    skills = [s.args for s in task.walk() if isinstance(s.args, SkillRun)]
+    assert skills and all(run.primitive.parent.name == "dual_xarm6" for run in skills)
+    # learned there or not (a checkout that ran the task has it), it is never the Panda's
+    assert all(p.parent.name == "dual_xarm6" for p in task.missing_primitives)
 
 
 def test_an_existing_primitive_is_checked_and_used(folder: Path, primitive: BimanualPrimitive) -> None:
