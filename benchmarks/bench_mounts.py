@@ -58,10 +58,10 @@ def _floats(text: str) -> list[float]:
     return [float(v) for v in text.split(",") if v.strip()]
 
 
-def reach(mount: ShoulderMount, pair_name: str, primitive: BimanualPrimitive) -> dict[str, Any]:
-    """How many of the placements plan and pass the safety layer on ``mount``, and why the others
-    do not (outcome, and the waypoint IK stopped at)."""
-    fitted = fit_to_fingers(primitive, "dual_xarm6")
+def reach(mount: ShoulderMount, pair_name: str, fitted: BimanualPrimitive) -> dict[str, Any]:
+    """How many of the placements plan and pass the safety layer on ``mount`` for the primitive
+    ``fitted`` to the xArm's fingers, and why the others do not (outcome, and the waypoint IK
+    stopped at)."""
     base = nearest_equivalent_base(fitted, 0.0)
     check = ReachCheck(DualXarm6(mount), get_task_pair(pair_name))
     refusals = []
@@ -107,7 +107,10 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "mounts")
     args = parser.parse_args()
     pairs = [p for p in args.pairs.split(",") if p]
-    primitives = {p: load_model(BimanualPrimitive, args.primitives / f"{p}.json") for p in pairs}
+    primitives = {  # fitted once: the fingers do not depend on the mount
+        p: fit_to_fingers(load_model(BimanualPrimitive, args.primitives / f"{p}.json"), "dual_xarm6")
+        for p in pairs
+    }
     grid = (args.heights, args.half_widths, args.rolls, args.pitches)
     if all(g is None for g in grid):
         mounts = [UPRIGHT_MOUNT, ShoulderMount()]
