@@ -94,3 +94,41 @@ def test_the_world_perceives_its_object_in_the_task_frame(backend: SimBackend) -
     assert seen.name == "ball" and len(seen.cloud) > 100
     assert np.linalg.norm(0.5 * (lo + hi)[:2] - T_task[:2, 3]) < 0.005
     assert hi[2] == pytest.approx(2 * BALL["radius"], abs=0.003)
+
+
+def test_an_object_hidden_behind_the_arms_is_reported_so(backend: SimBackend) -> None:
+    """A camera looking at the ball through the left hand sees only the hand: the error says the arms
+    are in the way; the default cameras see the ball."""
+    from binomap_core.errors import PerceptionError
+    from binomap_core.sensing.camera import CameraExtrinsics, CameraSpec
+
+    probe = World(backend, WorldLayout.from_scene(ball_scene()))
+    probe.settle(0.1, 0.5)
+    T_task_world = np.linalg.inv(probe.adapter.task_to_world())
+    ball = probe.pose("ball")[:3, 3]
+    tcp = backend.tcp_pose("left")
+    hand = tcp.position - 0.06 * tcp.matrix()[:3, 2]  # 6 cm up the approach axis: in the hand
+    eye = hand + 0.25 * (hand - ball) / np.linalg.norm(hand - ball)
+    to_task = lambda p: T_task_world[:3, :3] @ p + T_task_world[:3, 3]  # noqa: E731
+    camera = CameraSpec(
+        name="through_the_hand", extrinsics=CameraExtrinsics(eye=to_task(eye), target=to_task(ball))
+    )
+    layout = WorldLayout.from_scene(ball_scene())
+    world = World(backend, WorldLayout(layout.physics, layout.objects, (camera,)))
+    world.settle(0.1, 0.5)
+    with pytest.raises(PerceptionError, match="arms stand between it and every camera"):
+        world.perceive("ball")
+
+
+def test_a_camera_projects_a_point_to_its_pixel() -> None:
+    from binomap_core.sensing.camera import CameraExtrinsics, CameraSpec
+
+    camera = CameraSpec(
+        name="c", extrinsics=CameraExtrinsics(eye=np.array([1.0, 0.0, 0.5]), target=np.zeros(3))
+    )
+    K = camera.intrinsics
+    assert camera.pixel(np.zeros(3)) == (K.height // 2, K.width // 2)
+    assert camera.pixel(np.array([2.0, 0.0, 1.0])) is None  # behind the camera
+    assert camera.pixel(np.array([0.0, 5.0, 0.0])) is None  # far outside the image
+    row, col = camera.pixel(np.array([0.0, 0.0, 0.1]))  # higher up: a row nearer the top
+    assert row < K.height // 2 and col == K.width // 2

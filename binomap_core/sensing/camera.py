@@ -111,6 +111,17 @@ class CameraSpec(FrozenModel):
     intrinsics: CameraIntrinsics = Field(default_factory=CameraIntrinsics)
     extrinsics: CameraExtrinsics
 
+    def pixel(self, point_m: np.ndarray) -> tuple[int, int] | None:
+        """The (row, column) pixel that world point ``point_m`` (3,) [m] falls on, or None when it
+        lies behind the camera, nearer than its near plane or outside the image."""
+        K = self.intrinsics
+        clip = K.projection_matrix() @ self.extrinsics.view_matrix() @ np.append(point_m, 1.0)
+        if clip[3] <= K.near_m:
+            return None
+        x, y = clip[0] / clip[3], clip[1] / clip[3]
+        row, col = int((1.0 - y) * 0.5 * K.height), int((x + 1.0) * 0.5 * K.width)
+        return (row, col) if 0 <= row < K.height and 0 <= col < K.width else None
+
 
 DEFAULT_DISTANCE_M = 0.65
 DEFAULT_ELEVATION_DEG = 35.0

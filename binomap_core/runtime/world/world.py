@@ -303,6 +303,17 @@ class World:
         cameras = [moved_camera(c, T[:3, :3], T[:3, 3]) for c in self.layout.cameras[:limit]]
         return render_all(self.backend.client_id, cameras, None, seed)
 
+    def _behind_the_arms(self, frames: Sequence[RGBDFrame], name: str) -> bool:
+        """Whether the centre of object ``name``'s bounding box is hidden by a robot link in every
+        frame that it falls in (and falls in at least one): the pixel it projects to shows the
+        robot."""
+        lower, upper = pybullet.getAABB(self.spawned(name).body_id, physicsClientId=self.backend.client_id)
+        centre = 0.5 * (np.asarray(lower) + np.asarray(upper))
+        robots = set(self.backend.robots.values())
+        pixels = [(f, f.camera.pixel(centre)) for f in frames]
+        seen = [int(f.segmentation[px]) in robots for f, px in pixels if px is not None]
+        return bool(seen) and all(seen)
+
     @property
     def labels(self) -> dict[str, int]:
         """Object name -> its body id (the ``sim`` perception backend's labels)."""
@@ -340,9 +351,14 @@ class World:
         for name, obj in placed.items():
             try:
                 cloud = segment_object(frames, labels, name, backend, table_top)
-            except PerceptionError:
+            except PerceptionError as exc:
                 if skip_unseen:
                     continue
+                if self._behind_the_arms(frames, name):
+                    raise PerceptionError(
+                        f"{exc}: the robot's arms stand between it and every camera (move them"
+                        " away before perceiving, e.g. with a `move: home` step)"
+                    ) from None
                 raise
             out[name] = SceneCloud(name, obj.category, (cloud - T[:3, 3]) @ T[:3, :3], T)
         return out
