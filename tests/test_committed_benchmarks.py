@@ -119,3 +119,15 @@ def test_the_committed_learn_sweep_tables_are_what_their_records_give(folder: Pa
 def test_the_learn_sweeps_behind_the_readme_are_committed() -> None:
     names = {f.name for f in LEARN_SWEEPS}
     assert {"learn-seeds-5000", "learn-seeds-6000", "learn-seeds-6000-face_grip"} <= names
+
+
+def test_the_committed_trial_times_are_what_their_run_records_give() -> None:
+    bench = _bench("bench_trial_time")
+    folder = ROOT / "benchmarks" / "results" / "evaluate" / "trial-time"
+    record = json.loads((folder / "trial_time.json").read_text())
+    rows = bench.row_figures(folder)
+    assert record["rows"] == rows
+    assert len(rows) == 16 and all(r["trials"] in (3, 9) for r in rows)
+    for r in rows:
+        assert r["meets_target"] == (r["mean_s"] <= bench.MEAN_TARGET_S and r["max_s"] <= bench.MAX_TARGET_S)
+        assert sum(r["outcomes"].values()) == r["trials"]

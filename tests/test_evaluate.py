@@ -177,6 +177,7 @@ COMMITTED_RUNS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" 
         "cross-embodiment",
         "cross-embodiment-seed7000",
         "table-a-seed7000",
+        "trial-time",
         *(f"instance-seeds/{p.name}" for p in sorted((COMMITTED_RUNS / "instance-seeds").iterdir())),
     ],
 )
