@@ -35,8 +35,9 @@ MAX_TARGET_S = 8.0
 """Target maximum wall time per trial of every row [s]."""
 
 
-def run_evaluate(out: Path, trials: int, seed: int, pairs: list[str]) -> None:
-    """``binomap evaluate table-d`` into ``out`` with one worker (resumes a run directory)."""
+def run_evaluate(out: Path, trials: int, seed: int, pairs: list[str]) -> int:
+    """``binomap evaluate table-d`` into ``out`` with one worker (resumes a run directory); its exit
+    code (it reports its own errors)."""
     command = [
         sys.executable,
         "-m",
@@ -55,7 +56,7 @@ def run_evaluate(out: Path, trials: int, seed: int, pairs: list[str]) -> None:
     ]
     for pair in pairs:
         command += ["--only", pair]
-    subprocess.run(command, check=True)
+    return subprocess.run(command, check=False).returncode
 
 
 def row_figures(out: Path) -> list[dict[str, object]]:
@@ -86,14 +87,16 @@ def row_figures(out: Path) -> list[dict[str, object]]:
     return rows
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True, help="evaluate run directory")
     parser.add_argument("--trials", type=int, default=5, help="trials per row (default 5)")
     parser.add_argument("--seed", type=int, default=0, help="evaluate's base seed (default 0)")
     parser.add_argument("--pairs", nargs="+", default=[], help="only these task pairs (default: all)")
     args = parser.parse_args()
-    run_evaluate(args.out, args.trials, args.seed, args.pairs)
+    code = run_evaluate(args.out, args.trials, args.seed, args.pairs)
+    if code != 0:
+        return code
     rows = row_figures(args.out)
     print(f"| row | trials | mean [s] | max [s] | target ({MEAN_TARGET_S:g} / {MAX_TARGET_S:g} s) |")
     print("|---|---|---|---|---|")
@@ -107,7 +110,8 @@ def main() -> None:
         {"seed": args.seed, "rows": rows, "environment": environment.describe()},
         force=True,
     )
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
