@@ -74,18 +74,3 @@ def test_the_xarm_stands_on_mirrored_shoulders_above_its_torso() -> None:
     upright = DualXarm6(UPRIGHT_MOUNT).embodiment.base_poses["right"]
     assert np.allclose(upright.matrix()[:3, 2], [0.0, 0.0, 1.0])
     assert upright.position[2] == pytest.approx(TABLE_TOP_M + 0.05)
-
-
-def test_a_joint_with_more_than_a_turn_goes_to_the_turn_nearest_it() -> None:
-    """dual_xarm6's joint 4 at 5.4 rad reaches home (0) at 2 pi, a short way; the Panda's joints,
-    each with under a turn of range, keep home to the bit from anywhere."""
-    xarm = plugins.get("robot", "dual_xarm6").embodiment.arms["right"]
-    start = np.array([0.9, 0.23, -0.72, 5.4, 1.34, -5.0])
-    goal = xarm.nearest_turn(xarm.home, start)
-    assert goal[3] == pytest.approx(2.0 * np.pi) and goal[5] == pytest.approx(-2.0 * np.pi)
-    assert np.array_equal(goal[[0, 1, 2, 4]], xarm.home[[0, 1, 2, 4]])
-    assert np.all(goal >= xarm.lower) and np.all(goal <= xarm.upper)
-    panda = plugins.get("robot", "dual_panda").embodiment.arms["right"]
-    far = np.where(panda.home > 0.5 * (panda.lower + panda.upper), panda.lower, panda.upper)
-    for near in (far, panda.lower, panda.upper, panda.home):
-        assert panda.nearest_turn(panda.home, near).tobytes() == panda.home.tobytes()

@@ -226,19 +226,6 @@ class ArmSpec:
         """Number of arm joints [-]."""
         return len(self.joint_names)
 
-    def nearest_turn(self, q: np.ndarray, near: np.ndarray) -> np.ndarray:
-        """``q`` (n,) [rad] with each joint moved by the whole turns (2 pi) that bring it nearest
-        ``near`` (n,) [rad], where that stays inside the position limits (else the joint is kept).
-
-        The arm's pose is the same; a joint with more than a turn of range (dual_xarm6's joints 1,
-        4 and 6) is then not driven the long way round to reach it. A joint whose range is under a
-        turn (all of the Panda's) is always kept, to the bit."""
-        q = np.asarray(q, dtype=np.float64)
-        turned = q + 2.0 * np.pi * np.round((np.asarray(near, dtype=np.float64) - q) / (2.0 * np.pi))
-        inside = (turned >= self.lower) & (turned <= self.upper)
-        out: np.ndarray = np.where(inside, turned, q)
-        return out
-
 
 @dataclass(frozen=True, eq=False)
 class BoxSpec:

@@ -188,14 +188,9 @@ class MotionPlanner:
 
     def move(self, step: Step, move: Move, start: JointState) -> MotionPlan:
         """The motion of a ``move`` step: ``move.arms`` from ``start`` [rad] to the named pose (the
-        other arm stays), timed on one timeline and checked. A joint with more than a turn of range
-        goes to the pose's value nearest where it is (:meth:`ArmSpec.nearest_turn`): the same pose,
-        without a wrist swung the long way round through the safety layer's box."""
+        other arm stays), timed on one timeline and checked."""
         arms = self.world.adapter.embodiment.arms
-        goal = {
-            a: arms[a].nearest_turn(arms[a].home, start[a]) if a in move.arms else np.asarray(start[a])
-            for a in ARMS
-        }
+        goal = {a: arms[a].home if a in move.arms else np.asarray(start[a]) for a in ARMS}
         action = f"move {move.pose}"
         try:
             path = {a: np.stack([np.asarray(start[a]), goal[a]]) for a in ARMS}
