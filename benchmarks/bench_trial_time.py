@@ -28,6 +28,7 @@ import numpy as np
 
 from binomap_core.io import write_json
 from binomap_core.runtime.benchmark import environment
+from binomap_core.runtime.evaluate.store import TIMINGS_FILE, TRIALS_FILE
 
 MEAN_TARGET_S = 5.0
 """Target mean wall time per trial of every row [s]."""
@@ -61,15 +62,17 @@ def run_evaluate(out: Path, trials: int, seed: int, pairs: list[str]) -> int:
 
 def row_figures(out: Path) -> list[dict[str, object]]:
     """Each row's trial count, mean and max wall time [s] and outcomes, from the run directory."""
-    walls: dict[str, list[float]] = {}
-    with (out / "timings.csv").open() as f:
-        for rec in csv.DictReader(f):
-            walls.setdefault(rec["key"].rsplit("#", 1)[0], []).append(float(rec["wall_s"]))
+    row_of: dict[str, str] = {}
     outcomes: dict[str, Counter[str]] = {}
-    with (out / "trials.jsonl").open() as f:
+    with (out / TRIALS_FILE).open() as f:
         for line in f:
             trial = json.loads(line)
+            row_of[trial["key"]] = trial["row"]
             outcomes.setdefault(trial["row"], Counter())[trial["outcome"]] += 1
+    walls: dict[str, list[float]] = {}
+    with (out / TIMINGS_FILE).open() as f:
+        for rec in csv.DictReader(f):
+            walls.setdefault(row_of[rec["key"]], []).append(float(rec["wall_s"]))
     rows = []
     for key in sorted(walls):
         w = np.array(walls[key])
