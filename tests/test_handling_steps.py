@@ -12,14 +12,15 @@ from scipy.spatial.transform import Rotation
 
 from binomap_core import plugins
 from binomap_core.errors import InputError
-from binomap_core.grasping import GripperGeometry
+from binomap_core.grasping import GraspCandidate, GraspRequest, GripperGeometry
+from binomap_core.grasping.antipodal import AntipodalGenerator
 from binomap_core.io import save_model
 from binomap_core.models import Pose
 from binomap_core.models.outcome import Outcome
 from binomap_core.objects import get_category
 from binomap_core.objects.surface import surface_points
 from binomap_core.runtime.cli.main import main
-from binomap_core.runtime.compose import load_task
+from binomap_core.runtime.compose import closed_loop, handling, load_task
 from binomap_core.runtime.compose.closed_loop import run
 from binomap_core.runtime.compose.handling import Footprint, Hold
 from binomap_core.runtime.compose.planning import plan
@@ -51,14 +52,14 @@ def _task(folder: Path, steps: str, name: str = "task.yaml") -> Path:
     return path
 
 
-def _run_without_recovery(folder: Path, steps: str) -> tuple[Record, ObjectStatus]:
-    """The task of ``steps`` on the handling scene run closed loop without recovery: its record and
-    the small bowl's status at the end."""
+def _run(folder: Path, steps: str, recovery: bool = False) -> tuple[Record, ObjectStatus]:
+    """The task of ``steps`` on the handling scene run closed loop (without recovery unless told):
+    its record and the small bowl's status at the end."""
     task = load_task(_task(folder, steps))
     runner = RolloutRunner(plugins.get("robot", "dual_panda"))
     try:
         world = runner.world(WorldLayout.from_scene(task.scene))
-        return run(task, world, runner, recovery=False), world.status("small")
+        return run(task, world, runner, recovery=recovery), world.status("small")
     finally:
         runner.close()
 
@@ -146,10 +147,56 @@ def test_a_real_grasp_lifts_places_and_releases_a_bowl(tmp_path: Path) -> None:
         "  - place: small\n    onto: large\n"
         "  - release: small\n    post:\n      - {predicate: on_top, object: small, other: large}\n"
     )
-    record, status = _run_without_recovery(tmp_path, steps)
+    record, status = _run(tmp_path, steps)
     assert record.success, [(s.step, s.verdict.reason) for s in record.steps]
     assert [s.verdict.success for s in record.steps] == [True] * 4
     assert status.touching_arms == () and "large" in status.supported_by
+
+
+class _OffUntilLetGo(AntipodalGenerator):
+    """The antipodal generator, its candidates 5 cm too high (as a perception error would put them:
+    the jaws close above the rim, on nothing) until the hands have let go once."""
+
+    def __init__(self) -> None:
+        self.off = True
+
+    def generate(self, request: GraspRequest) -> list[GraspCandidate]:
+        found = super().generate(request)
+        if not self.off:
+            return found
+        moved = []
+        for c in found:
+            shift = np.array([0.0, 0.0, 0.05])
+            pose = c.tcp_pose.copy()
+            pose[:3, 3] += shift
+            moved.append(GraspCandidate(pose, c.width_m, c.contacts + shift, c.score, c.terms))
+        return moved
+
+
+@pytest.mark.slow
+def test_a_missed_grasp_is_tried_again_from_home(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A grasp whose jaws close on nothing leaves the opened hands over the object (or a finger
+    against it): before the retry the hands let go and the arms go home, so the object is perceived
+    at rest and in the open, and the retried grasp holds it through a lift."""
+    generator = _OffUntilLetGo()
+    monkeypatch.setattr(handling, "get_generator", lambda name: generator)
+    let_go = closed_loop._Executor.let_go
+    freed: list[str] = []
+
+    def spy(self: closed_loop._Executor, step: object, name: str) -> None:
+        let_go(self, step, name)  # type: ignore[arg-type]
+        freed.append(name)
+        generator.off = False
+
+    monkeypatch.setattr(closed_loop._Executor, "let_go", spy)
+    steps = "  - grasp: small\n    retry: 1\n  - lift: small\n    post:\n      - {predicate: lifted, object: small}\n"
+    record, status = _run(tmp_path, steps, recovery=True)
+    grasp = record.steps[0]
+    assert [a.rung for a in grasp.attempts] == ["first", "retry"]
+    assert grasp.attempts[0].verdict.outcome is Outcome.NO_GRASP, grasp.attempts[0].verdict.reason
+    assert freed == ["small"]
+    assert record.success, [(s.step, s.verdict.reason) for s in record.steps]
+    assert status.held
 
 
 def test_surface_points_cover_an_object() -> None:
@@ -238,7 +285,7 @@ def test_a_skill_lets_go_of_what_the_hands_still_carry(tmp_path: Path) -> None:
         "  - grasp: small\n  - lift: small\n"
         "  - skill: pivoting\n    object: small\n    primitive: pivoting-bowl.json\n"
     )
-    record, status = _run_without_recovery(tmp_path, steps)
+    record, status = _run(tmp_path, steps)
     assert [s.verdict.success for s in record.steps[:2]] == [True, True]
     flip = record.steps[2].attempts[0]
     assert flip.verdict.outcome is not Outcome.PERCEPTION_FAILED, flip.verdict.reason

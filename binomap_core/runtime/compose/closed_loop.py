@@ -277,6 +277,8 @@ class _Executor:
                 if not planned.verdict.success:
                     break
                 motion = planned.motion
+            elif isinstance(run, Grasp):
+                self.clear_for_grasp(step, run, names)
             tried = attempt(Recovery.RETRY.value, act(motion))
             if tried.verdict.success:
                 return Recovery.RETRY.value
@@ -553,6 +555,15 @@ class _Executor:
         motion = self.planner.skill(step, run, name, self.world.joint_positions(), None)
         return _Tried(motion.verdict, motion)
 
+    def clear_for_grasp(self, step: Step, grasp: Grasp, names: Names) -> None:
+        """Before a grasp is tried again, let go of its object (:meth:`let_go`): a missed grasp leaves
+        the opened hands over it or against it, and a finger that came down on a rim leaves the
+        object leaning on it, so the cameras would see it tilted and partly hidden and the
+        candidates would be planned round the hands. From home it is perceived at rest, in the open."""
+        name = object_of(grasp.object, names)
+        if name is not None:
+            self.let_go(step, name)
+
     def skill(self, step: Step, run: SkillRun, names: Names, motion: MotionPlan | None) -> _Tried:
         """Perceive, adapt and plan (unless ``motion`` is given), execute, settle, judge the pair's goal."""
         if motion is None:
@@ -579,9 +590,9 @@ class _Executor:
     def let_go(self, step: Step, name: str) -> None:
         """Let go of object ``name``: the jaws of every arm touching it open (a grasp that held it
         is over; a rim jammed between closed fingers comes free), both arms go home from where they
-        are, the jaws that were not a grasp's close again (as skills run them) and the world
-        settles, so that it drops where it is. A home move that cannot be planned or is refused
-        leaves the arms where they are."""
+        are (also when neither touches it), the jaws that were not a grasp's close again (as skills
+        run them) and the world settles, so that it drops where it is. A home move that cannot be
+        planned or is refused leaves the arms where they are."""
         hold = self.holds.pop(name, None)
         grasping = () if hold is None else hold.arms
         touching = self.world.status(name).touching_arms
