@@ -275,7 +275,7 @@ def test_a_support_hand_within_the_inter_arm_gap_is_turned_away_and_the_primary_
         return planned
 
     monkeypatch.setattr(runner, "_plan_motion", within_gap_below_6_deg)
-    assert runner.plan({}, base) is planned
+    assert runner.plan_skill({}, base) is planned
     assert tried == [0.0, 3.0, 6.0]
 
     tried.clear()

@@ -75,6 +75,7 @@ from binomap_core.runtime.execution.results import ObjectPose
 from binomap_core.runtime.execution.runner import INITIAL_REST_S, RolloutRunner
 from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
 from binomap_core.runtime.world import World
+from binomap_core.runtime.world.stepping import Guard
 from binomap_core.runtime.world.world import StepResult
 from binomap_core.scenes.model import SceneFile
 from binomap_core.tasks.model import REST_DURATION_S, TaskPair
@@ -372,9 +373,9 @@ class _Executor:
 
         return _Tried(verdict, tried.motion, rejudge), names, inner
 
-    def execute(self, trajectory: JointTrajectory, until: Callable[[], bool] | None = None) -> StepResult:
+    def execute(self, trajectory: JointTrajectory, until: Guard | None = None) -> StepResult:
         """Execute ``trajectory`` in the world, with the video's frames if there is one, stopping
-        early once ``until()`` holds (a guarded move)."""
+        early once ``until(t)`` holds (a guarded move)."""
         if self.video is None:
             return self.world.execute(trajectory, until=until)
         return self.world.execute(trajectory, self.video.settings.frame_period_s, self.video, until)
@@ -461,7 +462,7 @@ class _Executor:
         name = hold.object
         q = self.world.joint_positions()
         tcp = self.handling.tcps(q)
-        until: Callable[[], bool] | None = None
+        until: Guard | None = None
         if isinstance(args, Lift):
             legs = lift_legs(tcp, hold, args.height_m, args.hold_s)
         elif isinstance(args, Release):
@@ -521,12 +522,12 @@ class _Executor:
                 )
         return _Tried(DONE, motion)
 
-    def touch_down(self, name: str, hold: Hold) -> Callable[[], bool]:
+    def touch_down(self, name: str, hold: Hold) -> Guard:
         """A guard that holds once the carried object, having been clear of everything but the
         holding arms, touches something again."""
         clear = False
 
-        def landed() -> bool:
+        def landed(t: float) -> bool:
             nonlocal clear
             touching = self.world.touches_other(name, hold.arms)
             clear = clear or not touching
@@ -577,10 +578,16 @@ class _Executor:
         pair: TaskPair = self.catalog.task_pairs.get(run.pair)
         initial = self.world.pose(name)
         try:
-            result = self.execute(motion.trajectory)
+            if self.video is None:
+                done = self.runner.execute_skill(self.world, motion.trajectory, name, motion.set_down_s)
+            else:
+                period = self.video.settings.frame_period_s
+                done = self.runner.execute_skill(
+                    self.world, motion.trajectory, name, motion.set_down_s, period, self.video
+                )
         except UnsafeTrajectory as exc:
             return _Tried(refusal_verdict(exc), motion)
-        peak = result.peak_arm_force_n(name)
+        peak = done.peak_arm_force_n(name)
 
         def judge_goal() -> Verdict:
             return self.runner.settle_and_judge(self.world, pair, name, initial, peak)

@@ -52,6 +52,8 @@ class MotionPlan:
         verdict: success when it is feasible; otherwise the typed failure and its evidence.
         trajectory: both arms' joint trajectory (``None`` if it could not be planned).
         primitive: the adapted primitive it runs (``None`` for a ``move`` or a failed adaptation).
+        set_down_s: when a skill's final descent starts, the set-down guarded from then on
+            (:mod:`~binomap_core.runtime.execution.set_down`) [s]; ``None``: none.
     """
 
     step: str
@@ -62,10 +64,16 @@ class MotionPlan:
     verdict: Verdict
     trajectory: JointTrajectory | None = field(default=None, repr=False)
     primitive: BimanualPrimitive | None = field(default=None, repr=False)
+    set_down_s: float | None = None
 
     @classmethod
     def planned(
-        cls, step: Step, action: str, trajectory: JointTrajectory, primitive: BimanualPrimitive | None = None
+        cls,
+        step: Step,
+        action: str,
+        trajectory: JointTrajectory,
+        primitive: BimanualPrimitive | None = None,
+        set_down_s: float | None = None,
     ) -> MotionPlan:
         """A feasible motion of ``step``: ``trajectory``, its moving arms and its duration."""
         return cls(
@@ -77,6 +85,7 @@ class MotionPlan:
             Verdict(True, "feasible"),
             trajectory,
             primitive,
+            set_down_s,
         )
 
     @classmethod
@@ -180,11 +189,15 @@ class MotionPlanner:
             return MotionPlan.refused(step, action, verdict)
         motion = executed_motion(adapted)
         try:
-            planned = self.runner.plan(dict(start), motion, self.world.backend.safety, seed_from_start=True)
-            self.world.backend.check(planned.trajectory)
+            plan = self.runner.plan_skill(
+                dict(start), motion, self.world.backend.safety, seed_from_start=True
+            )
+            self.world.backend.check(plan.planned.trajectory)
         except (UnreachablePose, UnsafeTrajectory, TimingError) as exc:
             return MotionPlan.refused(step, action, refusal_verdict(exc), adapted)
-        return MotionPlan.planned(step, action, planned.trajectory, adapted)
+        return MotionPlan.planned(
+            step, action, plan.planned.trajectory, adapted, self.runner.set_down_start_s(plan)
+        )
 
     def move(self, step: Step, move: Move, start: JointState) -> MotionPlan:
         """The motion of a ``move`` step: ``move.arms`` from ``start`` [rad] to the named pose (the

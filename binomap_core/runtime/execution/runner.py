@@ -21,22 +21,25 @@ import numpy as np
 
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core.errors import ConfigError, UnreachablePose, UnsafeTrajectory
-from binomap_core.models import ARMS, Arm, BimanualPrimitive, other_arm
+from binomap_core.models import ARMS, Arm, BimanualPrimitive, JointTrajectory, PoseTrajectory, other_arm
 from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.robot.description import RobotAdapter
 from binomap_core.runtime.execution.clearance import tilt_away
 from binomap_core.runtime.execution.refusals import refusal_verdict
 from binomap_core.runtime.execution.results import ObjectPose, TrialResult
+from binomap_core.runtime.execution.set_down import SetDownGuard, SetDownSettings, set_down_start_s
 from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
 from binomap_core.runtime.world import PlacedObject, World, WorldLayout
+from binomap_core.runtime.world.stepping import Recorder
+from binomap_core.runtime.world.world import StepResult
 from binomap_core.scenes.model import PhysicsSettings
 from binomap_core.tasks.model import REST_DURATION_S, SettledState, TaskPair
 from binomap_core.verifiers import Verdict
 from binomap_planners.approach import ApproachSettings, Entry, assemble, plan_entry
 from binomap_planners.collision import CollisionSettings
 from binomap_planners.ik import BimanualIK, IKSettings
-from binomap_planners.pipeline import PlannedMotion, plan_joint_trajectory
+from binomap_planners.pipeline import PlannedMotion, WorldMotion, plan_joint_trajectory
 from binomap_planners.safety import SafetySettings, safety_box
 from binomap_planners.timing import TimingError
 
@@ -67,6 +70,7 @@ class RunnerSettings:
             such a motion is refused). A support hand learned leaning a few degrees towards the
             primary brings the wrists within the gap on a narrow object; turned away, it keeps its
             contact point and clears the gap.
+        set_down: the guarded set-down at the end of a skill's motion (:mod:`.set_down`).
         allow_sleeping: let Bullet deactivate the trial's objects once they have been still for
             its sleep timeout (2 s); any contact with a moving body (a finger) wakes them. A
             deactivated object's contacts with the fixed table are not computed: the inverted
@@ -81,6 +85,7 @@ class RunnerSettings:
     check_collisions: bool = True
     approach: ApproachSettings = field(default_factory=ApproachSettings)
     gap_tilts_deg: tuple[float, ...] = (3.0, 6.0, 9.0)
+    set_down: SetDownSettings = field(default_factory=SetDownSettings)
     allow_sleeping: bool = False
 
     def __post_init__(self) -> None:
@@ -220,15 +225,75 @@ class RolloutRunner:
         and the peak object-arm contact force [N]."""
         start = world.joint_positions()
         try:
-            planned = self.plan(start, motion, world.backend.safety)
+            plan = self.plan_skill(start, motion, world.backend.safety)
         except (UnreachablePose, UnsafeTrajectory, TimingError) as exc:
             return refusal_verdict(exc), 0.0
         frame_period = self.video.frame_period_s if recorder is not None else None
         try:
-            step = world.execute(planned.trajectory, frame_period, recorder)
+            done = self.execute_skill(
+                world, plan.planned.trajectory, name, self.set_down_start_s(plan), frame_period, recorder
+            )
         except UnsafeTrajectory as exc:
             return refusal_verdict(exc), 0.0
-        return None, step.peak_arm_force_n(name)
+        return None, done.peak_arm_force_n(name)
+
+    def set_down_start_s(self, plan: SkillPlan) -> float | None:
+        """When ``plan``'s final descent starts [s], if its primitive ends in a set-down to guard."""
+        up = self.adapter.task_to_world()[:3, 2]
+        return set_down_start_s(plan.planned, up, self.settings.set_down, plan.primitive_from)
+
+    def execute_skill(
+        self,
+        world: World,
+        trajectory: JointTrajectory,
+        name: str,
+        set_down_s: float | None,
+        frame_period_s: float | None = None,
+        recorder: Recorder | None = None,
+    ) -> SkillExecution:
+        """Execute a skill's ``trajectory`` on object ``name`` of ``world``, its set-down guarded from
+        ``set_down_s`` [s] (None: unguarded; :mod:`.set_down`): after a stop both hands rise
+        straight up, unless that rise cannot be planned or is refused (then they stay).
+
+        Raises:
+            UnsafeTrajectory: the safety layer refused ``trajectory``; nothing moved.
+        """
+        if set_down_s is None:
+            return SkillExecution(world.execute(trajectory, frame_period_s, recorder))
+        guard = SetDownGuard(world, name, set_down_s, self.settings.set_down)
+        motion = world.execute(trajectory, frame_period_s, recorder, guard)
+        if guard.stopped_s is None:
+            return SkillExecution(motion)
+        try:
+            rise = world.execute(self._rise(world).trajectory, frame_period_s, recorder)
+        except (UnreachablePose, UnsafeTrajectory, TimingError):
+            return SkillExecution(motion, guard.stopped_s)
+        return SkillExecution(motion, guard.stopped_s, rise)
+
+    def _rise(self, world: World) -> PlannedMotion:
+        """Both hands straight up by the set-down's ``rise_m`` from where the arms are, planned.
+
+        Raises:
+            UnreachablePose, UnsafeTrajectory, TimingError: it cannot be planned.
+        """
+        s = self.settings.set_down
+        q = world.joint_positions()
+        up = self.adapter.task_to_world()[:3, 2]
+        n = 10
+        times = np.linspace(0.0, s.rise_m / s.rise_speed_m_s, n)
+        arms: dict[Arm, PoseTrajectory] = {}
+        for a in ARMS:
+            poses = np.repeat(self.ik.arms[a].fk(q[a])[None], n, axis=0)
+            poses[:, :3, 3] += np.linspace(0.0, s.rise_m, n)[:, None] * up
+            arms[a] = PoseTrajectory.from_matrices(times, poses)
+        return plan_joint_trajectory(
+            self.adapter,
+            WorldMotion(arms["left"], arms["right"]),
+            ik=self.ik,
+            collisions=self.settings.collision,
+            check=self.settings.check_collisions,
+            seed_q=q,
+        )
 
     def plan(
         self,
@@ -237,6 +302,16 @@ class RolloutRunner:
         safety: SafetySettings | None = None,
         seed_from_start: bool = False,
     ) -> PlannedMotion:
+        """:meth:`plan_skill`'s planned motion."""
+        return self.plan_skill(start_q, motion, safety, seed_from_start).planned
+
+    def plan_skill(
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        safety: SafetySettings | None = None,
+        seed_from_start: bool = False,
+    ) -> SkillPlan:
         """Approach from ``start_q`` (arm -> (n,) [rad]), ``motion`` and the retreat, timed and
         checked, the approach kept inside the workspace boxes of ``safety`` (the backend's safety
         settings; default ones if omitted). When both arms moving to their via poses at once brings
@@ -248,6 +323,8 @@ class RolloutRunner:
         With ``seed_from_start`` the IK of the first waypoint is seeded from ``start_q``, so that
         the trajectory starts exactly there (a task's later motions, which start where the last one
         left the arms); otherwise from the home configuration, as a trial from home is planned.
+
+        Returns the planned motion and where in it the primitive starts.
 
         Raises:
             UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory` (when
@@ -280,7 +357,7 @@ class RolloutRunner:
         motion: BimanualPrimitive,
         safety: SafetySettings | None,
         seed_from_start: bool,
-    ) -> PlannedMotion:
+    ) -> SkillPlan:
         approach = self.settings.approach
         boxes = {a: safety_box(self.adapter, a, safety or SafetySettings()) for a in ARMS}
         entry = plan_entry(self.adapter, self.ik, start_q, motion, approach, boxes)
@@ -294,8 +371,8 @@ class RolloutRunner:
 
     def _plan(
         self, entry: Entry, approach: ApproachSettings, seed: dict[Arm, np.ndarray] | None
-    ) -> PlannedMotion:
-        return plan_joint_trajectory(
+    ) -> SkillPlan:
+        planned = plan_joint_trajectory(
             self.adapter,
             assemble(self.ik, entry, approach),
             ik=self.ik,
@@ -303,6 +380,34 @@ class RolloutRunner:
             check=self.settings.check_collisions,
             seed_q=seed,
         )
+        first = len(planned.waypoint_times) - len(entry.tail_t) - len(entry.primitive_t) + 1
+        return SkillPlan(planned, first)
+
+
+@dataclass(frozen=True)
+class SkillPlan:
+    """A skill's ``planned`` motion (the approach, the primitive and the retreat) and the index of
+    the primitive's first waypoint in it (``primitive_from``): before it is the approach."""
+
+    planned: PlannedMotion
+    primitive_from: int
+
+
+@dataclass(frozen=True)
+class SkillExecution:
+    """What a skill's motion did: the ``motion``'s step, when its guarded set-down stopped it
+    (``stopped_s`` [s] into it; None: it ran to its end) and the hands' ``rise`` after the stop
+    (None: no stop, or the rise could not be planned)."""
+
+    motion: StepResult
+    stopped_s: float | None = None
+    rise: StepResult | None = None
+
+    def peak_arm_force_n(self, name: str) -> float:
+        """The largest object-arm contact force on object ``name`` in one step of the motion or the
+        rise [N]."""
+        steps = (self.motion,) if self.rise is None else (self.motion, self.rise)
+        return max(s.peak_arm_force_n(name) for s in steps)
 
 
 def _body_centre(world: World, name: str) -> np.ndarray:

@@ -9,6 +9,10 @@ from binomap_adapters.backend import ExecutionLog
 from binomap_adapters.sim.backend import SimBackend
 from binomap_core.models import JointTrajectory
 
+Guard = Callable[[float], bool]
+"""A guarded move's stop condition: called after every physics step with the time since the
+motion's start [s]; the motion stops once it returns True."""
+
 
 class Recorder(Protocol):
     """Something that renders a frame of the world when asked (a video's frame recorder)."""
@@ -22,11 +26,11 @@ def execute_recorded(
     traj: JointTrajectory,
     frame_period_s: float | None,
     recorder: Recorder | None,
-    until: Callable[[], bool] | None = None,
+    until: Guard | None = None,
 ) -> ExecutionLog:
     """Execute ``traj`` in one run of the backend; with a recorder, a frame first and then one after
     the first physics step at or past every ``frame_period_s`` [s]. With ``until``, the execution
-    stops (the arms hold where they are) after the first physics step at which ``until()`` is true:
+    stops (the arms hold where they are) after the first physics step at which ``until(t)`` is true:
     a guarded move, e.g. a descent that ends when the carried object touches down.
 
     The frames are rendered between physics steps, so the rollout is the one that runs without a
@@ -47,7 +51,7 @@ def execute_recorded(
             recorder.capture()
             while due <= t + 1e-9:
                 due += period
-        if until is not None and until():
+        if until is not None and until(t):
             backend.stop()
 
     if recording:

@@ -11,7 +11,7 @@ and perceiving leave it untouched.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +26,7 @@ from binomap_core.perception.scene import SceneCloud, segment_object
 from binomap_core.robot.description import RobotAdapter
 from binomap_core.runtime.world.layout import WorldLayout, moved_camera
 from binomap_core.runtime.world.rod import ROD_RADIUS_M, RodPush, drive_rod
-from binomap_core.runtime.world.stepping import Recorder, execute_recorded
+from binomap_core.runtime.world.stepping import Guard, Recorder, execute_recorded
 from binomap_core.scenes.predicates import SettleResult, settle
 from binomap_core.scenes.state import ObjectRecord, ObjectStatus, WorldState, arm_label, read_body
 from binomap_core.sensing import RGBDFrame, render_all
@@ -194,6 +194,16 @@ class World:
         ignore = {*own.companion_ids, *(self.backend.robots[a] for a in arms)}
         return any(c[2] not in ignore for c in self.backend.client.getContactPoints(bodyA=own.body_id))
 
+    def touching_arms(self, name: str) -> tuple[Arm, ...]:
+        """The arms that touch object ``name`` in the last physics step. One contact query of the
+        object, cheap enough to ask after every step of a guarded move.
+
+        Raises:
+            InputError: no such object.
+        """
+        touched = {c[2] for c in self.backend.client.getContactPoints(bodyA=self.spawned(name).body_id)}
+        return tuple(a for a in ARMS if self.backend.robots[a] in touched)
+
     def jaws_on(self, name: str, arm: Arm) -> bool:
         """Whether both of ``arm``'s jaw links touch object ``name`` in the last physics step (a
         pinch; a thin compliant wall may let the jaws close to within a millimetre of each other).
@@ -238,11 +248,12 @@ class World:
         trajectory: JointTrajectory,
         frame_period_s: float | None = None,
         recorder: Recorder | None = None,
-        until: Callable[[], bool] | None = None,
+        until: Guard | None = None,
     ) -> StepResult:
         """Run ``trajectory`` on the backend (its safety layer checks it first), with a frame from
         ``recorder`` every ``frame_period_s`` [s] if both are given; with ``until``, stop after the
-        first physics step at which ``until()`` holds (a guarded move; the log says ``stopped``).
+        first physics step at which ``until(t)`` holds, ``t`` being the time since the start [s] (a
+        guarded move; the log says ``stopped``).
 
         Raises:
             UnsafeTrajectory: the safety layer refused it; nothing moved.
