@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+from binomap_core import plugins
 from binomap_core.models import BimanualPrimitive, ObjectGeometry, PoseTrajectory
+from binomap_core.runtime.execution import RolloutRunner
 
 # Locally hypothesis explores new examples every run; CI replays a fixed set so that a red run
 # always reproduces (bugs found locally are kept as explicit tests).
@@ -80,3 +82,9 @@ def primitive() -> BimanualPrimitive:
         base_cloud=np.random.default_rng(0).uniform(-0.06, 0.06, size=(50, 3)),
         hyperparameters={"d1_m": 0.005, "gamma": 0.85},
     )
+
+
+@pytest.fixture(scope="session")
+def runner() -> RolloutRunner:
+    """The rollout runner of dual_panda, shared by a worker's tests."""
+    return RolloutRunner(plugins.get("robot", "dual_panda"))

@@ -28,11 +28,6 @@ from tests.conftest import TRIAL_KEYS
 from tests.test_adapt import box_cloud, synthetic_primitive
 
 
-@pytest.fixture(scope="session")
-def runner() -> RolloutRunner:
-    return RolloutRunner(plugins.get("robot", "dual_panda"))
-
-
 def test_ball_wrap_succeeds_end_to_end_and_reports_link_frame_poses(runner: RolloutRunner) -> None:
     pair = get_task_pair("wrapping-ball")
     size = get_category("ball").base

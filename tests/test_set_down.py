@@ -8,7 +8,6 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from binomap_core import plugins
 from binomap_core.errors import ConfigError
 from binomap_core.models import Arm
 from binomap_core.nominal import TrialPlacement, get_nominal_motion
@@ -88,11 +87,6 @@ def test_the_guard_stops_at_a_touch_after_the_object_was_free() -> None:
     fired = [guard(t) for t in times]
     assert fired == [False] * 8 + [True]
     assert guard.stopped_s == 1.40 and script == []
-
-
-@pytest.fixture(scope="module")
-def runner() -> RolloutRunner:
-    return RolloutRunner(plugins.get("robot", "dual_panda"))
 
 
 def _ball_world(runner: RolloutRunner) -> World:
