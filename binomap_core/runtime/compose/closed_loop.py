@@ -578,13 +578,10 @@ class _Executor:
         pair: TaskPair = self.catalog.task_pairs.get(run.pair)
         initial = self.world.pose(name)
         try:
-            if self.video is None:
-                done = self.runner.execute_skill(self.world, motion.trajectory, name, motion.set_down_s)
-            else:
-                period = self.video.settings.frame_period_s
-                done = self.runner.execute_skill(
-                    self.world, motion.trajectory, name, motion.set_down_s, period, self.video
-                )
+            period = None if self.video is None else self.video.settings.frame_period_s
+            done = self.runner.execute_skill(
+                self.world, motion.trajectory, name, motion.set_down_s, period, self.video
+            )
         except UnsafeTrajectory as exc:
             return _Tried(refusal_verdict(exc), motion)
         peak = done.peak_arm_force_n(name)
