@@ -303,3 +303,47 @@ def test_an_arm_that_meets_the_table_is_lifted_and_the_same_distance_tried_again
     )
     assert not deep.success and all("lifted" not in s.reason for s in deep.steps)
     assert "table_lift_m" not in deep.primitive.provenance.stage_settings["contact"]
+
+
+class MarginVerifier(ContactVerifier):
+    """Works at the estimate for gaps up to ``works``, and with the twins off by the size error only
+    for gaps up to ``holds`` (``holds`` < ``works``); a failure only on a size says so."""
+
+    name = "margin"
+
+    def __init__(self, works: float, holds: float) -> None:
+        self.works, self.holds = works, holds
+
+    def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
+        gap = float(np.linalg.norm(candidate.right.positions[0]) - RADIUS)
+        if gap > self.works:
+            return Verdict.failed(Outcome.NOT_UPRIGHT, "not upright (90 deg)")
+        if gap > self.holds:
+            return Verdict.failed(
+                Outcome.NOT_UPRIGHT,
+                "not upright (90 deg) with the twin 2.0 mm smaller",
+                Evidence(angle_deg=90.0, size_error_m=-0.002),
+            )
+        return Verdict(True, "success at 3 placements and 2 sizes")
+
+
+def test_a_candidate_that_fails_only_on_a_size_is_passed_over_then_kept_if_none_holds() -> None:
+    # d_1 = 5 mm works at the estimate, but only 3.6 mm (k = 3) holds at both sizes: k = 3 is chosen.
+    result = adjust_contact(_primitive(), MarginVerifier(0.0051, 0.0037), task_pair="p", robot="fake")
+    assert result.success and [s.success for s in result.steps] == [False, False, True]
+    assert "2.0 mm smaller" in result.steps[0].reason
+    # No candidate of the ten holds at both sizes: the first that failed only on a size is kept.
+    result = adjust_contact(_primitive(), MarginVerifier(0.0044, -1.0), task_pair="p", robot="fake")
+    assert result.success and len(result.steps) == 10
+    assert [s.success for s in result.steps] == [False, True] + [False] * 8
+    assert result.steps[1].reason.endswith("kept: no candidate held at every size")
+    kept = make_candidate(
+        _primitive(),
+        _primitive().base_cloud,
+        result.steps[1].distance_m,
+        "primary_support",
+        ContactSettings(),
+    )
+    assert np.array_equal(result.primitive.right.positions, kept.primitive.right.positions)
+    # Nothing works even at the estimate: a failure, as before.
+    assert not adjust_contact(_primitive(), MarginVerifier(-1.0, -1.0), task_pair="p", robot="fake").success

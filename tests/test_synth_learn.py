@@ -19,16 +19,19 @@ from binomap_core.demo.ground_truth import MASKS_DIR, trajectory_errors
 from binomap_core.demo.loader import load_demo
 from binomap_core.io import load_model
 from binomap_core.models import BimanualPrimitive, PoseTrajectory
+from binomap_core.models.outcome import Outcome
 from binomap_core.nominal.model import NominalMotion, TrialPlacement, get_nominal_motion
 from binomap_core.objects import get_category
 from binomap_core.runtime.benchmark.learning import UnverifiedContact
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.demo_synth import SynthResult, synthesize
+from binomap_core.runtime.execution.results import ObjectPose, TrialResult
 from binomap_core.runtime.learn import learn, skill_settings
 from binomap_core.runtime.learn_truth import ground_truth_report
-from binomap_core.runtime.sim_verifier import SimVerifier, base_placement
+from binomap_core.runtime.sim_verifier import SimVerifier, base_placement, twin_sizes
 from binomap_core.stages.extract import extract
 from binomap_core.stages.refine import refine
+from binomap_core.verifiers import Verdict
 from binomap_planners.leads import with_lead
 
 PAIRS = ("wrapping-ball", "pivoting-box", "wrapping-basket")
@@ -200,6 +203,32 @@ def test_learn_writes_primitive_report_and_plot(synth_demos: dict[str, SynthResu
     )
     assert out.with_suffix(".png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["learn", str(synth_demos["wrapping-ball"].folder), "--out", str(out)]) == 2  # no --force
+
+
+def test_the_verifier_checks_twins_larger_and_smaller_than_the_estimate(
+    synth_demos: dict[str, SynthResult],
+) -> None:
+    box = synth_demos["pivoting-box"].nominal
+    char = box.base_object.characteristic_dimension_m
+    estimate, larger, smaller = twin_sizes(box, "box", (0.002, -0.002))
+    assert dict(estimate) == dict(get_category("box").resolve_size(dict(box.base_object.size)).size)
+    for name, value in estimate.items():  # every dimension scaled alike, the characteristic one by 2 mm
+        assert larger[name] == pytest.approx(value * (1.0 + 0.002 / char), rel=1e-12)
+        assert smaller[name] == pytest.approx(value * (1.0 - 0.002 / char), rel=1e-12)
+    verifier = SimVerifier(workers=2)
+    assert verifier.size_errors_m == (0.002, -0.002) and verifier.with_workers(1).size_errors_m == (
+        0.002,
+        -0.002,
+    )
+    pose = ObjectPose((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    lying = Verdict.failed(Outcome.NOT_UPRIGHT, "not upright (90 deg)")
+    result = TrialResult(0, {}, dict(smaller), lying, 0.0, pose, pose)
+    verdict = verifier._failed(4, result)  # the 5th rollout: the second size, after 3 placements
+    assert verdict.reason == "not upright (90 deg) with the twin 2.0 mm smaller"
+    assert verdict.evidence.size_error_m == -0.002 and verdict.outcome is Outcome.NOT_UPRIGHT
+    assert verifier._failed(1, result).evidence.offset_m == (0.015, -0.01)
+    with pytest.raises(ValueError, match="size errors"):
+        SimVerifier(size_errors_m=(0.03,))
 
 
 def test_learning_with_a_worker_pool_gives_the_same_primitive(

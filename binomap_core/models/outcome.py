@@ -145,6 +145,8 @@ class Evidence(FrozenModel):
         ruckig_result: the name of ruckig's result code for the segment (``ErrorInvalidInput``, ...).
         joints: joint indices past a position limit (both arms' joints, left first) [-].
         offset_m: the sim verifier's placement offset (dx, dy) of the failed rollout [m].
+        size_error_m: the sim verifier's error of the twin's characteristic dimension in the
+            failed rollout [m].
         message: the error's own words (perception, learning).
     """
 
@@ -162,6 +164,7 @@ class Evidence(FrozenModel):
     ruckig_result: str | None = None
     joints: tuple[int, ...] = ()
     offset_m: tuple[float, float] | None = None
+    size_error_m: float | None = None
     message: str | None = None
 
     def to_dict(self) -> dict[str, Any]:

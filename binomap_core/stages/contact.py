@@ -29,6 +29,13 @@ repaired where the fix is geometric: both arms are lifted by the penetration plu
 that grazes the table is not a gripper's clearance; the lift stays for every later candidate.
 Each candidate is judged by a :class:`~binomap_core.verifiers.ContactVerifier` and the history of
 (k, d_k, s_k, verdict) is stored in the primitive's provenance.
+
+A verifier may also check a candidate on twins a little larger and smaller than the estimated
+object (the ``sim`` verifier does), and say that a candidate failed only there by the verdict's
+``evidence.size_error_m``. Such a candidate works at the estimate but without the margin perception's
+error needs, so the search goes on for one that holds at every size. When none does by k_max, the
+first candidate that failed only on a size is kept: its step is marked a success, its reason
+ending "kept: no candidate held at every size".
 """
 
 from __future__ import annotations
@@ -401,6 +408,7 @@ def adjust_contact(
     too_close: float | None = None
     too_far: float | None = None
     lift = 0.0
+    kept: tuple[BimanualPrimitive, int] | None = None
     for k in range(1, s.max_iterations + 1):
         made = make_candidate(lifted(primitive, lift), points, d_k - s.press_m, rule, s)
         verdict = verifier.verify(made.primitive, VerificationContext(task_pair, robot, k, d_k, seed))
@@ -416,6 +424,8 @@ def adjust_contact(
         if verdict.success:
             success = True
             break
+        if kept is None and verdict.evidence.size_error_m is not None:
+            kept = (made.primitive, len(steps) - 1)
         raised = table_lift(verdict, lift, s)
         if raised is not None:
             lift = raised
@@ -425,6 +435,13 @@ def adjust_contact(
         else:
             too_far = d_k if too_far is None else min(too_far, d_k)
         d_k = s.next_distance(k, too_close, too_far)
+    if not success and kept is not None:
+        candidate, index = kept
+        step = steps[index]
+        steps[index] = step.model_copy(
+            update={"success": True, "reason": f"{step.reason}; kept: no candidate held at every size"}
+        )
+        success = True
     provenance = candidate.provenance.model_copy(
         update={
             "contact_adjustment": steps,
