@@ -21,11 +21,6 @@ from binomap_core.runtime.execution.results import TrialResult
 from binomap_core.tasks import TaskPair, get_task_pair
 from tests.test_tasks_pairs import EXPECTED
 
-BOTTLE_LEARNED_BLIND = pytest.mark.xfail(
-    strict=True,
-    reason="learned from the demonstration alone (no true size or placement), the bottle's primitive "
-    "verifies on its estimated twin but leaves the real bottle lying (not upright, 90 deg)",
-)
 PAIRS = (
     "pivoting-bowl",
     "wrapping-basket",
@@ -86,9 +81,7 @@ def trials_until_a_success(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "name", [pytest.param(p, marks=BOTTLE_LEARNED_BLIND) if p == "pivoting-bottle" else p for p in PAIRS]
-)
+@pytest.mark.parametrize("name", PAIRS)
 def test_a_learned_primitive_succeeds_on_its_pair(name: str, runner: RolloutRunner) -> None:
     pair = get_task_pair(name)
     primitive = learn_for_bench(pair.skill, pair.category, "dual_panda", 0)

@@ -201,11 +201,14 @@ def _learn(args: argparse.Namespace) -> CommandResult:
 
     steps = result.adjustment.steps
     verdict = "succeeded" if result.adjustment.success else "did not succeed"
+    chosen = next((s for s in steps if s.success), steps[-1])  # a kept candidate is not the last one
     text = (
         f"learned {result.primitive.skill} ({report['task_pair']}): contact adjustment {verdict} after "
-        f"{len(steps)} iteration(s) (d_k = {steps[-1].distance_m * 1000:.2f} mm, s_k = {steps[-1].scale:.3f}); "
-        f"{report['timings_s']['total']:.1f} s"
+        f"{len(steps)} iteration(s) (k = {chosen.k}: d_k = {chosen.distance_m * 1000:.2f} mm, "
+        f"s_k = {chosen.scale:.3f}); {report['timings_s']['total']:.1f} s"
     )
+    if chosen is not steps[-1]:
+        text += f"\nkept candidate k = {chosen.k}: {chosen.reason}"
     if not result.adjustment.success:
         outcomes = "; ".join(f"d = {s.distance_m * 1000:.2f} mm: {s.reason}" for s in steps)
         text += f"\nthe candidates failed as: {outcomes}"
