@@ -122,7 +122,7 @@ class SimVerifier(ContactVerifier):
         self._pool: Pool | None = None
 
     def with_workers(self, workers: int) -> SimVerifier:
-        """A new verifier with this one's lead and placements, its rollouts in ``workers`` processes
+        """A new verifier with this one's lead, placements and size errors, its rollouts in ``workers`` processes
         (this one, possibly the registered plugin, is left as it is)."""
         return SimVerifier(self.lead, self.placement_offsets_m, workers, self.size_errors_m)
 

@@ -408,7 +408,7 @@ def adjust_contact(
     too_close: float | None = None
     too_far: float | None = None
     lift = 0.0
-    kept: tuple[BimanualPrimitive, int] | None = None
+    kept: tuple[BimanualPrimitive, int, float] | None = None  # candidate, its step, its table lift [m]
     for k in range(1, s.max_iterations + 1):
         made = make_candidate(lifted(primitive, lift), points, d_k - s.press_m, rule, s)
         verdict = verifier.verify(made.primitive, VerificationContext(task_pair, robot, k, d_k, seed))
@@ -425,7 +425,7 @@ def adjust_contact(
             success = True
             break
         if kept is None and verdict.evidence.size_error_m is not None:
-            kept = (made.primitive, len(steps) - 1)
+            kept = (made.primitive, len(steps) - 1, lift)
         raised = table_lift(verdict, lift, s)
         if raised is not None:
             lift = raised
@@ -436,7 +436,7 @@ def adjust_contact(
             too_far = d_k if too_far is None else min(too_far, d_k)
         d_k = s.next_distance(k, too_close, too_far)
     if not success and kept is not None:
-        candidate, index = kept
+        candidate, index, lift = kept
         step = steps[index]
         steps[index] = step.model_copy(
             update={"success": True, "reason": f"{step.reason}; kept: no candidate held at every size"}
