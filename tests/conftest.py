@@ -47,8 +47,17 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Run the ``slow`` tests first, in their module's order. ``make test`` runs ``pytest -n 2
     --maxschedchunk 1``: each worker is handed its next test when it starts one, so long tests handed
     out first spread over both workers. Collected last (``test_skills_end_to_end`` sorts late), they
-    went to one worker in one consecutive batch, and the run took 610 s where its tests' sum is 760 s."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    went to one worker in one consecutive batch, and the run took 610 s where its tests' sum is 760 s.
+
+    The learned-primitive tests (``test_skills_end_to_end``) go first of all: each leaves its seed-0
+    primitive where ``binomap run`` and ``binomap plan`` look for it (``out/primitives/``), so the
+    slow planner tests after them plan with it instead of learning the bowl a second time."""
+    items.sort(
+        key=lambda item: (
+            item.get_closest_marker("slow") is None,
+            item.module is None or item.module.__name__.rsplit(".", 1)[-1] != "test_skills_end_to_end",
+        )
+    )
 
 
 def make_trajectory(n: int = 20, offset: float = 0.0) -> PoseTrajectory:

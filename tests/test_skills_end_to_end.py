@@ -8,10 +8,12 @@ likewise on one unseen instance per skill. Success rates are measured by
 from __future__ import annotations
 
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
 from binomap_core import plugins
+from binomap_core.io import save_model
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.benchmark.episode import run_episode, trial_scene
 from binomap_core.runtime.benchmark.learning import learn_for_bench
@@ -40,6 +42,10 @@ UNSEEN = {
     "wrapping-ball": "small",
 }
 """One unseen instance per skill (poking, pivoting, pushing, wrapping), run after that pair's base."""
+LEARNED = Path(__file__).resolve().parents[1] / "out" / "primitives" / "dual_panda"
+"""Where ``binomap run`` and ``binomap plan`` learn a missing primitive on first use (the examples'
+``out/primitives/{robot}/PAIR.json``): each learned primitive is left there, written atomically, for
+the slow planner tests that run after these."""
 
 
 @pytest.fixture(scope="module")
@@ -86,6 +92,10 @@ def test_a_learned_primitive_succeeds_on_its_pair(name: str, runner: RolloutRunn
     pair = get_task_pair(name)
     primitive = learn_for_bench(pair.skill, pair.category, "dual_panda", 0)
     assert any(step.success for step in primitive.provenance.contact_adjustment), "stage 2 verified nothing"
+    shared = LEARNED / f"{name}.json"  # what a task's first run would learn: the same call, seed 0
+    if not shared.exists():
+        shared.parent.mkdir(parents=True, exist_ok=True)
+        save_model(primitive, shared)
     for size in ["base"] + ([UNSEEN[name]] if name in UNSEEN else []):
         results = trials_until_a_success(runner, primitive, pair, size)
         assert results[-1].success, f"{name} on the {size} instance: {[r.failure_reason for r in results]}"
