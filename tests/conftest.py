@@ -55,7 +55,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     items.sort(
         key=lambda item: (
             item.get_closest_marker("slow") is None,
-            item.module is None or item.module.__name__.rsplit(".", 1)[-1] != "test_skills_end_to_end",
+            item.path.name != "test_skills_end_to_end.py",
         )
     )
 

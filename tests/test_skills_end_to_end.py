@@ -7,12 +7,10 @@ likewise on one unseen instance per skill. Success rates are measured by
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-from binomap_core import plugins
 from binomap_core.io import save_model
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.benchmark.episode import run_episode, trial_scene
@@ -20,6 +18,7 @@ from binomap_core.runtime.benchmark.learning import learn_for_bench
 from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
 from binomap_core.runtime.execution import RolloutRunner
 from binomap_core.runtime.execution.results import TrialResult
+from binomap_core.runtime.instruct.base import PRIMITIVES_DIR
 from binomap_core.tasks import TaskPair, get_task_pair
 from tests.test_tasks_pairs import EXPECTED
 
@@ -42,17 +41,10 @@ UNSEEN = {
     "wrapping-ball": "small",
 }
 """One unseen instance per skill (poking, pivoting, pushing, wrapping), run after that pair's base."""
-LEARNED = Path(__file__).resolve().parents[1] / "out" / "primitives" / "dual_panda"
+LEARNED = Path(__file__).resolve().parents[1] / PRIMITIVES_DIR / "dual_panda"
 """Where ``binomap run`` and ``binomap plan`` learn a missing primitive on first use (the examples'
 ``out/primitives/{robot}/PAIR.json``): each learned primitive is left there, written atomically, for
 the slow planner tests that run after these."""
-
-
-@pytest.fixture(scope="module")
-def runner() -> Iterator[RolloutRunner]:
-    r = RolloutRunner(plugins.get("robot", "dual_panda"))
-    yield r
-    r.close()
 
 
 def test_every_pair_is_run() -> None:
