@@ -553,6 +553,33 @@ def test_another_box_fitted_turned_by_pi_is_taken_at_its_least_turn(monkeypatch:
     assert adapted.left.positions[0, 1] > adapted.right.positions[0, 1]  # the left arm stays on +y
 
 
+def test_the_same_box_fitted_turned_by_pi_is_taken_at_its_least_turn(monkeypatch: pytest.MonkeyPatch) -> None:
+    """ICP on the same instance's partial view may find a box turned by pi (Table D's heavy basket,
+    3 of 10 trials, arms then out of reach): the box looks the same, so the motion turns by the
+    least turn, and the box's middle (not the partial cloud's centroid) goes where the fit put it."""
+    import binomap_core.stages.adapt.placement as stage3
+
+    real = stage3.planar_displacement
+
+    def turned_by_pi(source: np.ndarray, target: np.ndarray, **options: float) -> object:
+        # The same fit composed with a half turn about the box's middle: as good a fit of a box.
+        found = real(source, target, **options)
+        offset = 2.0 * (source.min(axis=0) + source.max(axis=0)) / 2.0 - 2.0 * source.mean(axis=0)
+        d = Rotation.from_euler("z", found.yaw).apply(offset)
+        return replace(found, yaw=found.yaw + math.pi, dx=found.dx + d[0], dy=found.dy + d[1])
+
+    monkeypatch.setattr(stage3, "planar_displacement", turned_by_pi)
+    seen_from_plus_y = box_cloud(step=0.002)
+    seen_from_plus_y = seen_from_plus_y[seen_from_plus_y[:, 1] > -BOX_SIZE_M[1] / 2 + 1e-6]
+    base = synthetic_primitive("wrapping", seen_from_plus_y, "box", 0.1, "cooperative", None)
+    truth = PlanarMotion(0.02, 0.01, math.radians(10.0), (0.0, 0.0))
+    T = truth.matrix()
+    adapted = adapt_instance(base, seen_from_plus_y @ T[:3, :3].T + T[:3, 3])
+    assert float(record(adapted)["yaw_rad"]) == pytest.approx(math.radians(10.0), abs=math.radians(0.5))
+    assert_same_motion(adapted, move_primitive(base, truth), 3e-3)
+    assert adapted.left.positions[0, 1] > adapted.right.positions[0, 1]  # the left arm stays on +y
+
+
 def test_a_single_arm_primitive_keeps_its_idle_arm_parked() -> None:
     """The object moved, turned and resized moves the poking arm, never the parked one."""
     base = synthetic_primitive("poking", box_cloud(step=0.002), "box", 0.1, "single_arm", "right")

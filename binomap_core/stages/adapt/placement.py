@@ -106,6 +106,19 @@ def least_equivalent_yaw(yaw: float, symmetry: int) -> float:
     return float(yaw - period * round(yaw / period))
 
 
+def least_turn(motion: PlanarMotion, symmetry: int, middle_xy: tuple[float, float]) -> PlanarMotion:
+    """The same placement of a body that looks the same turned by 2 pi / ``symmetry`` about its
+    ``middle_xy`` [m], as the motion of least turn (:func:`least_equivalent_yaw`): the middle goes
+    where ``motion`` takes it, and the turn is the least equivalent one. ``motion`` itself when its
+    turn is already the least."""
+    yaw = least_equivalent_yaw(motion.yaw, symmetry)
+    if yaw == motion.yaw:
+        return motion
+    mx, my = middle_xy
+    moved = motion.matrix() @ np.array([mx, my, 0.0, 1.0])
+    return PlanarMotion(float(moved[0] - mx), float(moved[1] - my), yaw, (mx, my))
+
+
 def estimate_placement(
     primitive: BimanualPrimitive,
     o_new: ObjectInput,
@@ -123,11 +136,12 @@ def estimate_placement(
     matches no surface), and ICP gives only the yaw: dx, dy move the footprint centre (the middle of
     the bounding box in the yawed object frame) onto o_new's, since a rigid fit of two different
     sizes may align one face instead of the middle; a body of revolution then needs no ICP at all
-    (``footprint``). That yaw is taken as the smallest of the turns equivalent under o_base's
-    ``yaw_symmetry`` (the order of its category's turn symmetry, :func:`least_equivalent_yaw`): the
-    fit of a rectangular basket of other proportions may prefer it turned by pi, and a motion turned
-    with it would have the arms swap sides. Without two clouds the centroids decide, which cannot
-    see a yaw.
+    (``footprint``). Without two clouds the centroids decide, which cannot see a yaw.
+
+    At either level the yaw is the smallest of the turns equivalent under o_base's ``yaw_symmetry``
+    (the order of its category's turn symmetry, :func:`least_equivalent_yaw`, :func:`least_turn`):
+    ICP on a partial view of a rectangular basket or a box, of the same size or another, may find it
+    turned by pi, and a motion turned with it would have the arms swap sides, out of their reach.
 
     Raises:
         InputError: ``with_yaw`` but o_base or o_new is not a cloud.
@@ -164,8 +178,9 @@ def estimate_placement(
     yaw = found.yaw if with_yaw else 0.0
     if not prescale:
         c0 = source.mean(axis=0)
+        motion = PlanarMotion(found.dx, found.dy, yaw, (float(c0[0]), float(c0[1])))
         return PlacementEstimate(
-            PlanarMotion(found.dx, found.dy, yaw, (float(c0[0]), float(c0[1]))), "icp", found.fitness
+            least_turn(motion, yaw_symmetry, (float(middle[0]), float(middle[1]))), "icp", found.fitness
         )
     # Another instance: ICP gives the yaw; the footprint centres, in the object's yawed frame, the move.
     yaw = least_equivalent_yaw(yaw, yaw_symmetry)
