@@ -29,6 +29,7 @@ from binomap_core.nominal.model import TrialPlacement
 from binomap_core.objects import get_category
 from binomap_core.runtime.benchmark import environment
 from binomap_core.runtime.benchmark.episode import run_episode, trial_scene
+from binomap_core.runtime.benchmark.record import primitive_sha256
 from binomap_core.runtime.benchmark.series import runner_for
 from binomap_core.tasks.model import get_task_pair
 
@@ -77,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         "size": dict(size.size),
         "size_name": size.name,
         "seed": args.seed,
-        "primitive": str(args.primitive),
+        "primitive_sha256": primitive_sha256(primitive),
         "rows": rows,
         "environment": environment.describe(),
     }
