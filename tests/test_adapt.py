@@ -563,8 +563,9 @@ def test_the_same_box_fitted_turned_by_pi_is_taken_at_its_least_turn(monkeypatch
 
     def turned_by_pi(source: np.ndarray, target: np.ndarray, **options: float) -> object:
         # The same fit composed with a half turn about the box's middle: as good a fit of a box.
+        # About the centroid c, that turn moves c by twice its offset from the middle m: 2 (m - c).
         found = real(source, target, **options)
-        offset = 2.0 * (source.min(axis=0) + source.max(axis=0)) / 2.0 - 2.0 * source.mean(axis=0)
+        offset = (source.min(axis=0) + source.max(axis=0)) - 2.0 * source.mean(axis=0)
         d = Rotation.from_euler("z", found.yaw).apply(offset)
         return replace(found, yaw=found.yaw + math.pi, dx=found.dx + d[0], dy=found.dy + d[1])
 
