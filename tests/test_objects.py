@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pybullet as p
 import pytest
+from scipy.spatial.transform import Rotation
 
 from binomap_core import plugins
 from binomap_core.errors import InputError, UnknownPluginError
 from binomap_core.models import Pose
 from binomap_core.objects import Material, get_category, get_material, link_pose
 from binomap_core.objects.materials import MATERIALS
-from binomap_core.objects.pieces import mass_properties
+from binomap_core.objects.pieces import Piece, mass_properties, radial_extent
 from binomap_core.objects.urdf import cached_urdf, urdf_text
 from binomap_core.scenes.predicates import orientation_class
 
@@ -156,3 +157,22 @@ def test_heavy_basket_has_a_separate_load(client):
         p.stepSimulation(physicsClientId=client)
     z = p.getBasePositionAndOrientation(load, physicsClientId=client)[0][2]
     assert 0.0 < z < cat.height(cat.base)
+
+
+def test_footprint_radius_is_the_smallest_circle_holding_the_body():
+    """A round body's footprint is its own radius, not its bounding box's corner; a box's is its
+    half diagonal; the figure never falls short of a piece's farthest point."""
+    bowl = get_category("bowl")
+    size = bowl.resolve_size("base").size
+    radius = bowl.footprint_radius(dict(size), "inverted")
+    assert size["radius"] <= radius <= 1.01 * size["radius"]
+    assert bowl.view_radius(dict(size)) == pytest.approx(np.sqrt(2.0) * radius, rel=0.01)
+    box = get_category("box")
+    dims = box.resolve_size("base").size
+    corner = np.hypot(0.5 * dims["thickness"], 0.5 * dims["width"])
+    assert box.footprint_radius(dict(dims)) == pytest.approx(corner, rel=1e-9)
+    lying = tuple(float(q) for q in Rotation.from_euler("y", 90, degrees=True).as_quat())
+    rod = Piece("cylinder", (0.02, 0.1), (0.05, 0.0, 0.0), lying)  # along x, from x = 0 to 0.1 m
+    assert np.hypot(0.1, 0.02) <= radial_extent([rod]) <= 1.001 * np.hypot(0.1, 0.02)
+    ball = Piece("sphere", (0.03,), (0.0, 0.04, 0.1))
+    assert radial_extent([ball]) == pytest.approx(0.07)

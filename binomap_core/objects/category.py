@@ -16,7 +16,7 @@ from binomap_core.errors import ConfigError, InputError, SimulationError
 from binomap_core.models import Pose
 from binomap_core.objects.cavity import Cavity
 from binomap_core.objects.materials import Material, get_material
-from binomap_core.objects.pieces import Piece, aabb, mass_properties, support
+from binomap_core.objects.pieces import Piece, aabb, mass_properties, radial_extent, support
 from binomap_core.objects.ranges import SizeRange, check_parameter_keys, check_size_ranges
 from binomap_core.objects.urdf import cached_urdf, urdf_text
 
@@ -173,11 +173,19 @@ class ObjectCategory(ABC):
         """True Eq. 5 extent along the body y axis on the default contact slice, upright [m]."""
 
     def footprint_radius(self, size: Size, state: str = "upright") -> float:
-        """Radius of a vertical cylinder about the body origin that holds the object in ``state`` [m]."""
-        pieces = self.pieces(size) + [q for c in self.companion_pieces(size) for q in c]
-        R = STATE_ROTATIONS[state].as_matrix()
-        lo, hi = aabb(pieces, R)
+        """Radius of the smallest vertical cylinder about the body origin that holds the object and
+        its companions in ``state`` [m]: a bowl's own radius, a box's half diagonal. Placements keep
+        these circles apart, and a point within one is on the object's footprint."""
+        return radial_extent(self._all_pieces(size), STATE_ROTATIONS[state].as_matrix())
+
+    def view_radius(self, size: Size) -> float:
+        """Half the diagonal of the upright object's bounding box, companions included [m]: what the
+        default cameras back off by, so that the whole object stays in view."""
+        lo, hi = aabb(self._all_pieces(size))
         return float(np.hypot(max(-lo[0], hi[0]), max(-lo[1], hi[1])))
+
+    def _all_pieces(self, size: Size) -> list[Piece]:
+        return self.pieces(size) + [q for c in self.companion_pieces(size) for q in c]
 
     # ------------------------------------------------------------------ spawning
     def spawn_pose_matrix(self, size: Size, pose: Pose, state: str = "upright") -> np.ndarray:

@@ -19,6 +19,9 @@ from scipy.spatial.transform import Rotation
 
 PieceKind = Literal["box", "cylinder", "sphere"]
 
+RIM_SIDES = 64
+"""Sides of the polygon :meth:`Piece.radial_extent` draws round a cylinder's rim circle."""
+
 
 @dataclass(frozen=True)
 class Piece:
@@ -84,6 +87,31 @@ class Piece:
             return centre + 0.5 * h * axial + r * math.sqrt(max(0.0, 1.0 - axial * axial))
         return centre + self.dims[0]
 
+    def radial_extent(self, rotation: np.ndarray) -> float:
+        """Largest distance of the piece from the z axis after ``rotation`` about the body origin [m].
+
+        Exact for a box (its farthest corner) and a sphere. A cylinder's farthest point lies on one
+        of its two rim circles; each is taken as the polygon of :data:`RIM_SIDES` sides drawn round
+        it, which holds the circle, so the figure is never short and exceeds the truth by at most
+        1 - cos(pi / RIM_SIDES) = 0.05 % of the radius.
+        """
+        R = rotation @ self.rotation
+        centre = rotation @ np.asarray(self.position, dtype=float)
+        if self.kind == "sphere":
+            return float(np.hypot(centre[0], centre[1])) + self.dims[0]
+        if self.kind == "box":
+            signs = np.array(
+                [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
+            )
+            local = signs * (0.5 * np.asarray(self.dims))
+        else:
+            r, h = self.dims
+            angles = np.arange(RIM_SIDES) * (2.0 * math.pi / RIM_SIDES)
+            rim = (r / math.cos(math.pi / RIM_SIDES)) * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+            local = np.vstack([np.column_stack([rim, np.full(RIM_SIDES, z)]) for z in (-0.5 * h, 0.5 * h)])
+        points = centre + local @ R.T
+        return float(np.max(np.hypot(points[:, 0], points[:, 1])))
+
 
 def support(
     pieces: Iterable[Piece],
@@ -96,6 +124,17 @@ def support(
     R = np.eye(3) if rotation is None else rotation
     t = np.asarray(translation, dtype=float)
     return max(p.support(d, R, t) for p in pieces)
+
+
+def radial_extent(pieces: Iterable[Piece], rotation: np.ndarray | None = None) -> float:
+    """Radius of the smallest vertical cylinder about the frame's z axis that holds the pieces after
+    ``rotation`` [m] (:meth:`Piece.radial_extent`).
+
+    A round body (a bowl, a cup) gets its own radius; the corner of its bounding box lies sqrt(2)
+    times further out.
+    """
+    R = np.eye(3) if rotation is None else rotation
+    return max(p.radial_extent(R) for p in pieces)
 
 
 def aabb(

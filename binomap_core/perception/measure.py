@@ -80,7 +80,7 @@ class TableWorld:
         """The default camera pair aimed at the object's mid-height, backed off for large objects so
         that the whole object stays in view."""
         x, y = xy if xy is not None else (float(self.table.centre_xy_m[0]), float(self.table.centre_xy_m[1]))
-        distance = max(DEFAULT_DISTANCE_M, 3.0 * category.footprint_radius(dict(size)))
+        distance = max(DEFAULT_DISTANCE_M, 3.0 * category.view_radius(dict(size)))
         return default_cameras((x, y, self.table.top_height_m + 0.5 * category.height(dict(size))), distance)
 
     def object_cloud(
