@@ -2,8 +2,8 @@
 still stands a bowl upright.
 
 The rearrangement's scene (``examples/tasks/rearrangement_scene.yaml``) flips its small bowl first,
-at the near end of its row, about 0.23 m from the table's centre towards the robot. This runs the
-same primitive on a scene holding that bowl alone, on the default table, at each task-frame x
+at the near end of its row; its regions are kept where this benchmark finds the flip holding. This
+runs the same primitive on a scene holding one bowl alone, on the default table, at each task-frame x
 offset given, ``--trials`` times each at a seeded y within +-4 cm (stage 3 at category level, as a
 task's skill step adapts; judged by the pair's predicate, as every trial is).
 

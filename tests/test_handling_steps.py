@@ -22,7 +22,7 @@ from binomap_core.objects.surface import surface_points
 from binomap_core.runtime.cli.main import main
 from binomap_core.runtime.compose import closed_loop, handling, load_task
 from binomap_core.runtime.compose.closed_loop import run
-from binomap_core.runtime.compose.handling import Footprint, Hold
+from binomap_core.runtime.compose.handling import TOP_BAND_M, Footprint, Hold
 from binomap_core.runtime.compose.planning import plan
 from binomap_core.runtime.compose.pouring import hand_points, pour_direction, pour_legs, rim_overlap_m
 from binomap_core.runtime.compose.record import Record
@@ -290,3 +290,31 @@ def test_a_skill_lets_go_of_what_the_hands_still_carry(tmp_path: Path) -> None:
     flip = record.steps[2].attempts[0]
     assert flip.verdict.outcome is not Outcome.PERCEPTION_FAILED, flip.verdict.reason
     assert not status.held
+
+
+def _bowl_shell(tilt_deg: float, radius: float = 0.08, n: int = 4000) -> np.ndarray:
+    """Points on a hemispherical shell of ``radius`` [m], opening up, its rim centre at (0.3, 0.1),
+    tilted by ``tilt_deg`` about the y axis."""
+    rng = np.random.default_rng(0)
+    az = rng.uniform(0.0, 2.0 * np.pi, n)
+    polar = np.arccos(rng.uniform(0.0, 1.0, n))  # from the bottom (0) to the rim (pi / 2)
+    local = radius * np.column_stack(
+        [np.sin(polar) * np.cos(az), np.sin(polar) * np.sin(az), 1.0 - np.cos(polar)]
+    )
+    turned = Rotation.from_euler("y", tilt_deg, degrees=True).apply(local - [0.0, 0.0, radius])
+    return turned + np.array([0.3, 0.1, radius])
+
+
+def test_a_tilted_rim_is_centred_all_round_and_a_level_one_as_before():
+    """A bowl nested askew: the band below its top holds only the rim's high side, whose centre
+    lies centimetres off; the highest point of each azimuth sector finds the whole rim."""
+    tilted = _bowl_shell(10.0)
+    band = tilted[tilted[:, 2] >= tilted[:, 2].max() - TOP_BAND_M]
+    band_centre = 0.5 * (band[:, :2].min(axis=0) + band[:, :2].max(axis=0))
+    assert np.linalg.norm(band_centre - [0.3, 0.1]) > 0.02
+    assert np.linalg.norm(Footprint.of_cloud(tilted).centre_xy - [0.3, 0.1]) < 0.005
+    level = _bowl_shell(0.0)
+    band = level[level[:, 2] >= level[:, 2].max() - TOP_BAND_M]
+    assert np.array_equal(
+        Footprint.of_cloud(level).centre_xy, 0.5 * (band[:, :2].min(axis=0) + band[:, :2].max(axis=0))
+    )

@@ -370,6 +370,9 @@ class HandlingPlanner:
 TOP_BAND_M = 0.01
 """Depth below a cloud's top of the points that give its centre [m]."""
 
+RIM_SECTORS = 36
+"""Azimuth sectors (10 deg each) in which :meth:`Footprint.of_cloud` finds a tilted rim."""
+
 
 @dataclass(frozen=True)
 class Footprint:
@@ -390,14 +393,36 @@ class Footprint:
 
     @classmethod
     def of_cloud(cls, cloud: np.ndarray) -> Footprint:
-        """The footprint of a perceived cloud (N,3) [m]. Its centre is that of the points within
-        :data:`TOP_BAND_M` of its top: the rim of an open container, which the cameras see all
-        round, where the whole cloud's box leans towards the cameras and takes in a handle."""
+        """The footprint of a perceived cloud (N,3) [m]. Its centre is that of its rim: the points
+        within :data:`TOP_BAND_M` of its top, the rim of an open container, which the cameras see
+        all round, where the whole cloud's box leans towards the cameras and takes in a handle.
+
+        A tilted rim (a bowl nested askew in another) drops out of that band on its low side, and the
+        band's centre slides towards the high side: 3-4 cm for a 16 cm bowl tilted 10 deg, enough
+        for a bowl set down there to land on the high rim. So the rim is also taken as the highest
+        point in each of :data:`RIM_SECTORS` azimuth sectors about the band's centre; where those
+        points span more than the band in height, the centre is theirs. A level rim keeps the band's
+        centre to the bit.
+        """
         lower, upper = np.min(cloud, axis=0), np.max(cloud, axis=0)
         top = cloud[cloud[:, 2] >= upper[2] - TOP_BAND_M]
         box = cls.of_bounds(lower, upper)
         centre = 0.5 * (np.min(top[:, :2], axis=0) + np.max(top[:, :2], axis=0))
+        rim = _sector_tops(cloud, centre)
+        if float(np.ptp(rim[:, 2])) > TOP_BAND_M:
+            centre = 0.5 * (np.min(rim[:, :2], axis=0) + np.max(rim[:, :2], axis=0))
         return cls(centre, box.top_z, box.bottom_z, box.half_width)
+
+
+def _sector_tops(cloud: np.ndarray, centre_xy: np.ndarray) -> np.ndarray:
+    """The highest point of ``cloud`` (N,3) in each occupied azimuth sector about ``centre_xy``
+    (:data:`RIM_SECTORS` of them), (K,3) [m]."""
+    d = cloud[:, :2] - centre_xy
+    sector = np.floor((np.arctan2(d[:, 1], d[:, 0]) + np.pi) * (RIM_SECTORS / (2.0 * np.pi))).astype(int)
+    sector = np.minimum(sector, RIM_SECTORS - 1)
+    order = np.lexsort((cloud[:, 2], sector))  # by sector, then height
+    last = np.r_[sector[order][1:] != sector[order][:-1], True]  # the highest of each sector
+    return cloud[order[last]]
 
 
 def _moved(tcp: Mapping[Arm, np.ndarray], hold: Hold, offset: np.ndarray) -> dict[Arm, np.ndarray]:
