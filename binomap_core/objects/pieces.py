@@ -22,6 +22,13 @@ PieceKind = Literal["box", "cylinder", "sphere"]
 RIM_SIDES = 64
 """Sides of the polygon :meth:`Piece.radial_extent` draws round a cylinder's rim circle."""
 
+_BOX_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+"""A box's eight corners in half side lengths."""
+
+_RIM_ANGLES = np.arange(RIM_SIDES) * (2.0 * math.pi / RIM_SIDES)
+_RIM_VERTICES = np.stack([np.cos(_RIM_ANGLES), np.sin(_RIM_ANGLES)], axis=1)
+"""The :data:`RIM_SIDES` directions of a rim polygon's vertices, (RIM_SIDES, 2) unit vectors."""
+
 
 @dataclass(frozen=True)
 class Piece:
@@ -93,21 +100,17 @@ class Piece:
         Exact for a box (its farthest corner) and a sphere. A cylinder's farthest point lies on one
         of its two rim circles; each is taken as the polygon of :data:`RIM_SIDES` sides drawn round
         it, which holds the circle, so the figure is never short and exceeds the truth by at most
-        1 - cos(pi / RIM_SIDES) = 0.05 % of the radius.
+        1 / cos(pi / RIM_SIDES) - 1 = 0.12 % of the rim's radius.
         """
         R = rotation @ self.rotation
         centre = rotation @ np.asarray(self.position, dtype=float)
         if self.kind == "sphere":
             return float(np.hypot(centre[0], centre[1])) + self.dims[0]
         if self.kind == "box":
-            signs = np.array(
-                [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
-            )
-            local = signs * (0.5 * np.asarray(self.dims))
+            local = _BOX_CORNERS * (0.5 * np.asarray(self.dims))
         else:
             r, h = self.dims
-            angles = np.arange(RIM_SIDES) * (2.0 * math.pi / RIM_SIDES)
-            rim = (r / math.cos(math.pi / RIM_SIDES)) * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+            rim = (r / math.cos(math.pi / RIM_SIDES)) * _RIM_VERTICES
             local = np.vstack([np.column_stack([rim, np.full(RIM_SIDES, z)]) for z in (-0.5 * h, 0.5 * h)])
         points = centre + local @ R.T
         return float(np.max(np.hypot(points[:, 0], points[:, 1])))
