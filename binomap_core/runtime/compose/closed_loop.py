@@ -63,6 +63,7 @@ from binomap_core.runtime.compose.planning import (
 )
 from binomap_core.runtime.compose.pouring import pour_legs
 from binomap_core.runtime.compose.predicates import Predicate, PredicateArgs
+from binomap_core.runtime.compose.recentring import LOOK_DELAY_S, LookOver, over_time
 from binomap_core.runtime.compose.record import FIRST, Attempt, Poses, Record, StepRecord
 from binomap_core.runtime.compose.steps.disturb import Disturbance
 from binomap_core.runtime.compose.steps.flow import ForEach, Include
@@ -459,10 +460,11 @@ class _Executor:
 
     def move_held(self, step: Step, args: HandlingArgs, names: Names, hold: Hold) -> _Tried:
         """Lift, place, release or pour a held object from where it is now, judged by physics."""
+        if isinstance(args, Place):
+            return self.place(step, args, names, hold)
         name = hold.object
         q = self.world.joint_positions()
         tcp = self.handling.tcps(q)
-        until: Guard | None = None
         if isinstance(args, Lift):
             legs = lift_legs(tcp, hold, args.height_m, args.hold_s)
         elif isinstance(args, Release):
@@ -470,16 +472,6 @@ class _Executor:
                 self.world.open_gripper(arm)
             del self.holds[name]
             legs = release_legs(tcp, hold, args.retreat_m)
-        elif isinstance(args, Place):
-            held = Footprint.of_cloud(self.seen(name))
-            if args.on is None:
-                assert args.at_xy is not None
-                target_xy, top, floor = args.at_xy, 0.0, 0.0
-            else:
-                below = self.footprint(args.on, names)
-                target_xy, top, floor = below.centre_xy, below.top_z, below.bottom_z
-            legs = place_legs(tcp, hold, held, target_xy, top + args.clearance_m, floor)
-            until = self.touch_down(name, hold)
         else:
             assert isinstance(args, Pour)
             into = self.footprint(args.into, names)
@@ -503,15 +495,12 @@ class _Executor:
         if motion.trajectory is None:
             return _Tried(motion.verdict, motion)
         try:
-            result = self.execute(motion.trajectory, until)
+            self.execute(motion.trajectory)
         except UnsafeTrajectory as exc:
             return _Tried(refusal_verdict(exc), motion)
-        state = self.world.state()
         if isinstance(args, Lift):
-            return _Tried(self.catalog.predicates.get("lifted").judge(state, PredicateArgs(name)), motion)
-        if isinstance(args, Place) and not result.log.stopped:
-            why = f"{name} never touched down"
-            return _Tried(Verdict.failed(Outcome.GOAL_MISSED, why, Evidence(message=why)), motion)
+            lifted = self.catalog.predicates.get("lifted")
+            return _Tried(lifted.judge(self.world.state(), PredicateArgs(name)), motion)
         if isinstance(args, Release):
             self.settle()
             touching = [a for a in self.world.status(name).touching_arms if a in hold.arms]
@@ -521,6 +510,52 @@ class _Executor:
                     Verdict.failed(Outcome.NOT_RELEASED, why, Evidence(arms=tuple(touching))), motion
                 )
         return _Tried(DONE, motion)
+
+    def place(self, step: Step, place: Place, names: Names, hold: Hold) -> _Tried:
+        """Carry the held object over its target and lower it until it touches down, judged by
+        physics. Over the target it is looked at again (:class:`LookOver`): seen off it by more
+        than :data:`RECENTRE_M`, the arms stop there and the place is planned once more from the
+        new cloud (the verdict says by how much it was recentred)."""
+        name = hold.object
+        if place.on is None:
+            assert place.at_xy is not None
+            target_xy, top, floor = place.at_xy, 0.0, 0.0
+        else:
+            below = self.footprint(place.on, names)
+            target_xy, top, floor = below.centre_xy, below.top_z, below.bottom_z
+        arm = hold.arms[0]
+        recentred: np.ndarray | None = None
+        while True:
+            q = self.world.joint_positions()
+            held = Footprint.of_cloud(self.seen(name))
+            legs = place_legs(self.handling.tcps(q), hold, held, target_xy, top + place.clearance_m, floor)
+            motion = self.handling.planned(step, f"{step.type} {name}", q, legs)
+            if motion.trajectory is None:
+                return _Tried(motion.verdict, motion)
+            landed = self.touch_down(name, hold)
+            look: LookOver | None = None
+            if recentred is None:
+                over = over_time(
+                    motion.trajectory, arm, lambda qa: self.handling.tcp(arm, qa), legs[1].targets[arm][:2, 3]
+                )
+                look = LookOver(lambda: self.seen(name), target_xy, over + LOOK_DELAY_S)
+            until = landed if look is None else _either(landed, look)
+            try:
+                result = self.execute(motion.trajectory, until)
+            except UnsafeTrajectory as exc:
+                return _Tried(refusal_verdict(exc), motion)
+            if look is None or look.offset_m is None:
+                break
+            recentred = look.offset_m
+            self.settle()
+        if not result.log.stopped:
+            why = f"{name} never touched down"
+            return _Tried(Verdict.failed(Outcome.GOAL_MISSED, why, Evidence(message=why)), motion)
+        if recentred is None:
+            return _Tried(DONE, motion)
+        off = float(np.linalg.norm(recentred))
+        why = f"placed {name}; seen {1000 * off:.0f} mm off over the target, recentred"
+        return _Tried(Verdict(True, why, evidence=Evidence(distance_m=off)), motion)
 
     def touch_down(self, name: str, hold: Hold) -> Guard:
         """A guard that holds once the carried object, having been clear of everything but the
@@ -669,6 +704,12 @@ class _Executor:
 
 def _unshown(steps: Sequence[Step]) -> Iterable[Step]:
     return steps
+
+
+def _either(first: Guard, second: Guard) -> Guard:
+    """A guard that holds when ``first`` does, or else when ``second`` does (``second`` is not
+    asked once ``first`` holds)."""
+    return lambda t: first(t) or second(t)
 
 
 def _judged(judge: Callable[[], Verdict]) -> Callable[[], _Tried]:
