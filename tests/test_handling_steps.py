@@ -150,7 +150,42 @@ def test_a_real_grasp_lifts_places_and_releases_a_bowl(tmp_path: Path) -> None:
     record, status = _run(tmp_path, steps)
     assert record.success, [(s.step, s.verdict.reason) for s in record.steps]
     assert [s.verdict.success for s in record.steps] == [True] * 4
+    assert record.steps[2].verdict.reason == "done"  # seen whole before the carry: no correction
     assert status.touching_arms == () and "large" in status.supported_by
+
+
+@pytest.mark.slow
+def test_a_carried_bowl_seen_off_its_target_is_recentred_over_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The held bowl's cloud before the carry is 4 cm off (as the cameras' cut view at the table's
+    near end puts it), so the carry ends 4 cm off the large bowl's middle. Over it the bowl is seen
+    again, the place corrects its course, and the bowl is set down in the middle."""
+    seen, place = closed_loop._Executor.seen, closed_loop._Executor.place
+    first_look: list[bool] = []
+
+    def placing(self: closed_loop._Executor, *args: object) -> object:
+        first_look.append(True)
+        return place(self, *args)  # type: ignore[arg-type]
+
+    def looking(self: closed_loop._Executor, name: str) -> np.ndarray:
+        cloud = seen(self, name)
+        if name == "small" and first_look and first_look[-1]:
+            first_look[-1] = False
+            return cloud + np.array([0.04, 0.0, 0.0])
+        return cloud
+
+    monkeypatch.setattr(closed_loop._Executor, "place", placing)
+    monkeypatch.setattr(closed_loop._Executor, "seen", looking)
+    steps = "  - grasp: small\n  - lift: small\n  - place: small\n    onto: large\n  - release: small\n"
+    record, status = _run(tmp_path, steps)
+    assert record.success, [(s.step, s.verdict.reason) for s in record.steps]
+    placed = record.steps[2].verdict
+    assert "recentred" in placed.reason and placed.evidence is not None, placed.reason
+    assert placed.evidence.distance_m is not None and abs(placed.evidence.distance_m - 0.04) < 0.01
+    ends = record.steps[-1].poses
+    assert np.linalg.norm(np.subtract(ends["small"].position[:2], ends["large"].position[:2])) < 0.01
+    assert "large" in status.supported_by
 
 
 class _OffUntilLetGo(AntipodalGenerator):
