@@ -76,7 +76,7 @@ from binomap_core.runtime.execution.results import ObjectPose
 from binomap_core.runtime.execution.runner import INITIAL_REST_S, RolloutRunner
 from binomap_core.runtime.execution.video import FrameRecorder, VideoSettings
 from binomap_core.runtime.world import World
-from binomap_core.runtime.world.stepping import Guard
+from binomap_core.runtime.world.stepping import Guard, either
 from binomap_core.runtime.world.world import StepResult
 from binomap_core.scenes.model import SceneFile
 from binomap_core.tasks.model import REST_DURATION_S, TaskPair
@@ -539,7 +539,7 @@ class _Executor:
                     motion.trajectory, arm, lambda qa: self.handling.tcp(arm, qa), legs[1].targets[arm][:2, 3]
                 )
                 look = LookOver(lambda: self.seen(name), target_xy, over + LOOK_DELAY_S)
-            until = landed if look is None else _either(landed, look)
+            until = landed if look is None else either(landed, look)
             try:
                 result = self.execute(motion.trajectory, until)
             except UnsafeTrajectory as exc:
@@ -704,12 +704,6 @@ class _Executor:
 
 def _unshown(steps: Sequence[Step]) -> Iterable[Step]:
     return steps
-
-
-def _either(first: Guard, second: Guard) -> Guard:
-    """A guard that holds when ``first`` does, or else when ``second`` does (``second`` is not
-    asked once ``first`` holds)."""
-    return lambda t: first(t) or second(t)
 
 
 def _judged(judge: Callable[[], Verdict]) -> Callable[[], _Tried]:

@@ -14,6 +14,12 @@ Guard = Callable[[float], bool]
 motion's start [s]; the motion stops once it returns True."""
 
 
+def either(first: Guard, second: Guard) -> Guard:
+    """A guard that holds when ``first`` does, or else when ``second`` does (``second`` is not
+    asked once ``first`` holds, so ``first`` sees every step as it would alone)."""
+    return lambda t: first(t) or second(t)
+
+
 class Recorder(Protocol):
     """Something that renders a frame of the world when asked (a video's frame recorder)."""
 
