@@ -57,6 +57,16 @@ def test_bad_clouds_raise_perception_error(bad):
         check_cloud(bad, "obj")
 
 
+def test_a_slice_between_a_thinned_clouds_layers_is_taken_wider():
+    # A wall thinned to 3 mm voxels: rings 3 mm apart. A 2 mm slice halfway between two rings
+    # holds nothing; it is taken again 4 mm thick and holds both neighbours.
+    layered = np.vstack([_ring(0.04, z) for z in np.arange(0.0, 0.1, 0.003)])
+    assert not (np.abs(layered[:, 2] - 0.0795) <= 0.001).any()
+    sl = horizontal_slice(layered, 0.0795, 0.002)
+    assert sorted(set(np.round(sl[:, 2], 4))) == [0.078, 0.081]
+    assert characteristic_dimension(sl, np.array([0, 1.0, 0])) == pytest.approx(0.08, abs=3e-4)
+
+
 def test_slice_above_the_object_is_a_clear_error():
     with pytest.raises(PerceptionError, match=r"slice at z = 0\.5000"):
         horizontal_slice(_ring(0.04, 0.0), 0.5)

@@ -22,6 +22,12 @@ MIN_POINTS = 10
 SLICE_THICKNESS_M = 0.002
 """Default thickness of a horizontal slice [m]."""
 
+WIDE_SLICE_THICKNESS_M = 0.004
+"""Thickness a slice is taken at again when it holds fewer than 3 points [m]. A cloud thinned to
+3 mm voxels (a primitive's stored o_base) keeps a vertical wall's points in layers one voxel
+apart, each about 1 mm thick, so a 2 mm slice can fall between two of them; 4 mm always holds
+one."""
+
 CHORD_BIN_M = 0.004
 """Default width of the strips across the measuring direction in :func:`characteristic_dimension` [m]."""
 
@@ -108,13 +114,19 @@ def horizontal_slice(
 ) -> np.ndarray:
     """The points within ``thickness_m / 2`` of the plane z = ``height_m`` [m].
 
+    A slice holding fewer than 3 points is taken once more :data:`WIDE_SLICE_THICKNESS_M` thick
+    (when that is thicker), so that a thinned cloud's layers cannot hide a wall that is there.
+
     Raises:
         PerceptionError: the slice holds too few points (the object does not reach that height).
     """
     arr = check_cloud(points, what)
     if thickness_m <= 0.0:
         raise ValueError(f"slice thickness must be positive, got {thickness_m}")
-    sel = arr[np.abs(arr[:, 2] - height_m) <= 0.5 * thickness_m]
+    off = np.abs(arr[:, 2] - height_m)
+    sel = arr[off <= 0.5 * thickness_m]
+    if len(sel) < 3 and thickness_m < WIDE_SLICE_THICKNESS_M:
+        sel = arr[off <= 0.5 * WIDE_SLICE_THICKNESS_M]
     return check_cloud(sel, f"{what}: slice at z = {height_m:.4f} m", min_points=3)
 
 
