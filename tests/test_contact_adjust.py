@@ -181,8 +181,8 @@ def test_surface_gap_along_the_line() -> None:
     )
 
 
-def test_symmetric_translates_both_hands_towards_an_object_in_front_of_them() -> None:
-    # Pushing: both hands side by side in front of the ball (at -x), the inter-arm line misses it.
+def _pushing() -> BimanualPrimitive:
+    """Both hands side by side in front of the ball (at -x), pushing it 5 cm along +x."""
     n = 20
     t = np.arange(n) / 30.0
     q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
@@ -195,7 +195,12 @@ def test_symmetric_translates_both_hands_towards_an_object_in_front_of_them() ->
         )
         for arm, y in (("left", 0.01), ("right", -0.01))
     }
-    prim = _primitive("cooperative").model_copy(update=hands)
+    return _primitive("cooperative").model_copy(update=hands)
+
+
+def test_symmetric_translates_both_hands_towards_an_object_in_front_of_them() -> None:
+    # Pushing: the inter-arm line misses the ball in front of both hands.
+    prim = _pushing()
     cand = make_candidate(prim, prim.base_cloud, 0.004, "symmetric", ContactSettings())  # type: ignore[arg-type]
     assert cand.scale == 1.0
     shift = {arm: cand.primitive.arm(arm).positions - prim.arm(arm).positions for arm in ("left", "right")}
@@ -204,6 +209,41 @@ def test_symmetric_translates_both_hands_towards_an_object_in_front_of_them() ->
     starts = [cand.primitive.arm(a).positions[0] for a in ("left", "right")]
     gaps = [-np.sqrt(RADIUS**2 - p[1] ** 2) - p[0] for p in starts]  # along +x, to the ball's surface
     assert 0.5 * sum(gaps) == pytest.approx(0.004, abs=1e-3)
+
+
+class PushVerifier(ContactVerifier):
+    """The ball goes as far as the hands push it, plus ``slide_m`` that it slides on; the target is
+    ``target_m``, within ``tolerance_m``."""
+
+    name = "push"
+
+    def __init__(self, slide_m: float, target_m: float = 0.05, tolerance_m: float = 0.004) -> None:
+        self.slide_m, self.target_m, self.tolerance_m = slide_m, target_m, tolerance_m
+
+    def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
+        start = candidate.left.positions[0]
+        gap = -np.sqrt(RADIUS**2 - start[1] ** 2) - start[0]
+        travel = float(candidate.left.positions[-1, 0] - candidate.left.positions[0, 0]) - gap
+        past = travel + self.slide_m - self.target_m
+        if abs(past) <= self.tolerance_m:
+            return Verdict(True, "success")
+        evidence = Evidence(distance_m=abs(past), overshoot_m=past)
+        return Verdict.failed(Outcome.OFF_TARGET, f"off target ({100 * abs(past):.1f} cm)", evidence)
+
+
+def test_a_push_past_its_target_widens_the_gap_by_the_overshoot() -> None:
+    # The ball slides 1.5 cm on after the push: every gap Eq. 4 tries pushes it further past. The
+    # bracket reads the overshoot and widens the next gap by as much, so the second candidate lands.
+    monotone = adjust_contact(_pushing(), PushVerifier(0.015), task_pair="p", robot="fake")
+    assert not monotone.success and all("past the target" in s.reason for s in monotone.steps)
+    settings = ContactSettings(schedule="bracket")
+    result = adjust_contact(_pushing(), PushVerifier(0.015), task_pair="p", robot="fake", settings=settings)
+    assert result.success and len(result.steps) == 2
+    d = [s.distance_m for s in result.steps]
+    assert d[1] - d[0] == pytest.approx(0.010, abs=1.5e-3)  # d_1 pushed it 1 cm past the target
+    # A push that falls short is read as before: the gap narrows.
+    short = adjust_contact(_pushing(), PushVerifier(-0.02), task_pair="p", robot="fake", settings=settings)
+    assert [s.distance_m for s in short.steps[:3]] == pytest.approx([0.005, 0.00425, 0.0036125])
 
 
 class WindowVerifier(ContactVerifier):

@@ -121,6 +121,9 @@ def test_target_goal_within_2_cm() -> None:
     off = goal.judge(state(pose(0.07, 0.0)))
     assert not off.success and off.outcome is Outcome.OFF_TARGET
     assert off.evidence.distance_m == pytest.approx(0.03)
+    assert off.evidence.overshoot_m == pytest.approx(-0.03)  # short of the target
+    past = goal.judge(state(pose(0.125, 0.015)))
+    assert past.evidence.overshoot_m == pytest.approx(0.025)  # along the way; 1.5 cm across aside
 
 
 def test_target_goal_measures_the_centre_of_a_rolling_ball() -> None:

@@ -135,6 +135,8 @@ class Evidence(FrozenModel):
             change, or a load's tilt [deg].
         force_n: the peak object-arm contact force [N].
         distance_m: the distance from the target displacement [m].
+        overshoot_m: how far past the target the object went, along the target displacement
+            (negative: short of it) [m].
         arms: the arms concerned (the one IK could not reach, those still touching, the one a
             check refused, the joints' arms of a timing failure).
         waypoint: the waypoint index (IK), or the first waypoint of the refused timing segment.
@@ -153,6 +155,7 @@ class Evidence(FrozenModel):
     angle_deg: float | None = None
     force_n: float | None = None
     distance_m: float | None = None
+    overshoot_m: float | None = None
     arms: tuple[Arm, ...] = ()
     waypoint: int | None = None
     position_residual_m: float | None = None

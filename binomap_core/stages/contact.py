@@ -5,9 +5,12 @@ gripper's contact surface to o_base along the inter-arm line: the paper's monoto
 reads every failure as "too far". The ``bracket`` schedule reads each failed candidate's outcome
 instead: an over-compression means the gap was too small, so the next one is wider (d / gamma, or
 halfway to the smallest gap that failed otherwise); any other failure (a slip, a missed turn)
-narrows it as the paper does (d * gamma, or halfway to the widest gap that over-compressed). Until a
-candidate over-compresses the two schedules try the same distances. A rule turns d_k into a
-candidate:
+narrows it as the paper does (d * gamma, or halfway to the widest gap that over-compressed). A
+candidate whose arms were translated towards the object (pushing, poking) and that moved it past its
+target was too close as well: a gap wider by some distance shortens the object's travel by as
+much, so the next gap is wider by the measured overshoot (or the bisection, when that reaches a gap
+that fell short). Until a candidate is too close the two schedules try the same distances. A rule
+turns d_k into a candidate:
 
 - ``primary_support`` (Eq. 4): the primary arm's initial contact moves along the line to d_k;
   s_k = |p'_P - p_S| / |p_P - p_S| scales the whole primary trajectory relative to the support arm.
@@ -131,19 +134,25 @@ class ContactSettings:
         """d_k = d_1 * gamma^(k-1) [m]."""
         return self.d1_m * self.gamma ** (k - 1)
 
-    def next_distance(self, k: int, too_close: float | None, too_far: float | None) -> float:
+    def next_distance(
+        self, k: int, too_close: float | None, too_far: float | None, widen_m: float | None = None
+    ) -> float:
         """d_(k+1) after candidate k failed, under :attr:`schedule` [m].
 
         Args:
             k: the failed candidate's iteration [-].
-            too_close: the widest d that over-compressed so far, candidate k's included [m].
+            too_close: the widest d that was too close so far, candidate k's included [m].
             too_far: the smallest d that failed otherwise so far, candidate k's included [m].
+            widen_m: candidate k was translated and moved its object this far past the target [m]:
+                the next d is ``too_close + widen_m`` unless that reaches ``too_far``.
 
-        Until a candidate over-compresses both schedules give Eq. 4's d_(k+1), computed the same
+        Until a candidate is too close both schedules give Eq. 4's d_(k+1), computed the same
         way, to the bit.
         """
         if self.schedule == "monotone" or too_close is None:
             return self.distance(k + 1)
+        if widen_m is not None and (too_far is None or too_close + widen_m < too_far):
+            return too_close + widen_m
         if too_far is not None and too_close < too_far:
             return 0.5 * (too_close + too_far)
         return too_close / self.gamma
@@ -151,11 +160,14 @@ class ContactSettings:
 
 @dataclass(frozen=True)
 class Candidate:
-    """One candidate of iteration k: the primitive, the scale s_k [-] and whether a bound clamped it."""
+    """One candidate of iteration k: the primitive, the scale s_k [-], whether a bound clamped it,
+    and whether its arms were translated towards the object rather than scaled (then a gap wider by
+    some distance shortens the object's travel by as much)."""
 
     primitive: BimanualPrimitive
     scale: float
     clamped: bool
+    translated: bool = False
 
 
 @dataclass(frozen=True)
@@ -284,7 +296,7 @@ def _translated(
         a: primitive.arm(a).with_positions(primitive.arm(a).positions + shift * d)
         for a, d in directions.items()
     }
-    return Candidate(primitive.model_copy(update=update), 1.0, False)
+    return Candidate(primitive.model_copy(update=update), 1.0, False, translated=True)
 
 
 def _primary_support(
@@ -368,6 +380,15 @@ def table_lift(verdict: Verdict, lift_m: float, s: ContactSettings) -> float | N
     return new if new <= s.max_table_lift_m else None
 
 
+def overshoot(verdict: Verdict, candidate: Candidate) -> float | None:
+    """How far a translated candidate moved its object past the target [m], when it did; else None
+    (a scaled candidate's gap does not set how far the object goes)."""
+    past = verdict.evidence.overshoot_m
+    if verdict.outcome is not Outcome.OFF_TARGET or not candidate.translated or past is None:
+        return None
+    return past if past > 0.0 else None
+
+
 def adjust_contact(
     primitive: BimanualPrimitive,
     verifier: ContactVerifier,
@@ -412,7 +433,10 @@ def adjust_contact(
     for k in range(1, s.max_iterations + 1):
         made = make_candidate(lifted(primitive, lift), points, d_k - s.press_m, rule, s)
         verdict = verifier.verify(made.primitive, VerificationContext(task_pair, robot, k, d_k, seed))
+        past = overshoot(verdict, made)
         reason = verdict.reason + (" (scale clamped by the gap bounds)" if made.clamped else "")
+        if past is not None:
+            reason += f" ({past * 100:.1f} cm past the target)"
         if lift:
             reason += f" (both arms lifted {lift * 1000:.1f} mm off the table)"
         steps.append(
@@ -430,11 +454,11 @@ def adjust_contact(
         if raised is not None:
             lift = raised
             continue
-        if verdict.outcome is Outcome.OVER_COMPRESSION:
+        if verdict.outcome is Outcome.OVER_COMPRESSION or past is not None:
             too_close = d_k if too_close is None else max(too_close, d_k)
         else:
             too_far = d_k if too_far is None else min(too_far, d_k)
-        d_k = s.next_distance(k, too_close, too_far)
+        d_k = s.next_distance(k, too_close, too_far, past)
     if not success and kept is not None:
         candidate, index, lift = kept
         step = steps[index]

@@ -113,7 +113,9 @@ class TargetGoal(Goal):
     """The object's centre moved by ``displacement_m`` (dx, dy) within ``tolerance_m`` [m]; the
     displacement is in the task frame, or with ``in_object_frame`` along the object's own initial x
     and y axes (projected on the table). The centre, not the link origin on the support surface:
-    a ball that rolls as it is carried moves that origin around its centre."""
+    a ball that rolls as it is carried moves that origin around its centre. A miss's evidence
+    holds the distance from the target and how far past it the object went along the way
+    (``overshoot_m``, negative when short)."""
 
     displacement_m: tuple[float, float]
     tolerance_m: float = POSITION_TOLERANCE_M
@@ -129,8 +131,12 @@ class TargetGoal(Goal):
             dx, dy = dx * math.cos(yaw) - dy * math.sin(yaw), dx * math.sin(yaw) + dy * math.cos(yaw)
         error = math.hypot(float(moved[0]) - dx, float(moved[1]) - dy)
         if error > self.tolerance_m:
+            length = math.hypot(dx, dy)
+            past = (float(moved[0]) * dx + float(moved[1]) * dy) / length - length if length else None
             return Verdict.failed(
-                Outcome.OFF_TARGET, f"off target ({100 * error:.1f} cm)", Evidence(distance_m=error)
+                Outcome.OFF_TARGET,
+                f"off target ({100 * error:.1f} cm)",
+                Evidence(distance_m=error, overshoot_m=past),
             )
         return Verdict(True)
 
