@@ -109,11 +109,13 @@ def test_the_committed_learn_sweep_tables_are_what_their_records_give(folder: Pa
     text, summary = sweep.summarise(records, sweep._walls(folder))
     assert (folder / "table.md").read_text() == text
     assert json.loads((folder / "summary.json").read_text())["pairs"] == json.loads(json.dumps(summary))
-    # a verified learn ends on its one successful candidate
+    # a verified learn has one successful candidate: its last, or one that failed only on a
+    # twin's size and was kept when no candidate held at every size
     for r in records:
         if "candidates" in r:
-            assert r["verified"] == r["candidates"][-1]["success"]
             assert sum(c["success"] for c in r["candidates"]) == int(r["verified"])
+            kept = [c for c in r["candidates"] if c["success"] and "kept: no candidate" in c["reason"]]
+            assert r["verified"] == (r["candidates"][-1]["success"] or bool(kept))
 
 
 def test_the_learn_sweeps_behind_the_readme_are_committed() -> None:
