@@ -6,8 +6,8 @@ reads every failure as "too far". The ``bracket`` schedule reads each failed can
 instead: an over-compression means the gap was too small, so the next one is wider (d / gamma, or
 halfway to the smallest gap that failed otherwise); any other failure (a slip, a missed turn)
 narrows it as the paper does (d * gamma, or halfway to the widest gap that over-compressed). A
-candidate whose arms were translated towards the object (pushing, poking) and that moved it past its
-target was too close as well: a gap wider by some distance shortens the object's travel by as
+candidate whose arms were translated towards the object (pushing; a single arm's approach) and that
+moved it past its target was too close as well: a gap wider by some distance shortens the object's travel by as
 much, so the next gap is wider by the measured overshoot (or the bisection, when that reaches a gap
 that fell short). Until a candidate is too close the two schedules try the same distances. A rule
 turns d_k into a candidate:
