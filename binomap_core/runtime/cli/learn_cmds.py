@@ -320,7 +320,8 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         choices=SCHEDULES,
         default="monotone",
         help="how the contact adjustment picks the next distance: monotone (Eq. 4, every failure narrows the gap;"
-        " default) or bracket (an over-compression widens it, other failures narrow it, then bisection)",
+        " default) or bracket (an over-compression widens it, a push past the target widens it by the"
+        " overshoot, other failures narrow it, then bisection)",
     )
     p.add_argument(
         "--workers",
