@@ -11,7 +11,7 @@ import pytest
 
 from binomap_core.errors import ConfigError, InputError
 from binomap_core.runtime.cli.main import main
-from binomap_core.runtime.evaluate.engine import PrimitiveCache
+from binomap_core.runtime.evaluate.engine import EvalSettings, LearnTask, PrimitiveCache, learn_task
 from binomap_core.runtime.evaluate.plan import Protocol, derived_seeds, plan_row
 from binomap_core.runtime.evaluate.store import RunStore
 from binomap_core.runtime.evaluate.suites import HELD_OUT_SIZES, SUITES, Method, get_suite
@@ -122,6 +122,26 @@ def test_a_demonstration_that_learning_refused_fails_its_rows_as_not_learned(tmp
     assert outcome.record["seed"] == trial.seed and outcome.key == f"{row.key}#000"
     result = tally(suite, [outcome.record])[row.key]
     assert result.failures == (("not_learned", 1),)
+
+
+def test_the_bracket_schedule_reaches_learning_and_the_run_record(monkeypatch):
+    """``--contact-schedule bracket`` is recorded in run.json (a rerun must match it) and reaches
+    the learn; Eq. 4's schedule is left out of the record, so the runs made before resume."""
+    from binomap_core.runtime.benchmark import learning
+
+    assert "schedule" not in EvalSettings("table-a").arguments()
+    assert EvalSettings("table-a", schedule="bracket").arguments()["schedule"] == "bracket"
+    seen: list[str] = []
+
+    def fake_learn(*args, **kwargs):
+        seen.append(args[7])
+        raise InputError("stopped here")
+
+    monkeypatch.setattr(learning, "learn_for_bench", fake_learn)
+    result = learn_task(
+        LearnTask("pushing-heavy_basket", get_suite("table-d").rows[0].variant, 9702, 1, "bracket")
+    )
+    assert seen == ["bracket"] and result.primitive is None and result.error == "stopped here"
 
 
 def test_cli_refuses_bad_arguments(tmp_path: Path, capsys):

@@ -17,6 +17,7 @@ from pathlib import Path
 from binomap_core.errors import InputError
 from binomap_core.models import BimanualPrimitive
 from binomap_core.models.primitive import HyperValue
+from binomap_core.stages.contact import Schedule
 from binomap_core.verifiers import ContactVerifier, Verdict, VerificationContext
 
 ABLATIONS: tuple[str, ...] = ("adjust_contact", "map_points", "smooth_points", "smooth_pose")
@@ -60,6 +61,7 @@ def learn_for_bench(
     ablate: str | None = None,
     workers: int = 1,
     hyperparameters: Mapping[str, HyperValue] | None = None,
+    schedule: Schedule = "monotone",
 ) -> BimanualPrimitive:
     """Synthesise a demonstration of ``skill`` on ``category``'s base instance (seeded) and learn its
     primitive, the contact adjustment verified in simulation on ``robot``.
@@ -76,6 +78,7 @@ def learn_for_bench(
         workers: processes the verifier runs a candidate's rollouts in (the result is the same).
         hyperparameters: overrides of the skill's and the pair's hyperparameters (applied after
             the ablation's own).
+        schedule: the contact adjustment's schedule (``monotone``: Eq. 4; or ``bracket``).
 
     Raises:
         InputError: an unknown ablation.
@@ -101,6 +104,7 @@ def learn_for_bench(
             **(hyperparameters or {}),
         },
         seed=seed,
+        contact_schedule=schedule,
     )
     verifier: ContactVerifier = (
         UnverifiedContact() if ablate == "adjust_contact" else SimVerifier(workers=workers)

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from binomap_core.runtime.cli.common import CommandResult, progress
+from binomap_core.stages.contact import SCHEDULES
 
 if TYPE_CHECKING:
     from binomap_core.runtime.evaluate.trial import TrialOutcome
@@ -33,6 +34,7 @@ def _evaluate(args: argparse.Namespace) -> CommandResult:
         baselines=not args.no_baselines,
         perception=args.perception,
         only=tuple(args.only or ()),
+        schedule=args.contact_schedule,
     )
     execution = ExecutionSettings(args.executor, args.workers, args.address, args.force)
     done = [0, 0]
@@ -89,6 +91,12 @@ def add_parsers(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
                    help="workspace: placements over the reachable +-8 cm region, held-out sizes (default); "
                    "legacy: binomap bench's +-3 cm placements and named instances")  # fmt: skip
     p.add_argument("--no-baselines", action="store_true", help="skip the raw-replay and no-adaptation rows")
+    p.add_argument(
+        "--contact-schedule",
+        choices=SCHEDULES,
+        default="monotone",
+        help="the contact adjustment's schedule in learning: monotone (Eq. 4, default) or bracket",
+    )
     p.add_argument("--perception", default="sim", help="perception backend of stage 3 (default sim)")
     p.add_argument(
         "--executor", choices=("local", "ray"), default="local", help="where trials run (default local)"

@@ -41,6 +41,7 @@ from binomap_core.runtime.evaluate.trial import (
     run_trial_task,
     trial_key,
 )
+from binomap_core.stages.contact import Schedule
 from binomap_core.tasks.model import get_task_pair
 
 LEARN_ROBOT = "dual_panda"
@@ -59,7 +60,8 @@ def _stderr(text: str) -> None:
 class EvalSettings:
     """What decides an evaluation's results: the ``suite``, the ``trials`` per row and size
     (``None``: each row's own count), the base ``seed`` (demonstration, sizes and placements derive
-    from it), the placement ``protocol``, whether the ``baselines`` run and stage 3's ``perception``."""
+    from it), the placement ``protocol``, whether the ``baselines`` run, stage 3's ``perception``
+    and the contact adjustment's ``schedule`` in learning (``monotone``, Eq. 4, or ``bracket``)."""
 
     suite: str
     trials: int | None = None
@@ -68,9 +70,12 @@ class EvalSettings:
     baselines: bool = True
     perception: str = "sim"
     only: tuple[str, ...] = ()
+    schedule: Schedule = "monotone"
 
     def arguments(self) -> dict[str, Any]:
-        """The run directory's record of these settings (a rerun must match them)."""
+        """The run directory's record of these settings (a rerun must match them); the schedule
+        only when it is not Eq. 4's, so that the runs made before it was a setting resume."""
+        schedule = {} if self.schedule == "monotone" else {"schedule": self.schedule}
         return {
             "suite": self.suite,
             "trials": self.trials,
@@ -79,6 +84,7 @@ class EvalSettings:
             "baselines": self.baselines,
             "perception": self.perception,
             "only": list(self.only),
+            **schedule,
         }
 
 
@@ -132,13 +138,14 @@ class EvalSummary:
 
 @dataclass(frozen=True)
 class LearnTask:
-    """One primitive to learn: the task pair, the learning variant, the base seed and the number of
-    processes its verifier runs rollouts in."""
+    """One primitive to learn: the task pair, the learning variant, the base seed, the number of
+    processes its verifier runs rollouts in and the contact adjustment's schedule."""
 
     pair: str
     variant: Variant
     seed: int
     workers: int
+    schedule: Schedule = "monotone"
 
 
 @dataclass(frozen=True)
@@ -169,6 +176,7 @@ def learn_task(task: LearnTask) -> LearnResult:
             task.variant.ablate,
             task.workers,
             dict(task.variant.hyperparameters),
+            task.schedule,
         )
     except BinomapError as exc:  # the error's own words: the demonstration's temporary path varies
         error = exc.message if isinstance(exc, InputError) else str(exc)
@@ -183,10 +191,13 @@ class PrimitiveCache:
     ``folder/<variant>/<pair>.not-learned.json`` with the error instead, so a rerun does not learn it
     again."""
 
-    def __init__(self, folder: Path, seed: int, workers: int, echo: Echo = _stderr) -> None:
+    def __init__(
+        self, folder: Path, seed: int, workers: int, echo: Echo = _stderr, schedule: Schedule = "monotone"
+    ) -> None:
         self.folder = folder
         self.seed = seed
         self.workers = workers
+        self.schedule = schedule
         self.echo = echo
         self._loaded: dict[str, LearnedPrimitive] = {}
         self._refused: dict[str, str] = {}
@@ -223,7 +234,10 @@ class PrimitiveCache:
         if not missing:
             return
         side_by_side = len(missing) > 1 and self.workers > 1
-        tasks = [LearnTask(p, v, self.seed, 1 if side_by_side else self.workers) for v, p in missing.values()]
+        tasks = [
+            LearnTask(p, v, self.seed, 1 if side_by_side else self.workers, self.schedule)
+            for v, p in missing.values()
+        ]
         self.echo(
             f"learning {len(missing)} primitive(s) from the seed-{self.seed} demonstration, "
             f"{min(self.workers, len(missing)) if side_by_side else 1} at a time: {', '.join(missing)} ..."
@@ -330,7 +344,7 @@ def evaluate(
     suite = get_suite(settings.suite, settings.baselines, settings.only)
     store = RunStore(out, settings.arguments(), environment.describe(), ex.force)
     with make_executor(ex.executor, ex.workers, ex.address) as executor:  # bad arguments fail before learning
-        cache = PrimitiveCache(out / "primitives", settings.seed, ex.workers, echo)
+        cache = PrimitiveCache(out / "primitives", settings.seed, ex.workers, echo, settings.schedule)
         tasks: list[TrialTask] = []
         notes: dict[str, str] = {}
         samplers: dict[str, Sampler] = {}
