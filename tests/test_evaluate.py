@@ -134,7 +134,7 @@ def test_the_bracket_schedule_reaches_learning_and_the_run_record(monkeypatch):
     seen: list[str] = []
 
     def fake_learn(*args, **kwargs):
-        seen.append(args[7])
+        seen.append(kwargs["schedule"])
         raise InputError("stopped here")
 
     monkeypatch.setattr(learning, "learn_for_bench", fake_learn)

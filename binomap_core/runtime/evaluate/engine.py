@@ -176,7 +176,7 @@ def learn_task(task: LearnTask) -> LearnResult:
             task.variant.ablate,
             task.workers,
             dict(task.variant.hyperparameters),
-            task.schedule,
+            schedule=task.schedule,
         )
     except BinomapError as exc:  # the error's own words: the demonstration's temporary path varies
         error = exc.message if isinstance(exc, InputError) else str(exc)
