@@ -131,6 +131,18 @@ def test_icp_gives_the_same_motion_to_the_last_bit_and_leaves_open3d_threads_alo
     assert o3d.utility.get_max_threads() == threads
 
 
+def test_a_half_turn_symmetric_body_starts_icp_over_half_a_turn(moved_clouds):
+    """A box looks the same turned by pi: four starts over half a turn (the first four of the eight
+    over a whole turn, to the bit) find its yaw modulo pi as the eight do."""
+    (a, b), _ = moved_clouds["box"]
+    whole = planar_displacement(a, b, yaw_candidates=8)
+    half = planar_displacement(a, b, yaw_candidates=4, yaw_symmetry=2)
+    err = (half.yaw - whole.yaw + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+    assert abs(math.degrees(err)) <= 0.5, (half.yaw, whole.yaw)
+    with pytest.raises(ValueError, match="yaw_symmetry"):
+        planar_displacement(a, b, yaw_symmetry=0)
+
+
 def test_voxel_downsample_keeps_the_extent_with_fewer_points() -> None:
     from binomap_core.geometry.cloud import voxel_downsample
 

@@ -251,17 +251,29 @@ def planar_displacement(
     yaw_candidates: int = 8,
     max_distance_m: float = 0.01,
     voxel_m: float = 0.003,
+    yaw_symmetry: int = 1,
 ) -> PlanarDisplacement:
     """dx, dy [m] and yaw [rad] that move ``source`` onto ``target`` (both (N,3), same object), by ICP.
 
-    ICP (open3d; point-to-point, then point-to-plane to finish) starts from the centroid offset at ``yaw_candidates`` evenly spaced
-    yaws and keeps the best fit (most matched points, then lowest RMS; exact ties go to the smallest
-    rotation). Each result is projected onto a planar motion. A box or basket's yaw is defined only
-    modulo pi, a body of revolution's not at all. It runs on one thread (:func:`_one_thread`), so
-    that the same clouds give the same motion to the last bit.
+    ICP (open3d; point-to-point, then point-to-plane to finish) starts from the centroid offset at
+    ``yaw_candidates`` evenly spaced yaws over 2 pi / ``yaw_symmetry`` [-] and keeps the best fit
+    (most matched points, then lowest RMS; exact ties go to the smallest rotation). Each result is
+    projected onto a planar motion. A box or basket's yaw is defined only modulo pi
+    (``yaw_symmetry`` 2): a start turned by pi from another one starts the same body's fit again,
+    so its starts span half a turn, and the yaw found may be the one turned by pi. A body of
+    revolution's yaw is not defined at all. It runs on one thread (:func:`_one_thread`), so that
+    the same clouds give the same motion to the last bit.
+
+    Raises:
+        ValueError: ``yaw_candidates`` or ``yaw_symmetry`` below 1.
+        PerceptionError: no start's fit matches a fifth of the points, or a cloud is empty.
     """
+    if yaw_symmetry < 1:
+        raise ValueError("yaw_symmetry must be at least 1")
     with _one_thread():
-        return _register(source, target, yaw_candidates, max_distance_m, voxel_m)
+        return _register(
+            source, target, yaw_candidates, max_distance_m, voxel_m, 2.0 * math.pi / yaw_symmetry
+        )
 
 
 @contextmanager
@@ -280,7 +292,12 @@ def _one_thread() -> Iterator[None]:
 
 
 def _register(
-    source: np.ndarray, target: np.ndarray, yaw_candidates: int, max_distance_m: float, voxel_m: float
+    source: np.ndarray,
+    target: np.ndarray,
+    yaw_candidates: int,
+    max_distance_m: float,
+    voxel_m: float,
+    yaw_span_rad: float,
 ) -> PlanarDisplacement:
     import open3d as o3d
 
@@ -303,7 +320,7 @@ def _register(
     crit = o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=60)
     results = []
     for k in range(yaw_candidates):
-        yaw0 = 2.0 * math.pi * k / yaw_candidates
+        yaw0 = yaw_span_rad * k / yaw_candidates
         init = np.eye(4)
         init[:2, :2] = [[math.cos(yaw0), -math.sin(yaw0)], [math.sin(yaw0), math.cos(yaw0)]]
         init[:3, 3] = c_tgt

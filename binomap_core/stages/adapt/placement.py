@@ -172,8 +172,9 @@ def estimate_placement(
     found = planar_displacement(
         source,
         new,
-        yaw_candidates=settings.icp_yaw_candidates if with_yaw else 1,
+        yaw_candidates=max(1, settings.icp_yaw_candidates // yaw_symmetry) if with_yaw else 1,
         max_distance_m=settings.icp_max_distance_m,
+        yaw_symmetry=yaw_symmetry,
     )
     yaw = found.yaw if with_yaw else 0.0
     if not prescale:

@@ -25,7 +25,9 @@ class AdaptSettings:
 
     Fields:
         slice_thickness_m: thickness of the Eq. 5 slice [m].
-        icp_yaw_candidates: initial yaws tried by ICP [-].
+        icp_yaw_candidates: initial yaws tried by ICP over a whole turn; an object that looks the
+            same turned by 2 pi / k (its category's ``yaw_symmetry`` k) tries 1 / k of them, over
+            that period [-].
         icp_max_distance_m: ICP correspondence distance [m].
         min_gap_m: smallest inter-arm distance along the inter-arm direction a size rule may leave
             at any waypoint (it never closes a gap below this) [m].
