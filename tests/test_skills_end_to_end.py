@@ -14,7 +14,7 @@ import pytest
 from binomap_core.io import save_model
 from binomap_core.models import BimanualPrimitive
 from binomap_core.runtime.benchmark.episode import run_episode, trial_scene
-from binomap_core.runtime.benchmark.learning import learn_for_bench
+from binomap_core.runtime.benchmark.learning import learn_for_bench, synth_command
 from binomap_core.runtime.benchmark.plan import bench_sizes, plan_trials
 from binomap_core.runtime.execution import RolloutRunner
 from binomap_core.runtime.execution.results import TrialResult
@@ -84,6 +84,9 @@ def test_a_learned_primitive_succeeds_on_its_pair(name: str, runner: RolloutRunn
     pair = get_task_pair(name)
     primitive = learn_for_bench(pair.skill, pair.category, "dual_panda", 0)
     assert any(step.success for step in primitive.provenance.contact_adjustment), "stage 2 verified nothing"
+    assert primitive.provenance.demo == synth_command(
+        pair.skill, pair.category, 0, "dual_panda"
+    )  # not the deleted temp folder
     shared = LEARNED / f"{name}.json"  # what a task's first run would learn: the same call, seed 0
     if not shared.exists():
         shared.parent.mkdir(parents=True, exist_ok=True)

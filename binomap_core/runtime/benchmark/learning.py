@@ -53,6 +53,17 @@ class UnverifiedContact(ContactVerifier):
         return Verdict(True, "ablation: not verified")
 
 
+def synth_command(skill: str, category: str, seed: int, robot: str) -> str:
+    """The command that synthesises the demonstration :func:`learn_for_bench` learns from."""
+    return f"binomap demo synth {skill} --object {category} --seed {seed} --robot {robot}"
+
+
+def _named_demo(primitive: BimanualPrimitive, demo: str) -> BimanualPrimitive:
+    """``primitive`` with ``demo`` as its provenance's demonstration: the temporary folder it was
+    learned from is gone, and its random name would change the primitive's hash on every learn."""
+    return primitive.model_copy(update={"provenance": primitive.provenance.model_copy(update={"demo": demo})})
+
+
 def learn_for_bench(
     skill: str,
     category: str,
@@ -114,7 +125,8 @@ def learn_for_bench(
             demo = Path(tmp) / "demo"
             synthesize(pair.name, demo, seed=seed, robot=robot)
             result = learn(demo, verifier, robot=robot, settings=settings)
-            return result.smoothed if ablate == "adjust_contact" else result.primitive
+            learned = result.smoothed if ablate == "adjust_contact" else result.primitive
+            return _named_demo(learned, synth_command(skill, category, seed, robot))
     finally:
         if isinstance(verifier, SimVerifier):
             verifier.close()
