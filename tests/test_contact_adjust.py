@@ -283,6 +283,64 @@ def test_the_bracket_schedule_widens_after_an_over_compression_and_then_bisects(
     assert result.primitive.provenance.stage_settings["contact"]["schedule"] == "bracket"
 
 
+class LyingVerifier(ContactVerifier):
+    """A lying bottle: it stands up inside a window of gaps; any other gap leaves it lying (missed
+    or shoved along its axis, the verdict cannot tell), and below ``crush`` it over-compresses."""
+
+    name = "lying"
+
+    def __init__(self, low: float, high: float, crush: float = 0.0) -> None:
+        self.low, self.high, self.crush = low, high, crush
+
+    def verify(self, candidate: BimanualPrimitive, context: VerificationContext) -> Verdict:
+        gap = float(np.linalg.norm(candidate.right.positions[0]) - RADIUS)
+        if gap < self.crush:
+            return Verdict.failed(Outcome.OVER_COMPRESSION, "over-compression (300 N)")
+        if not self.low <= gap <= self.high:
+            return Verdict.failed(Outcome.NOT_UPRIGHT, "not upright (90 deg)", Evidence(angle_deg=90.0))
+        return Verdict(True, "success")
+
+
+def test_a_two_sided_bracket_finds_a_gap_wider_than_d1_where_failures_do_not_say_which_way() -> None:
+    window = (0.0075, 0.0088)
+    one_sided = adjust_contact(
+        _primitive(),
+        LyingVerifier(*window),
+        task_pair="p",
+        robot="fake",
+        settings=ContactSettings(schedule="bracket"),
+    )
+    assert not one_sided.success and max(s.distance_m for s in one_sided.steps) == pytest.approx(0.005)
+    settings = ContactSettings(schedule="bracket", two_sided=True)
+    result = adjust_contact(
+        _primitive(), LyingVerifier(*window), task_pair="p", robot="fake", settings=settings
+    )
+    assert result.success
+    g = 0.85
+    expected = [0.005, 0.005 * g, 0.005 / g, 0.005 * g**2, 0.005 / g**2, 0.005 * g**3, 0.005 / g**3]
+    assert [s.distance_m for s in result.steps] == pytest.approx(expected)  # 8.1 mm stands it up
+    # The monotone schedule ignores it: Eq. 4 as written.
+    monotone = adjust_contact(
+        _primitive(),
+        LyingVerifier(*window),
+        task_pair="p",
+        robot="fake",
+        settings=ContactSettings(two_sided=True),
+    )
+    assert [s.distance_m for s in monotone.steps] == pytest.approx([0.005 * g**k for k in range(10)])
+
+
+def test_a_two_sided_bracket_tries_no_gap_at_or_below_one_that_over_compressed() -> None:
+    settings = ContactSettings(schedule="bracket", two_sided=True, max_iterations=6)
+    result = adjust_contact(
+        _primitive(), LyingVerifier(0.02, 0.03, crush=0.0045), task_pair="p", robot="fake", settings=settings
+    )
+    d = [s.distance_m for s in result.steps]
+    assert "over-compression" in result.steps[1].reason  # 4.25 mm
+    assert all(x > d[1] for x in d[2:]), d  # 3.6 and 3.1 mm are skipped
+    assert d[2:] == pytest.approx([0.005 / 0.85, 0.005 / 0.85**2, 0.005 / 0.85**3, 0.005 / 0.85**4])
+
+
 def test_until_a_candidate_over_compresses_the_bracket_is_eq4_to_the_bit() -> None:
     runs = [
         adjust_contact(

@@ -81,6 +81,7 @@ class Hyperparameters(BaseModel):
     press_m: float = _CONTACT.press_m
     table_clearance_m: float = _CONTACT.table_clearance_m
     max_table_lift_m: float = _CONTACT.max_table_lift_m
+    two_sided: bool = _CONTACT.two_sided
     # stage 3 (AdaptSettings)
     slice_thickness_m: float = _ADAPT.slice_thickness_m
     icp_yaw_candidates: int = _ADAPT.icp_yaw_candidates

@@ -9,8 +9,11 @@ narrows it as the paper does (d * gamma, or halfway to the widest gap that over-
 candidate whose arms were translated towards the object (pushing; a single arm's approach) and that
 moved it past its target was too close as well: a gap wider by some distance shortens the object's travel by as
 much, so the next gap is wider by the measured overshoot (or the bisection, when that reaches a gap
-that fell short). Until a candidate is too close the two schedules try the same distances. A rule
-turns d_k into a candidate:
+that fell short). Until a candidate is too close the two schedules try the same distances. Where
+a failure does not say which way to go (``two_sided``: a lying bottle left lying may have been
+missed by a hand too far or shoved along its axis by one too close), the bracket tries gaps
+alternately narrower and wider than d_1 instead (d_1 gamma, d_1 / gamma, d_1 gamma^2, ...), never
+narrower than a gap that over-compressed. A rule turns d_k into a candidate:
 
 - ``primary_support`` (Eq. 4): the primary arm's initial contact moves along the line to d_k;
   s_k = |p'_P - p_S| / |p_P - p_S| scales the whole primary trajectory relative to the support arm.
@@ -101,6 +104,10 @@ class ContactSettings:
         table_clearance_m: clearance above the table beyond a refused candidate's arm-table
             penetration by which both arms are lifted [m].
         max_table_lift_m: largest total lift; a candidate refused beyond it is left refused [m].
+        two_sided: under the ``bracket`` schedule, a failure other than an over-compression does
+            not mean the gap was too wide: the next gaps alternate about d_1
+            (:meth:`two_sided_distance`), skipping those at or below a gap that over-compressed.
+            The monotone schedule ignores it.
     """
 
     d1_m: float = 0.005
@@ -115,6 +122,7 @@ class ContactSettings:
     schedule: Schedule = "monotone"
     table_clearance_m: float = 0.003
     max_table_lift_m: float = 0.02
+    two_sided: bool = False
 
     def __post_init__(self) -> None:
         if self.d1_m <= 0.0 or not 0.0 < self.gamma < 1.0 or self.max_iterations < 1:
@@ -133,6 +141,12 @@ class ContactSettings:
     def distance(self, k: int) -> float:
         """d_k = d_1 * gamma^(k-1) [m]."""
         return self.d1_m * self.gamma ** (k - 1)
+
+    def two_sided_distance(self, j: int) -> float:
+        """The j-th gap (j >= 1) of the two-sided search [m]: d_1, then d_1 gamma^m (j = 2m) and
+        d_1 / gamma^m (j = 2m + 1)."""
+        m = j // 2
+        return self.d1_m * self.gamma**m if j % 2 == 0 else self.d1_m / self.gamma**m
 
     def next_distance(
         self, k: int, too_close: float | None, too_far: float | None, widen_m: float | None = None
@@ -430,6 +444,8 @@ def adjust_contact(
     too_far: float | None = None
     lift = 0.0
     kept: tuple[BimanualPrimitive, int, float] | None = None  # candidate, its step, its table lift [m]
+    two_sided = s.schedule == "bracket" and s.two_sided
+    tried = 1  # the two-sided search's index of d_k
     for k in range(1, s.max_iterations + 1):
         made = make_candidate(lifted(primitive, lift), points, d_k - s.press_m, rule, s)
         verdict = verifier.verify(made.primitive, VerificationContext(task_pair, robot, k, d_k, seed))
@@ -458,7 +474,13 @@ def adjust_contact(
             too_close = d_k if too_close is None else max(too_close, d_k)
         else:
             too_far = d_k if too_far is None else min(too_far, d_k)
-        d_k = s.next_distance(k, too_close, too_far, past)
+        if two_sided:
+            tried += 1
+            while too_close is not None and s.two_sided_distance(tried) <= too_close:
+                tried += 1
+            d_k = s.two_sided_distance(tried)
+        else:
+            d_k = s.next_distance(k, too_close, too_far, past)
     if not success and kept is not None:
         candidate, index, lift = kept
         step = steps[index]

@@ -39,6 +39,14 @@ surface (target gap d_k - 5 mm, from 0 to -3.8 mm over k = 1..10) [m].
 
 The primary lifts the cap end round the base by friction, which needs a normal force from the start:
 at Eq. 4's positive gaps no candidate presses."""
+BOTTLE_TWO_SIDED = True
+"""The bracket schedule searches the bottle's gap on both sides of d_1 (``two_sided``).
+
+A bottle left lying says nothing of the way to go: the primary's finger may have missed the cap end
+or shoved the bottle along its axis. On a demonstration whose every candidate left it lying (seed
+9711, d 5 to 1.2 mm), the last candidate's primary moved out from the pivot by 8 mm stood it up,
+by 5 mm lifted it only part way and by 12 mm missed it again: that one needed a wider gap, where
+the bracket only narrows."""
 
 
 def task_pairs() -> list[TaskPair]:
@@ -82,6 +90,6 @@ def task_pairs() -> list[TaskPair]:
             UprightGoal(),
             NARROW_YAWED,
             "help a lying bottle up onto its base",
-            hyperparameters={"press_m": BOTTLE_PRESS_M},
+            hyperparameters={"press_m": BOTTLE_PRESS_M, "two_sided": BOTTLE_TWO_SIDED},
         ),
     ]
