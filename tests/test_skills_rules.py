@@ -98,7 +98,7 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
             "squeeze_m": 0.012,
         },
         "pivoting-bowl": {"n_anchors": 8, "size_rule": "symmetric", "squeeze_m": 0.004, "level_grip": True},
-        "pivoting-bottle": {"press_m": 0.005},
+        "pivoting-bottle": {"press_m": 0.005, "two_sided": True},
         "poking-mug": {"arc_scale": False},
     }
     assert skill_settings("wrapping", "basket").n_anchors == 22
@@ -109,6 +109,10 @@ def test_task_pairs_override_only_the_hyperparameters_they_declare() -> None:
     skill = plugins.get("skill", "pivoting")
     assert skill.contact_settings(declared["pivoting-bottle"]).press_m == 0.005
     assert skill.contact_settings().press_m == 0.0
+    assert (
+        skill.contact_settings(declared["pivoting-bottle"]).two_sided
+        and not skill.contact_settings().two_sided
+    )
     assert skill.adapt_settings(declared["pivoting-bowl"]).squeeze_m == 0.004
     assert skill.adapt_settings().squeeze_m == 0.0
 
