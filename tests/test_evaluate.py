@@ -16,7 +16,7 @@ from binomap_core.runtime.evaluate.plan import Protocol, derived_seeds, plan_row
 from binomap_core.runtime.evaluate.store import RunStore
 from binomap_core.runtime.evaluate.suites import HELD_OUT_SIZES, SUITES, Method, get_suite
 from binomap_core.runtime.evaluate.tables import markdown_text, tally
-from binomap_core.runtime.evaluate.trial import not_learned
+from binomap_core.runtime.evaluate.trial import not_learned, prepare_worker
 from binomap_core.scenes.region import TrialPlacement
 
 ARGS = {"suite": "table-a", "trials": 2}
@@ -142,6 +142,24 @@ def test_the_bracket_schedule_reaches_learning_and_the_run_record(monkeypatch):
         LearnTask("pushing-heavy_basket", get_suite("table-d").rows[0].variant, 9702, 1, "bracket")
     )
     assert seen == ["bracket"] and result.primitive is None and result.error == "stopped here"
+
+
+def test_a_worker_is_set_up_once_before_its_first_trial_clock_starts():
+    import sys
+
+    from binomap_core.runtime.benchmark.series import runner_for
+    from binomap_core.tasks.model import get_task_pair
+    from binomap_planners.collision import collision_world
+
+    prepare_worker("dual_panda", "pivoting-box")
+    runner = runner_for("dual_panda")
+    backend = runner.backend(get_task_pair("pivoting-box").physics)
+    world = collision_world(runner.adapter)
+    assert "open3d" in sys.modules
+    prepare_worker("dual_panda", "pivoting-box")  # the second call builds nothing
+    assert runner_for("dual_panda") is runner
+    assert runner.backend(get_task_pair("pivoting-box").physics) is backend
+    assert collision_world(runner.adapter) is world
 
 
 def test_cli_refuses_bad_arguments(tmp_path: Path, capsys):

@@ -123,6 +123,46 @@ def test_a_via_configuration_whose_line_leaves_the_box_comes_last(runner: Rollou
     assert not nowhere.inside  # every line leaves: the best of them all the same
 
 
+def test_the_via_search_follows_the_least_swing_first_and_stops_at_a_roomy_one(
+    runner: RolloutRunner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from binomap_core.errors import UnreachablePose
+    from binomap_planners import approach
+
+    arm, s = runner.ik.arms["right"], approach.ApproachSettings()
+    home = runner.adapter.embodiment.arms["right"].home
+    target = arm.fk(home)
+    target[:3, 3] += [0.05, -0.05, -0.05]
+    path = np.repeat(target[None], 6, axis=0)
+    path[:, 2, 3] -= np.linspace(0.0, 0.05, 6)  # a 5 cm descent
+    rng = np.random.default_rng(s.seed)
+    seeds = [home] + [rng.uniform(arm.spec.lower, arm.spec.upper) for _ in range(s.branch_candidates)]
+    tried: list[np.ndarray] = []
+    follows: list[int] = []
+    solve = arm.solve_path
+
+    def counted(targets: np.ndarray, seed_q: np.ndarray | None = None) -> object:
+        if len(targets) > 1:
+            follows.append(len(targets))
+        return solve(targets, seed_q)
+
+    monkeypatch.setattr(arm, "solve_path", counted)
+    followed, _ = approach._followed(arm, home, path, seeds, tried, s, None, None)
+    monkeypatch.undo()
+    assert len(tried) > 1 and len(follows) < len(tried)  # not every solution was followed
+    chosen = approach._least_swing(followed, s)
+    assert chosen.margin_rad >= s.limit_margin_rad
+    for q in tried:  # every solution that swings less fails to follow the path, or has no room
+        if float(np.max(np.abs(q - home))) >= chosen.swing_rad:
+            continue
+        entry = np.stack([arm.fk(p) for p in approach._line_configurations(home, q, s)])
+        try:
+            qs = arm.solve_path(np.concatenate([entry, path[1:]]), seed_q=home).q
+        except UnreachablePose:
+            continue
+        assert np.min(np.minimum(qs - arm.spec.lower, arm.spec.upper - qs)) < s.limit_margin_rad
+
+
 def test_an_unreachable_motion_is_a_failed_trial_not_an_exception(runner: RolloutRunner) -> None:
     pair = get_task_pair("wrapping-ball")
     size = get_category("ball").base

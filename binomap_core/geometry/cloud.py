@@ -276,6 +276,12 @@ def planar_displacement(
         )
 
 
+def load_open3d() -> None:
+    """Import open3d now: about 0.7 s, once per process, that the first fit would otherwise pay (a
+    worker calls this before its first trial's clock starts)."""
+    import open3d  # noqa: F401
+
+
 @contextmanager
 def _one_thread() -> Iterator[None]:
     """open3d limited to one thread for the block: its ICP sums the point pairs' terms in parallel, in

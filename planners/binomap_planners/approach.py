@@ -317,7 +317,14 @@ def _followed(
     error: UnreachablePose | None,
 ) -> tuple[list[ViaCandidate], UnreachablePose | None]:
     """The IK solutions at ``path[0]`` from ``seeds`` (other than those in ``tried``, which they are
-    added to) that follow the joint line from ``start_q`` and the path, and the first error met."""
+    added to) that follow the joint line from ``start_q`` and the path, in seed order, and the first
+    error met (in seed order too).
+
+    Following the whole path is most of a plan's IK, so the solutions are followed in order of
+    their swing, and the first that follows, stays inside and keeps ``limit_margin_rad`` ends the
+    search: it is the one :func:`_least_swing` would choose among them all. When none does, every
+    solution has been followed, and the result is that of following them all.
+    """
     candidates: list[np.ndarray] = []
     for seed in seeds:
         try:
@@ -328,18 +335,24 @@ def _followed(
         if not any(np.allclose(q, c, atol=1e-2) for c in [*tried, *candidates]):
             candidates.append(q)
     tried.extend(candidates)
-    followed: list[ViaCandidate] = []
-    for q in candidates:
-        entry = np.stack([arm.fk(p) for p in _line_configurations(start_q, q, s)])
+    swings = [float(np.max(np.abs(q - start_q))) for q in candidates]
+    followed: dict[int, ViaCandidate] = {}
+    errors: dict[int, UnreachablePose] = {}
+    for i in sorted(range(len(candidates)), key=lambda i: swings[i]):
+        entry = np.stack([arm.fk(p) for p in _line_configurations(start_q, candidates[i], s)])
         try:
             qs = arm.solve_path(np.concatenate([entry, path[1:]]), seed_q=start_q).q
         except UnreachablePose as exc:
-            error = error or exc
+            errors[i] = exc
             continue
         margin = float(np.min(np.minimum(qs - arm.spec.lower, arm.spec.upper - qs)))
         within = inside is None or inside(entry)
-        followed.append(ViaCandidate(q, margin, float(np.max(np.abs(q - start_q))), within))
-    return followed, error
+        followed[i] = ViaCandidate(candidates[i], margin, swings[i], within)
+        if within and margin >= s.limit_margin_rad:
+            break
+    if error is None and errors:
+        error = errors[min(errors)]
+    return [followed[i] for i in sorted(followed)], error
 
 
 def _joint_line(

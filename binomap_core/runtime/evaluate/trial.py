@@ -8,6 +8,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from binomap_core.geometry.cloud import load_open3d
 from binomap_core.models import BimanualPrimitive
 from binomap_core.models.outcome import Evidence, Outcome
 from binomap_core.runtime.benchmark.episode import run_episode, scene_trial, trial_scene
@@ -20,6 +21,7 @@ from binomap_core.skill.adapt import Level
 from binomap_core.stages.embodiment import fit_to_fingers
 from binomap_core.tasks.model import get_task_pair
 from binomap_core.verifiers import Verdict
+from binomap_planners.collision import collision_world
 from binomap_planners.leads import with_lead
 
 
@@ -103,8 +105,21 @@ def not_learned(row: Row, trial: EvalTrial, message: str) -> TrialOutcome:
     return TrialOutcome(trial_key(row, trial.index), record, 0.0)
 
 
+def prepare_worker(robot: str, pair: str) -> None:
+    """Set this process up for trials of ``pair`` on ``robot``: its runner (placo and the collision
+    model), the PyBullet backend of the pair's physics and open3d, each built or loaded once per
+    process (about 1.5 s together on the first call, nothing after). :func:`run_trial_task` calls it
+    before its clock starts, so a trial's wall time is that trial's own work wherever it runs."""
+    runner = runner_for(robot)
+    runner.backend(get_task_pair(pair).physics)
+    collision_world(runner.adapter)
+    load_open3d()
+
+
 def run_trial_task(task: TrialTask) -> TrialOutcome:
-    """Run one trial (a top-level function, so that process pools and Ray can ship it)."""
+    """Run one trial (a top-level function, so that process pools and Ray can ship it). Its wall
+    time starts after :func:`prepare_worker`."""
+    prepare_worker(task.row.robot, task.row.pair)
     tic = time.perf_counter()
     if task.row.method is Method.BINOMAP:
         pair = get_task_pair(task.row.pair)
