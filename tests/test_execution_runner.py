@@ -163,6 +163,35 @@ def test_the_via_search_follows_the_least_swing_first_and_stops_at_a_roomy_one(
         assert np.min(np.minimum(qs - arm.spec.lower, arm.spec.upper - qs)) < s.limit_margin_rad
 
 
+def test_a_motion_refused_for_the_inter_arm_gap_is_planned_on_another_branch(
+    runner: RolloutRunner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The ball's wrap (no primary arm) with its first plan refused: the left arm enters on another
+    branch, the right keeps its own; with no branches allowed the refusal stands."""
+    motion = get_nominal_motion("wrapping-ball").build(
+        get_category("ball").base, TrialPlacement(0.0, 0.0, 0.0)
+    )
+    start = {a: runner.adapter.embodiment.arms[a].home for a in ("left", "right")}
+    first = runner._entry(start, motion, None)
+    plan = runner._plan_entry
+    seen = []
+
+    def refuse_the_first_branch(entry, seed_from_start):  # type: ignore[no-untyped-def]
+        seen.append(entry)
+        if all(np.allclose(entry.goal[a], first.goal[a]) for a in ("left", "right")):
+            raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.004, 0.005, "distance [m]")
+        return plan(entry, seed_from_start)
+
+    monkeypatch.setattr(runner, "_plan_entry", refuse_the_first_branch)
+    planned = runner.plan_skill(start, motion)
+    assert len(seen) == 2 and planned.primitive_from > 0
+    assert not np.allclose(seen[-1].goal["left"], first.goal["left"], atol=1e-2)
+    assert np.array_equal(seen[-1].goal["right"], first.goal["right"])
+    monkeypatch.setattr(runner, "settings", RunnerSettings(gap_branches=0))
+    with pytest.raises(UnsafeTrajectory, match="inter_arm_gap"):
+        runner.plan_skill(start, motion)
+
+
 def test_an_unreachable_motion_is_a_failed_trial_not_an_exception(runner: RolloutRunner) -> None:
     pair = get_task_pair("wrapping-ball")
     size = get_category("ball").base
@@ -310,6 +339,7 @@ def test_a_support_hand_within_the_inter_arm_gap_is_turned_away_and_the_primary_
         return planned
 
     monkeypatch.setattr(runner, "_plan_motion", within_gap_below_6_deg)
+    monkeypatch.setattr(runner, "settings", RunnerSettings(gap_branches=0))  # the turns alone
     assert runner.plan_skill({}, base) is planned
     assert tried == [0.0, 3.0, 6.0]
 

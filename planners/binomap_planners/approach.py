@@ -10,7 +10,7 @@ axis, then rise.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -131,16 +131,19 @@ def plan_entry(
     primitive: BimanualPrimitive,
     settings: ApproachSettings | None = None,
     keep_in: Mapping[Arm, WorkspaceBox] | None = None,
+    avoid: Mapping[Arm, Sequence[np.ndarray]] | None = None,
 ) -> Entry:
     """The descent, the primitive and the retreat in the world, and each arm's via configuration.
 
     ``keep_in`` (arm -> task-frame box [m], e.g. the safety layer's) steers the choice of via
     configuration towards one whose joint-space line keeps the TCP inside the arm's box; when every
     line leaves it, the best of them is taken all the same (and the safety layer will refuse it).
+    ``avoid`` (arm -> via configurations (n,) [rad]) rules those out, and any IK solution within
+    0.01 rad of them: the arm enters on another branch (for a plan whose branch was refused).
 
     Raises:
         UnreachablePose: no IK branch reaches the via pose above the pre-contact pose and follows the
-            motion from there.
+            motion from there (none other than those avoided).
     """
     s = settings or ApproachSettings()
     frame = adapter.embodiment.task_frame
@@ -167,7 +170,8 @@ def plan_entry(
         whole = np.concatenate([m_descent[a], prim[a][1:], m_tail[a][1:]])
         box = keep_in.get(a) if keep_in is not None else None
         inside = None if box is None else _inside_check(box, T_task_world, s.box_margin_m)
-        flip, goal[a] = _best_entry(ik.arms[a], start_q[a], whole, s, inside)
+        avoided = list(avoid.get(a, ())) if avoid is not None else []
+        flip, goal[a] = _best_entry(ik.arms[a], start_q[a], whole, s, inside, avoided)
         m_descent[a] = m_descent[a] @ flip
         prim[a] = prim[a] @ flip
         m_tail[a] = m_tail[a] @ flip
@@ -233,12 +237,18 @@ class ViaCandidate:
 
 
 def _best_entry(
-    arm: ArmIK, start_q: np.ndarray, path: np.ndarray, s: ApproachSettings, inside: InsideCheck | None
+    arm: ArmIK,
+    start_q: np.ndarray,
+    path: np.ndarray,
+    s: ApproachSettings,
+    inside: InsideCheck | None,
+    avoid: Sequence[np.ndarray] = (),
 ) -> tuple[np.ndarray, np.ndarray]:
     """The TCP flip (identity, or a half turn about the approach axis when the arm's jaws are
     symmetric; 4x4, applied on the right of every pose) and the via configuration (n,) [rad] along
-    ``path`` (K,4,4) [m]: of the two flips' :func:`via_configuration`, one whose line stays inside
-    the box before one that leaves it, then the one with the larger joint-limit margin.
+    ``path`` (K,4,4) [m]: of the two flips' :func:`via_configuration` (none near one in ``avoid``),
+    one whose line stays inside the box before one that leaves it, then the one with the larger
+    joint-limit margin.
 
     Raises:
         UnreachablePose: neither flip can follow the path.
@@ -248,7 +258,7 @@ def _best_entry(
     error: UnreachablePose | None = None
     for flip in flips:
         try:
-            via = via_configuration(arm, start_q, path @ flip, s, inside)
+            via = via_configuration(arm, start_q, path @ flip, s, inside, avoid)
         except UnreachablePose as exc:
             error = error or exc
             continue
@@ -273,6 +283,7 @@ def via_configuration(
     path: np.ndarray,
     s: ApproachSettings,
     inside: InsideCheck | None = None,
+    avoid: Sequence[np.ndarray] = (),
 ) -> ViaCandidate:
     """The configuration at the first of the world TCP poses ``path`` (K,4,4) [m] from which the IK
     follows the joint-space line from ``start_q`` (n,) [rad] and then the whole path, among IK
@@ -282,7 +293,8 @@ def via_configuration(
     When none of them follows the path, ``fallback_candidates`` further random seeds are tried (a
     path near the arm's limits is followed from only a few branches). With ``inside``, candidates
     whose joint-space line keeps the TCP inside the arm's box come first (the further seeds are
-    tried when only others follow the path).
+    tried when only others follow the path). Solutions within 0.01 rad of one in ``avoid`` are no
+    candidates.
 
     Raises:
         UnreachablePose: no candidate follows the path (the error of the first that failed).
@@ -290,7 +302,7 @@ def via_configuration(
     rng = np.random.default_rng(s.seed)
     spec = arm.spec
     error: UnreachablePose | None = None
-    tried: list[np.ndarray] = []
+    tried: list[np.ndarray] = list(avoid)
     leaving: list[ViaCandidate] = []
     for first, count in ((True, s.branch_candidates), (False, s.fallback_candidates)):
         seeds = [start_q] if first else []

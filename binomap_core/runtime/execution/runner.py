@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -70,6 +71,11 @@ class RunnerSettings:
             such a motion is refused). A support hand learned leaning a few degrees towards the
             primary brings the wrists within the gap on a narrow object; turned away, it keeps its
             contact point and clears the gap.
+        gap_branches: when no turn clears the gap either, each arm in turn (the support first)
+            enters on up to this many other IK branches (via configurations), the other arm on its
+            own, until a plan keeps the gap [-] (0: none). The Panda's seven joints reach the same
+            hand poses with the elbow elsewhere, and the forearm of one arm may pass the other's
+            hand closer on one branch than on another.
         set_down: the guarded set-down at the end of a skill's motion (:mod:`.set_down`).
         allow_sleeping: let Bullet deactivate the trial's objects once they have been still for
             its sleep timeout (2 s); any contact with a moving body (a finger) wakes them. A
@@ -85,6 +91,7 @@ class RunnerSettings:
     check_collisions: bool = True
     approach: ApproachSettings = field(default_factory=ApproachSettings)
     gap_tilts_deg: tuple[float, ...] = (3.0, 6.0, 9.0)
+    gap_branches: int = 3
     set_down: SetDownSettings = field(default_factory=SetDownSettings)
     allow_sleeping: bool = False
 
@@ -93,6 +100,8 @@ class RunnerSettings:
             raise ConfigError("settling times must be positive and the final one at least the rest duration")
         if any(not 0.0 < a <= 15.0 for a in self.gap_tilts_deg):
             raise ConfigError("gap_tilts_deg must each be in (0, 15] deg")
+        if self.gap_branches < 0:
+            raise ConfigError("gap_branches must be non-negative")
 
 
 @dataclass(frozen=True)
@@ -318,7 +327,9 @@ class RolloutRunner:
         them too close, they move one at a time instead (with the same via configurations: the IK
         search for them runs once). When the arms still come within the inter-arm gap and the motion
         has a primary arm, the other (support) hand is turned about its contact point away from the
-        primary by each of :attr:`RunnerSettings.gap_tilts_deg` in turn (:func:`tilt_away`).
+        primary by each of :attr:`RunnerSettings.gap_tilts_deg` in turn (:func:`tilt_away`). When
+        none clears the gap, or the motion has no primary, each arm in turn enters on other IK
+        branches (:attr:`RunnerSettings.gap_branches`, :meth:`_other_branches`).
 
         With ``seed_from_start`` the IK of the first waypoint is seeded from ``start_q``, so that
         the trajectory starts exactly there (a task's later motions, which start where the last one
@@ -328,28 +339,79 @@ class RolloutRunner:
 
         Raises:
             UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory` (when
-                no turn helps, the untouched motion's refusal).
+                no turn and no branch helps, the untouched motion's refusal).
         """
         try:
             return self._plan_motion(start_q, motion, safety, seed_from_start)
         except UnsafeTrajectory as exc:
-            if exc.check != "inter_arm_gap" or motion.primary_arm is None:
+            if exc.check != "inter_arm_gap":
                 raise
             refused = exc
+        arms: tuple[Arm, Arm] = ("left", "right")
+        if motion.primary_arm is not None:
+            tilted = self._tilted_away(start_q, motion, safety, seed_from_start)
+            if tilted is not None:
+                return tilted
+            arms = (other_arm(motion.primary_arm), motion.primary_arm)
+        branched = self._other_branches(start_q, motion, safety, seed_from_start, arms)
+        if branched is None:
+            raise refused
+        return branched
+
+    def _tilted_away(
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        safety: SafetySettings | None,
+        seed_from_start: bool,
+    ) -> SkillPlan | None:
+        """The first plan of ``motion`` that keeps the inter-arm gap with its support hand turned
+        away from the primary by one of :attr:`RunnerSettings.gap_tilts_deg` (:func:`tilt_away`),
+        in order; None when none does."""
+        assert motion.primary_arm is not None
         support = other_arm(motion.primary_arm)
         for angle_deg in self.settings.gap_tilts_deg:
             try:
                 turned = tilt_away(motion, support, math.radians(angle_deg))
             except ValueError:
                 break
-            try:
-                return self._plan_motion(start_q, turned, safety, seed_from_start)
-            except UnsafeTrajectory as exc:
-                if exc.check != "inter_arm_gap":
-                    break
-            except (UnreachablePose, TimingError):
+            planned = _unless_gap(partial(self._plan_motion, start_q, turned, safety, seed_from_start))
+            if not isinstance(planned, bool):
+                return planned
+            if not planned:
                 break
-        raise refused
+        return None
+
+    def _other_branches(
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        safety: SafetySettings | None,
+        seed_from_start: bool,
+        arms: tuple[Arm, Arm],
+    ) -> SkillPlan | None:
+        """The first plan of ``motion`` that keeps the inter-arm gap with one of ``arms`` (in
+        order) entering on another IK branch: its refused via configurations are avoided one after
+        the other, up to :attr:`RunnerSettings.gap_branches` of them, while the other arm keeps its
+        own. None when every one is refused, or no other branch follows the motion."""
+        if self.settings.gap_branches == 0:
+            return None
+        refused = self._entry(start_q, motion, safety)
+        for arm in arms:
+            avoid: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
+            entry = refused
+            for _ in range(self.settings.gap_branches):
+                avoid[arm].append(entry.goal[arm])
+                try:
+                    entry = self._entry(start_q, motion, safety, avoid)
+                except UnreachablePose:
+                    break
+                planned = _unless_gap(partial(self._plan_entry, entry, seed_from_start))
+                if not isinstance(planned, bool):
+                    return planned
+                if not planned:
+                    break
+        return None
 
     def _plan_motion(
         self,
@@ -358,9 +420,24 @@ class RolloutRunner:
         safety: SafetySettings | None,
         seed_from_start: bool,
     ) -> SkillPlan:
-        approach = self.settings.approach
+        return self._plan_entry(self._entry(start_q, motion, safety), seed_from_start)
+
+    def _entry(
+        self,
+        start_q: dict[Arm, np.ndarray],
+        motion: BimanualPrimitive,
+        safety: SafetySettings | None,
+        avoid: Mapping[Arm, Sequence[np.ndarray]] | None = None,
+    ) -> Entry:
+        """``motion``'s entry (:func:`plan_entry`) inside the safety layer's boxes, the via
+        configurations in ``avoid`` ruled out."""
         boxes = {a: safety_box(self.adapter, a, safety or SafetySettings()) for a in ARMS}
-        entry = plan_entry(self.adapter, self.ik, start_q, motion, approach, boxes)
+        return plan_entry(self.adapter, self.ik, start_q, motion, self.settings.approach, boxes, avoid)
+
+    def _plan_entry(self, entry: Entry, seed_from_start: bool) -> SkillPlan:
+        """``entry`` planned with both arms moving to their via poses at once, or one at a time when
+        that brings them too close."""
+        approach = self.settings.approach
         seed = entry.start_q if seed_from_start else None
         try:
             return self._plan(entry, approach, seed)
@@ -382,6 +459,17 @@ class RolloutRunner:
         )
         first = len(planned.waypoint_times) - len(entry.tail_t) - len(entry.primitive_t) + 1
         return SkillPlan(planned, first)
+
+
+def _unless_gap(plan: Callable[[], SkillPlan]) -> SkillPlan | bool:
+    """``plan()``, or whether to try the next alternative when it is refused: True when refused for
+    the inter-arm gap, False when it cannot be planned otherwise (unreachable, untimed, unsafe)."""
+    try:
+        return plan()
+    except UnsafeTrajectory as exc:
+        return exc.check == "inter_arm_gap"
+    except (UnreachablePose, TimingError):
+        return False
 
 
 @dataclass(frozen=True)
