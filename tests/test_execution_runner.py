@@ -326,19 +326,27 @@ def test_a_tilted_support_keeps_its_contact_points_and_swings_its_wrist_away() -
 def test_a_support_hand_within_the_inter_arm_gap_is_turned_away_and_the_primary_kept(
     runner: RolloutRunner, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    from types import SimpleNamespace
+
     base = _pivot()
     tried: list[float] = []
     planned = object()
 
-    def within_gap_below_6_deg(start, motion, safety, seed_from_start):  # type: ignore[no-untyped-def]
-        assert motion.right is base.right
-        turn = float(_turn_deg(base.left, motion.left).max())
+    def entry_of(start, motion, safety, avoid=None, found=None, search=("left", "right")):  # type: ignore[no-untyped-def]
+        return SimpleNamespace(motion=motion, found=found, search=tuple(search))
+
+    def within_gap_below_6_deg(entry, seed_from_start):  # type: ignore[no-untyped-def]
+        assert entry.motion.right is base.right
+        turn = float(_turn_deg(base.left, entry.motion.left).max())
         tried.append(round(turn, 6))
+        if turn > 1e-6:  # the primary keeps the untouched motion's via configuration
+            assert entry.search == ("left",) and entry.found.motion is base
         if turn < 6.0 - 1e-6:
             raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.0046, 0.005)
         return planned
 
-    monkeypatch.setattr(runner, "_plan_motion", within_gap_below_6_deg)
+    monkeypatch.setattr(runner, "_entry", entry_of)
+    monkeypatch.setattr(runner, "_plan_entry", within_gap_below_6_deg)
     monkeypatch.setattr(runner, "settings", RunnerSettings(gap_branches=0))  # the turns alone
     assert runner.plan_skill({}, base) is planned
     assert tried == [0.0, 3.0, 6.0]
@@ -351,11 +359,15 @@ def test_a_support_hand_within_the_inter_arm_gap_is_turned_away_and_the_primary_
         runner.plan({}, cooperative)
     assert tried == [0.0]
 
-    def gap_then_unreachable(start, motion, safety, seed_from_start):  # type: ignore[no-untyped-def]
-        if motion is base:
-            raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.0046, 0.005)
-        raise UnreachablePose("left", 3, np.eye(4), 0.01, 0.0)
+    def unreachable_when_turned(start, motion, safety, avoid=None, found=None, search=("left", "right")):  # type: ignore[no-untyped-def]
+        if motion is not base:
+            raise UnreachablePose("left", 3, np.eye(4), 0.01, 0.0)
+        return SimpleNamespace(motion=motion)
 
-    monkeypatch.setattr(runner, "_plan_motion", gap_then_unreachable)
+    def refused(entry, seed_from_start):  # type: ignore[no-untyped-def]
+        raise UnsafeTrajectory("inter_arm_gap", "both", 1.0, 0.0046, 0.005)
+
+    monkeypatch.setattr(runner, "_entry", unreachable_when_turned)
+    monkeypatch.setattr(runner, "_plan_entry", refused)
     with pytest.raises(UnsafeTrajectory, match="inter_arm_gap"):
         runner.plan({}, base)  # a turn that cannot be reached leaves the refusal as it was

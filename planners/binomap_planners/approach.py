@@ -111,7 +111,8 @@ class Entry:
         descent_t: (K,) times of the descent [s]; descent: arm -> (K,4,4) its world TCP poses [m].
         primitive_t: (T,) times of the primitive [s]; primitive: arm -> (T,4,4) its poses [m].
         tail_t: (R,) times of the retreat [s]; tail: arm -> (R,4,4) its poses [m].
-    Every pose is turned by the flip its arm enters with (see :func:`_best_entry`).
+        flips: arm -> (4,4) the flip its arm enters with (see :func:`_best_entry`); every pose is
+            turned by it.
     """
 
     start_q: dict[Arm, np.ndarray]
@@ -122,6 +123,7 @@ class Entry:
     primitive: dict[Arm, np.ndarray]
     tail_t: np.ndarray
     tail: dict[Arm, np.ndarray]
+    flips: dict[Arm, np.ndarray]
 
 
 def plan_entry(
@@ -132,6 +134,8 @@ def plan_entry(
     settings: ApproachSettings | None = None,
     keep_in: Mapping[Arm, WorkspaceBox] | None = None,
     avoid: Mapping[Arm, Sequence[np.ndarray]] | None = None,
+    found: Entry | None = None,
+    search: Sequence[Arm] = ARMS,
 ) -> Entry:
     """The descent, the primitive and the retreat in the world, and each arm's via configuration.
 
@@ -140,6 +144,9 @@ def plan_entry(
     line leaves it, the best of them is taken all the same (and the safety layer will refuse it).
     ``avoid`` (arm -> via configurations (n,) [rad]) rules those out, and any IK solution within
     0.01 rad of them: the arm enters on another branch (for a plan whose branch was refused).
+    Only the arms in ``search`` are searched; the others keep their flip and via configuration in
+    ``found``, an entry planned from the same start with the same motion for them (the search is
+    most of the cost, and its result would be the same).
 
     Raises:
         UnreachablePose: no IK branch reaches the via pose above the pre-contact pose and follows the
@@ -165,18 +172,23 @@ def plan_entry(
     _go(tail, {a: back[a].moved(s.rise_m * up) for a in ARMS}, s)
     t_tail, m_tail = tail.dense()
     goal: dict[Arm, np.ndarray] = {}
+    flips: dict[Arm, np.ndarray] = {}
     T_task_world = np.linalg.inv(T_world_task)
     for a in ARMS:
-        whole = np.concatenate([m_descent[a], prim[a][1:], m_tail[a][1:]])
-        box = keep_in.get(a) if keep_in is not None else None
-        inside = None if box is None else _inside_check(box, T_task_world, s.box_margin_m)
-        avoided = list(avoid.get(a, ())) if avoid is not None else []
-        flip, goal[a] = _best_entry(ik.arms[a], start_q[a], whole, s, inside, avoided)
+        if found is not None and a not in search:
+            flips[a], goal[a] = found.flips[a], found.goal[a]
+        else:
+            whole = np.concatenate([m_descent[a], prim[a][1:], m_tail[a][1:]])
+            box = keep_in.get(a) if keep_in is not None else None
+            inside = None if box is None else _inside_check(box, T_task_world, s.box_margin_m)
+            avoided = list(avoid.get(a, ())) if avoid is not None else []
+            flips[a], goal[a] = _best_entry(ik.arms[a], start_q[a], whole, s, inside, avoided)
+        flip = flips[a]
         m_descent[a] = m_descent[a] @ flip
         prim[a] = prim[a] @ flip
         m_tail[a] = m_tail[a] @ flip
     t_prim = primitive.times - primitive.times[0]
-    return Entry(dict(start_q), goal, t_descent, m_descent, t_prim, prim, t_tail, m_tail)
+    return Entry(dict(start_q), goal, t_descent, m_descent, t_prim, prim, t_tail, m_tail, flips)
 
 
 def assemble(ik: BimanualIK, entry: Entry, settings: ApproachSettings | None = None) -> WorldMotion:

@@ -341,19 +341,20 @@ class RolloutRunner:
             UnreachablePose, UnsafeTrajectory, TimingError: as :func:`plan_joint_trajectory` (when
                 no turn and no branch helps, the untouched motion's refusal).
         """
+        first = self._entry(start_q, motion, safety)
         try:
-            return self._plan_motion(start_q, motion, safety, seed_from_start)
+            return self._plan_entry(first, seed_from_start)
         except UnsafeTrajectory as exc:
             if exc.check != "inter_arm_gap":
                 raise
             refused = exc
         arms: tuple[Arm, Arm] = ("left", "right")
         if motion.primary_arm is not None:
-            tilted = self._tilted_away(start_q, motion, safety, seed_from_start)
+            tilted = self._tilted_away(start_q, motion, safety, seed_from_start, first)
             if tilted is not None:
                 return tilted
             arms = (other_arm(motion.primary_arm), motion.primary_arm)
-        branched = self._other_branches(start_q, motion, safety, seed_from_start, arms)
+        branched = self._other_branches(start_q, motion, safety, seed_from_start, arms, first)
         if branched is None:
             raise refused
         return branched
@@ -364,18 +365,21 @@ class RolloutRunner:
         motion: BimanualPrimitive,
         safety: SafetySettings | None,
         seed_from_start: bool,
+        refused: Entry,
     ) -> SkillPlan | None:
         """The first plan of ``motion`` that keeps the inter-arm gap with its support hand turned
         away from the primary by one of :attr:`RunnerSettings.gap_tilts_deg` (:func:`tilt_away`),
-        in order; None when none does."""
+        in order; None when none does. The primary's motion is unchanged, so it keeps its via
+        configuration in ``refused``, the untouched motion's entry."""
         assert motion.primary_arm is not None
         support = other_arm(motion.primary_arm)
         for angle_deg in self.settings.gap_tilts_deg:
             try:
                 turned = tilt_away(motion, support, math.radians(angle_deg))
-            except ValueError:
+                entry = self._entry(start_q, turned, safety, found=refused, search=(support,))
+            except (ValueError, UnreachablePose):
                 break
-            planned = _unless_gap(partial(self._plan_motion, start_q, turned, safety, seed_from_start))
+            planned = _unless_gap(partial(self._plan_entry, entry, seed_from_start))
             if not isinstance(planned, bool):
                 return planned
             if not planned:
@@ -389,21 +393,20 @@ class RolloutRunner:
         safety: SafetySettings | None,
         seed_from_start: bool,
         arms: tuple[Arm, Arm],
+        refused: Entry,
     ) -> SkillPlan | None:
         """The first plan of ``motion`` that keeps the inter-arm gap with one of ``arms`` (in
         order) entering on another IK branch: its refused via configurations are avoided one after
         the other, up to :attr:`RunnerSettings.gap_branches` of them, while the other arm keeps its
-        own. None when every one is refused, or no other branch follows the motion."""
-        if self.settings.gap_branches == 0:
-            return None
-        refused = self._entry(start_q, motion, safety)
+        own in ``refused``, the motion's first entry. None when every one is refused, or no other
+        branch follows the motion."""
         for arm in arms:
             avoid: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
             entry = refused
             for _ in range(self.settings.gap_branches):
                 avoid[arm].append(entry.goal[arm])
                 try:
-                    entry = self._entry(start_q, motion, safety, avoid)
+                    entry = self._entry(start_q, motion, safety, avoid, refused, (arm,))
                 except UnreachablePose:
                     break
                 planned = _unless_gap(partial(self._plan_entry, entry, seed_from_start))
@@ -413,26 +416,22 @@ class RolloutRunner:
                     break
         return None
 
-    def _plan_motion(
-        self,
-        start_q: dict[Arm, np.ndarray],
-        motion: BimanualPrimitive,
-        safety: SafetySettings | None,
-        seed_from_start: bool,
-    ) -> SkillPlan:
-        return self._plan_entry(self._entry(start_q, motion, safety), seed_from_start)
-
     def _entry(
         self,
         start_q: dict[Arm, np.ndarray],
         motion: BimanualPrimitive,
         safety: SafetySettings | None,
         avoid: Mapping[Arm, Sequence[np.ndarray]] | None = None,
+        found: Entry | None = None,
+        search: Sequence[Arm] = ARMS,
     ) -> Entry:
         """``motion``'s entry (:func:`plan_entry`) inside the safety layer's boxes, the via
-        configurations in ``avoid`` ruled out."""
+        configurations in ``avoid`` ruled out, only the arms in ``search`` searched (the others
+        as in ``found``)."""
         boxes = {a: safety_box(self.adapter, a, safety or SafetySettings()) for a in ARMS}
-        return plan_entry(self.adapter, self.ik, start_q, motion, self.settings.approach, boxes, avoid)
+        return plan_entry(
+            self.adapter, self.ik, start_q, motion, self.settings.approach, boxes, avoid, found, search
+        )
 
     def _plan_entry(self, entry: Entry, seed_from_start: bool) -> SkillPlan:
         """``entry`` planned with both arms moving to their via poses at once, or one at a time when
