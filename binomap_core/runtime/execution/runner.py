@@ -13,9 +13,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -329,7 +328,7 @@ class RolloutRunner:
         has a primary arm, the other (support) hand is turned about its contact point away from the
         primary by each of :attr:`RunnerSettings.gap_tilts_deg` in turn (:func:`tilt_away`). When
         none clears the gap, or the motion has no primary, each arm in turn enters on other IK
-        branches (:attr:`RunnerSettings.gap_branches`, :meth:`_other_branches`).
+        branches (:attr:`RunnerSettings.gap_branches`, :meth:`_branch_entries`).
 
         With ``seed_from_start`` the IK of the first waypoint is seeded from ``start_q``, so that
         the trajectory starts exactly there (a task's later motions, which start where the last one
@@ -348,72 +347,69 @@ class RolloutRunner:
             if exc.check != "inter_arm_gap":
                 raise
             refused = exc
-        arms: tuple[Arm, Arm] = ("left", "right")
+        retries: list[Iterator[Entry]] = []
+        arms: tuple[Arm, ...] = ARMS
         if motion.primary_arm is not None:
-            tilted = self._tilted_away(start_q, motion, safety, seed_from_start, first)
-            if tilted is not None:
-                return tilted
+            retries.append(self._tilted_entries(start_q, motion, safety, first))
             arms = (other_arm(motion.primary_arm), motion.primary_arm)
-        branched = self._other_branches(start_q, motion, safety, seed_from_start, arms, first)
-        if branched is None:
-            raise refused
-        return branched
+        retries += [self._branch_entries(start_q, motion, safety, first, arm) for arm in arms]
+        for entries in retries:
+            planned = self._first_within_gap(entries, seed_from_start)
+            if planned is not None:
+                return planned
+        raise refused
 
-    def _tilted_away(
+    def _tilted_entries(
         self,
         start_q: dict[Arm, np.ndarray],
         motion: BimanualPrimitive,
         safety: SafetySettings | None,
-        seed_from_start: bool,
         refused: Entry,
-    ) -> SkillPlan | None:
-        """The first plan of ``motion`` that keeps the inter-arm gap with its support hand turned
-        away from the primary by one of :attr:`RunnerSettings.gap_tilts_deg` (:func:`tilt_away`),
-        in order; None when none does. The primary's motion is unchanged, so it keeps its via
-        configuration in ``refused``, the untouched motion's entry."""
+    ) -> Iterator[Entry]:
+        """The entries of ``motion`` with its support hand turned away from the primary by each of
+        :attr:`RunnerSettings.gap_tilts_deg` in turn (:func:`tilt_away`; none once a turn cannot be
+        made). The primary's motion is unchanged, so it keeps its via configuration in
+        ``refused``, the untouched motion's entry."""
         assert motion.primary_arm is not None
         support = other_arm(motion.primary_arm)
         for angle_deg in self.settings.gap_tilts_deg:
             try:
                 turned = tilt_away(motion, support, math.radians(angle_deg))
-                entry = self._entry(start_q, turned, safety, found=refused, search=(support,))
-            except (ValueError, UnreachablePose):
-                break
-            planned = _unless_gap(partial(self._plan_entry, entry, seed_from_start))
-            if not isinstance(planned, bool):
-                return planned
-            if not planned:
-                break
-        return None
+            except ValueError:
+                return
+            yield self._entry(start_q, turned, safety, found=refused, search=(support,))
 
-    def _other_branches(
+    def _branch_entries(
         self,
         start_q: dict[Arm, np.ndarray],
         motion: BimanualPrimitive,
         safety: SafetySettings | None,
-        seed_from_start: bool,
-        arms: tuple[Arm, Arm],
         refused: Entry,
-    ) -> SkillPlan | None:
-        """The first plan of ``motion`` that keeps the inter-arm gap with one of ``arms`` (in
-        order) entering on another IK branch: its refused via configurations are avoided one after
-        the other, up to :attr:`RunnerSettings.gap_branches` of them, while the other arm keeps its
-        own in ``refused``, the motion's first entry. None when every one is refused, or no other
-        branch follows the motion."""
-        for arm in arms:
-            avoid: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
-            entry = refused
-            for _ in range(self.settings.gap_branches):
-                avoid[arm].append(entry.goal[arm])
+        arm: Arm,
+    ) -> Iterator[Entry]:
+        """The entries of ``motion`` with ``arm`` on other IK branches: each avoids the via
+        configurations of ``refused`` (the motion's first entry) and of the entries before it, up to
+        :attr:`RunnerSettings.gap_branches` of them, while the other arm keeps its own."""
+        avoid: dict[Arm, list[np.ndarray]] = {a: [] for a in ARMS}
+        entry = refused
+        for _ in range(self.settings.gap_branches):
+            avoid[arm].append(entry.goal[arm])
+            entry = self._entry(start_q, motion, safety, avoid, refused, (arm,))
+            yield entry
+
+    def _first_within_gap(self, entries: Iterator[Entry], seed_from_start: bool) -> SkillPlan | None:
+        """The plan of the first of ``entries`` that keeps the inter-arm gap; None when each is
+        refused for it, or at the first that cannot be built or planned for another reason
+        (unreachable, untimed, unsafe otherwise)."""
+        try:
+            for entry in entries:
                 try:
-                    entry = self._entry(start_q, motion, safety, avoid, refused, (arm,))
-                except UnreachablePose:
-                    break
-                planned = _unless_gap(partial(self._plan_entry, entry, seed_from_start))
-                if not isinstance(planned, bool):
-                    return planned
-                if not planned:
-                    break
+                    return self._plan_entry(entry, seed_from_start)
+                except UnsafeTrajectory as exc:
+                    if exc.check != "inter_arm_gap":
+                        return None
+        except (UnreachablePose, TimingError):
+            return None
         return None
 
     def _entry(
@@ -458,17 +454,6 @@ class RolloutRunner:
         )
         first = len(planned.waypoint_times) - len(entry.tail_t) - len(entry.primitive_t) + 1
         return SkillPlan(planned, first)
-
-
-def _unless_gap(plan: Callable[[], SkillPlan]) -> SkillPlan | bool:
-    """``plan()``, or whether to try the next alternative when it is refused: True when refused for
-    the inter-arm gap, False when it cannot be planned otherwise (unreachable, untimed, unsafe)."""
-    try:
-        return plan()
-    except UnsafeTrajectory as exc:
-        return exc.check == "inter_arm_gap"
-    except (UnreachablePose, TimingError):
-        return False
 
 
 @dataclass(frozen=True)
